@@ -1,0 +1,1 @@
+//! Point-cloud files: PLY, PCD, XYZ (filled by the cloud-IO work).

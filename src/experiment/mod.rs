@@ -1,0 +1,1 @@
+//! Experiments (`experiments/*.toml`) that reproduce the paper's tables into `results/`.

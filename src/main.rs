@@ -1,0 +1,154 @@
+//! `pcagrasp`: command-line front end. clap + anyhow only; the work is in the library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Fast two-finger grasp planning on partial point clouds (Lei, Chen & Wisse 2017).
+#[derive(Parser, Debug)]
+#[command(name = "pcagrasp", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Build a synthetic view of a bottle in code, plan, print the grasp and one line per step.
+    Demo,
+    /// Plan a grasp on a point cloud (PCD, PLY or XYZ); print the grasp JSON.
+    ///
+    /// Exit 0 with a grasp, 1 with `no_grasp` (JSON still printed), 2 on bad input.
+    Plan(PlanArgs),
+    /// List the objects in objects/ with their sizes, or export their meshes.
+    Objects(ObjectsArgs),
+    /// Ray-cast an object on the table with a simulated depth camera; write the cloud.
+    Scan(ScanArgs),
+    /// Scan, plan and execute in physics; print the grasp and the outcome.
+    Grasp(GraspArgs),
+    /// Execute a grasp given as the contract's JSON on an object, in physics.
+    Execute(ExecuteArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct PlanArgs {
+    /// The cloud file (.pcd, .ply, .xyz).
+    cloud: PathBuf,
+    /// Camera position X,Y,Z in the cloud's world frame, metres (default: the
+    /// PCD VIEWPOINT, else the origin: a camera-frame cloud).
+    #[arg(long, value_name = "X,Y,Z")]
+    camera: Option<String>,
+    /// Widest finger opening, metres.
+    #[arg(long, value_name = "M")]
+    gripper_range: Option<f64>,
+    /// Write SVG pictures of the steps (paper Fig. 2 (e)–(i), Fig. 6) into DIR.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    /// Override a planner parameter, e.g. `--param voxel_size_m=0.004`.
+    #[arg(long = "param", value_name = "KEY=VALUE")]
+    params: Vec<String>,
+}
+
+#[derive(clap::Args, Debug)]
+struct ObjectsArgs {
+    /// Write each object's ray-casting mesh as OBJ (metres, standing on the table) into DIR.
+    #[arg(long, value_name = "DIR")]
+    export: Option<PathBuf>,
+    /// Folder of object TOML files.
+    #[arg(long, default_value = "objects")]
+    dir: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct ScanArgs {
+    /// The object file (objects/*.toml).
+    object: PathBuf,
+    /// Camera position X,Y,Z in the world, metres.
+    #[arg(long, value_name = "X,Y,Z")]
+    camera: Option<String>,
+    /// Point the camera looks at, X,Y,Z in the world, metres.
+    #[arg(long, value_name = "X,Y,Z")]
+    look_at: Option<String>,
+    /// Camera rig: one eye-in-hand camera, or head + hand (paper Sec. V).
+    #[arg(long, default_value = "single")]
+    rig: String,
+    /// Depth-noise model.
+    #[arg(long, default_value = "default")]
+    noise: String,
+    /// Seed of the noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output cloud, .ply or .pcd.
+    #[arg(short = 'o', long = "output")]
+    output: PathBuf,
+}
+
+#[derive(clap::Args, Debug)]
+struct GraspArgs {
+    /// The object file (objects/*.toml).
+    object: PathBuf,
+    /// Camera position X,Y,Z in the world, metres.
+    #[arg(long, value_name = "X,Y,Z")]
+    camera: Option<String>,
+    /// Camera rig.
+    #[arg(long, default_value = "single")]
+    rig: String,
+    /// Seed of the sensor noise (and of the viewpoints for --trials).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Number of trials from seeded viewpoints.
+    #[arg(long, default_value_t = 1)]
+    trials: usize,
+}
+
+#[derive(clap::Args, Debug)]
+struct ExecuteArgs {
+    /// The object file (objects/*.toml).
+    object: PathBuf,
+    /// The grasp, as the contract's JSON.
+    grasp: PathBuf,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Demo => cmd_demo(),
+        Command::Plan(args) => cmd_plan(args),
+        Command::Objects(args) => cmd_objects(args),
+        Command::Scan(args) => cmd_scan(args),
+        Command::Grasp(args) => cmd_grasp(args),
+        Command::Execute(args) => cmd_execute(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("pcagrasp: {err:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn cmd_demo() -> anyhow::Result<ExitCode> {
+    anyhow::bail!("demo: not built yet")
+}
+
+fn cmd_plan(_args: PlanArgs) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("plan: not built yet")
+}
+
+fn cmd_objects(_args: ObjectsArgs) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("objects: not built yet")
+}
+
+fn cmd_scan(_args: ScanArgs) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("scan: not built yet")
+}
+
+fn cmd_grasp(_args: GraspArgs) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("grasp: not built yet")
+}
+
+fn cmd_execute(_args: ExecuteArgs) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("execute: not built yet")
+}

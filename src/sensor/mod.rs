@@ -1,0 +1,1 @@
+//! Simulated depth cameras that ray-cast the scene into point clouds.
