@@ -2,7 +2,43 @@
 //! real-world sizes, and mesh objects (OBJ/STL), turned into an
 //! [`ObjectModel`] standing on the table (scene.md).
 
+//!
+//! - [`ObjectSpec`] is the file; [`ObjectSpec::build`] / [`load_object`] give the
+//!   [`ObjectModel`]; [`load_objects_dir`] loads a folder; [`write_obj`] exports.
+//! - Ray casting: revolutions and meshes are closed outward triangle meshes,
+//!   tessellated so that the mesh is within 0.5 mm of the analytic surface
+//!   ([`segment_count`], [`area_preserving_scale`]); boxes and cylinders are
+//!   exact [`SurfacePart::Cuboid`] / [`SurfacePart::Cylinder`] parts.
+//! - Physics ([`ObjectModel::convex_parts`]): an exact convex decomposition.
+//!   Revolutions: one frustum per run of profile segments whose slope
+//!   dr/dz does not increase (a convex revolution is one piece), and for
+//!   hollow walls one 8-point wedge per profile segment and angular step, plus
+//!   the solid base below the cavity floor. Boxes and cylinders: themselves.
+//!   Meshes: with `collision_path`, the convex hulls of the V-HACD STL shipped
+//!   with the YCB scan, split by file order ([`mesh::split_closed_runs`]:
+//!   V-HACD writes each hull's triangles one after the other; connected
+//!   components would glue hulls that touch along shared edges). Running
+//!   parry's `transformation::vhacd` on the 16k-triangle scan at load time
+//!   was the alternative; it takes seconds per object and gives a different
+//!   decomposition for each parameter set, while the shipped one is fixed
+//!   and reviewed with the dataset. Without `collision_path`, one piece:
+//!   the convex hull of all surface vertices (right for the cracker box and
+//!   the soup can, which are convex).
+
+use std::path::{Path, PathBuf};
+
 use crate::geom::{Isometry3, Point3, Vector3};
+
+mod error;
+pub mod mesh;
+mod model;
+pub mod revolution;
+mod spec;
+
+pub use error::ObjectError;
+pub use model::write_obj;
+pub use revolution::{MAX_TESSELLATION_ERROR_M, area_preserving_scale, segment_count};
+pub use spec::{MAX_FRICTION, ObjectKind, ObjectSpec, PartShape, PartSpec};
 
 /// One ray-casting surface piece of an object, in the object's body frame.
 ///
@@ -49,4 +85,29 @@ pub struct ObjectModel {
     pub mass_kg: f64,
     /// Coulomb friction coefficient against the fingers and the table.
     pub friction: f64,
+}
+
+/// Read `path` (an `objects/*.toml` file) and build its [`ObjectModel`],
+/// standing on the table at the origin (scene.md). Mesh paths are relative to
+/// the file's folder.
+pub fn load_object(path: &Path) -> Result<ObjectModel, ObjectError> {
+    let spec = ObjectSpec::load(path)?;
+    let base_dir = path.parent().unwrap_or_else(|| Path::new("."));
+    spec.build(base_dir)
+}
+
+/// Load every `*.toml` file directly in `dir`, sorted by file name
+/// (deterministic). The first bad file stops the load with its error.
+pub fn load_objects_dir(dir: &Path) -> Result<Vec<(PathBuf, ObjectModel)>, ObjectError> {
+    let entries = std::fs::read_dir(dir).map_err(|source| ObjectError::Io { file: dir.to_path_buf(), source })?;
+    let mut files = Vec::new();
+    for entry in entries {
+        let entry = entry.map_err(|source| ObjectError::Io { file: dir.to_path_buf(), source })?;
+        let path = entry.path();
+        if path.is_file() && path.extension().is_some_and(|e| e == "toml") {
+            files.push(path);
+        }
+    }
+    files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
+    files.into_iter().map(|f| load_object(&f).map(|m| (f, m))).collect()
 }
