@@ -137,8 +137,37 @@ fn cmd_plan(_args: PlanArgs) -> anyhow::Result<ExitCode> {
     anyhow::bail!("plan: not built yet")
 }
 
-fn cmd_objects(_args: ObjectsArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("objects: not built yet")
+fn cmd_objects(args: ObjectsArgs) -> anyhow::Result<ExitCode> {
+    use anyhow::Context;
+    let objects = pcagrasp::objects::load_objects_dir(&args.dir)?;
+    println!(
+        "{:<22} {:<11} {:>22} {:>8} {:>8} {:>7} {:>9}",
+        "name", "kind", "size x × y × z (mm)", "mass_kg", "friction", "convex", "triangles"
+    );
+    for (file, model) in &objects {
+        let kind = pcagrasp::objects::ObjectSpec::load(file)?.kind;
+        let e = model.extents_m() * 1000.0;
+        let size = format!("{:.1} × {:.1} × {:.1}", e.x, e.y, e.z);
+        println!(
+            "{:<22} {:<11} {:>22} {:>8.3} {:>8.2} {:>7} {:>9}",
+            model.name,
+            format!("{kind:?}").to_lowercase(),
+            size,
+            model.mass_kg,
+            model.friction,
+            model.convex_parts.len(),
+            model.num_triangles()
+        );
+    }
+    if let Some(dir) = &args.export {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for (_, model) in &objects {
+            let path = dir.join(format!("{}.obj", model.name));
+            pcagrasp::objects::write_obj(&path, model)?;
+            println!("wrote {}", path.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn cmd_scan(_args: ScanArgs) -> anyhow::Result<ExitCode> {

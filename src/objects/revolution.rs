@@ -19,13 +19,15 @@ pub const MIN_SEGMENTS: usize = 12;
 
 /// Number of polygon sides so that the chord sagitta `r (1 − cos(π/N))` of a
 /// circle of radius `radius_m` is at most `max_error_m` (both metres):
-/// `N = ceil(π / acos(1 − e/r))`, at least [`MIN_SEGMENTS`].
+/// `N = ceil(π / acos(1 − e/r))`, rounded up to an even number (so that the
+/// polygon is symmetric about x and y, and placing its bounding box at
+/// x = y = 0 keeps the axis on the origin), at least [`MIN_SEGMENTS`].
 pub fn segment_count(radius_m: f64, max_error_m: f64) -> usize {
     if radius_m <= max_error_m {
         return MIN_SEGMENTS;
     }
-    let n = (PI / (1.0 - max_error_m / radius_m).acos()).ceil();
-    (n as usize).max(MIN_SEGMENTS)
+    let n = (PI / (1.0 - max_error_m / radius_m).acos()).ceil() as usize;
+    (n + n % 2).max(MIN_SEGMENTS)
 }
 
 /// Ratio of the polygon's vertex radius to the circle's radius that gives the
@@ -329,9 +331,11 @@ pub fn signed_volume(vertices: &[Point3], triangles: &[[u32; 3]]) -> f64 {
         .sum()
 }
 
-/// Number of directed edges without their reverse partner, plus directed
-/// edges used more than once: 0 for a closed, consistently oriented
-/// 2-manifold mesh.
+/// Number of directed edges used a different number of times than their
+/// reverse: 0 for a closed, consistently oriented mesh. An edge shared by 4
+/// triangles (2 each way) passes: the YCB scans have a few such pinches where
+/// a zero-length edge was welded; they change neither the signed volume nor
+/// the inside/outside parity of a ray.
 pub fn count_bad_edges(triangles: &[[u32; 3]]) -> usize {
     let mut edges: std::collections::HashMap<(u32, u32), usize> = std::collections::HashMap::new();
     for t in triangles {
@@ -341,7 +345,7 @@ pub fn count_bad_edges(triangles: &[[u32; 3]]) -> usize {
     }
     edges
         .iter()
-        .filter(|&(&(a, b), &count)| count != 1 || edges.get(&(b, a)) != Some(&1))
+        .filter(|&(&(a, b), &count)| edges.get(&(b, a)).copied().unwrap_or(0) != count)
         .count()
 }
 
@@ -364,13 +368,26 @@ mod tests {
     }
 
     #[test]
+    fn bad_edges_found_in_open_and_flipped_meshes() {
+        let (_, t) = bottle().mesh(16);
+        assert_eq!(count_bad_edges(&t), 0);
+        let mut open = t.clone();
+        open.pop();
+        assert_eq!(count_bad_edges(&open), 3);
+        let mut flipped = t.clone();
+        flipped[0].swap(1, 2);
+        assert!(count_bad_edges(&flipped) > 0);
+    }
+
+    #[test]
     fn segment_count_meets_sagitta_bound_and_is_minimal() {
         for r in [0.002, 0.01, 0.0325, 0.08, 0.3] {
             let n = segment_count(r, MAX_TESSELLATION_ERROR_M);
             let sagitta = |n: usize| r * (1.0 - (PI / n as f64).cos());
             assert!(sagitta(n) <= MAX_TESSELLATION_ERROR_M + 1e-15, "r {r} n {n}");
+            assert_eq!(n % 2, 0);
             if n > MIN_SEGMENTS {
-                assert!(sagitta(n - 1) > MAX_TESSELLATION_ERROR_M, "r {r}: {n} is not the smallest");
+                assert!(sagitta(n - 2) > MAX_TESSELLATION_ERROR_M, "r {r}: {n} is not the smallest even count");
             }
         }
         // A 500 ml bottle, r = 32.5 mm: 18 sides.
