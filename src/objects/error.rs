@@ -63,7 +63,9 @@ pub enum ObjectError {
         reason: String,
     },
     /// A radius profile whose z values do not strictly increase.
-    #[error("{file}: field `{field}`: z must strictly increase along the profile, but point {index} has z = {z_m} m after z = {previous_z_m} m")]
+    #[error(
+        "{file}: field `{field}`: z must strictly increase along the profile, but point {index} has z = {z_m} m after z = {previous_z_m} m"
+    )]
     ProfileNotIncreasing {
         /// The object file.
         file: PathBuf,
@@ -77,7 +79,9 @@ pub enum ObjectError {
         previous_z_m: f64,
     },
     /// The `up` field is none of "x", "y", "z", "-x", "-y", "-z".
-    #[error("{file}: field `{field}` = {value:?}: expected one of \"x\", \"y\", \"z\", \"-x\", \"-y\", \"-z\"")]
+    #[error(
+        "{file}: field `{field}` = {value:?}: expected one of \"x\", \"y\", \"z\", \"-x\", \"-y\", \"-z\""
+    )]
     BadUpAxis {
         /// The object file.
         file: PathBuf,
@@ -109,7 +113,9 @@ pub enum ObjectError {
         message: String,
     },
     /// A ray-casting mesh that is not closed and outward-oriented.
-    #[error("{file}: field `{field}`: mesh {mesh:?} is not a closed outward-oriented surface: {problem}")]
+    #[error(
+        "{file}: field `{field}`: mesh {mesh:?} is not a closed outward-oriented surface: {problem}"
+    )]
     MeshNotClosed {
         /// The object file.
         file: PathBuf,

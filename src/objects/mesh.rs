@@ -20,16 +20,28 @@ pub struct RawMesh {
 /// vertices (bitwise equal) are merged. Materials and textures are ignored.
 /// The error string is the loader's message.
 pub fn read_mesh(path: &Path) -> Result<RawMesh, String> {
-    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
     let raw = match ext.as_str() {
         "obj" => read_obj(path)?,
         "stl" => read_stl(path)?,
-        other => return Err(format!("unknown mesh format {other:?} (expected .obj or .stl)")),
+        other => {
+            return Err(format!(
+                "unknown mesh format {other:?} (expected .obj or .stl)"
+            ));
+        }
     };
     if raw.triangles.is_empty() {
         return Err("no triangles".to_string());
     }
-    if raw.vertices.iter().any(|p| !p.coords.iter().all(|c| c.is_finite())) {
+    if raw
+        .vertices
+        .iter()
+        .any(|p| !p.coords.iter().all(|c| c.is_finite()))
+    {
         return Err("non-finite vertex coordinate".to_string());
     }
     Ok(weld(raw))
@@ -57,13 +69,20 @@ fn read_obj(path: &Path) -> Result<RawMesh, String> {
             triangles.push([base + t[0], base + t[1], base + t[2]]);
         }
     }
-    Ok(RawMesh { vertices, triangles })
+    Ok(RawMesh {
+        vertices,
+        triangles,
+    })
 }
 
 fn read_stl(path: &Path) -> Result<RawMesh, String> {
     let mut file = std::fs::File::open(path).map_err(|e| format!("STL: {e}"))?;
     let mesh = stl_io::read_stl(&mut file).map_err(|e| format!("STL: {e}"))?;
-    let vertices = mesh.vertices.iter().map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect();
+    let vertices = mesh
+        .vertices
+        .iter()
+        .map(|v| Point3::new(v[0] as f64, v[1] as f64, v[2] as f64))
+        .collect();
     let mut triangles = Vec::with_capacity(mesh.faces.len());
     for f in &mesh.faces {
         let t = f.vertices;
@@ -72,7 +91,10 @@ fn read_stl(path: &Path) -> Result<RawMesh, String> {
         }
         triangles.push([t[0] as u32, t[1] as u32, t[2] as u32]);
     }
-    Ok(RawMesh { vertices, triangles })
+    Ok(RawMesh {
+        vertices,
+        triangles,
+    })
 }
 
 /// Merge bitwise-equal vertices; drop triangles that become degenerate
@@ -97,7 +119,10 @@ fn weld(raw: RawMesh) -> RawMesh {
         .map(|t| t.map(|i| remap[i as usize]))
         .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
         .collect();
-    RawMesh { vertices, triangles }
+    RawMesh {
+        vertices,
+        triangles,
+    }
 }
 
 /// Split a V-HACD STL (several convex hulls written one after the other in
@@ -130,7 +155,11 @@ pub fn split_closed_runs(mesh: &RawMesh) -> Option<Vec<Vec<Point3>>> {
             current.clear();
         }
     }
-    if current.is_empty() && !pieces.is_empty() { Some(pieces) } else { None }
+    if current.is_empty() && !pieces.is_empty() {
+        Some(pieces)
+    } else {
+        None
+    }
 }
 
 /// The rotation that turns the file's `up` axis ("x", "y", "z", "-x", "-y",
@@ -190,7 +219,10 @@ mod tests {
         let base = v.len() as u32;
         v.extend(v2);
         t.extend(t2.iter().map(|tri| tri.map(|i| i + base)));
-        let welded = weld(RawMesh { vertices: v, triangles: t });
+        let welded = weld(RawMesh {
+            vertices: v,
+            triangles: t,
+        });
         assert_eq!(welded.vertices.len(), 7);
         let pieces = split_closed_runs(&welded).expect("closes");
         assert_eq!(pieces.len(), 2);

@@ -99,15 +99,24 @@ pub fn load_object(path: &Path) -> Result<ObjectModel, ObjectError> {
 /// Load every `*.toml` file directly in `dir`, sorted by file name
 /// (deterministic). The first bad file stops the load with its error.
 pub fn load_objects_dir(dir: &Path) -> Result<Vec<(PathBuf, ObjectModel)>, ObjectError> {
-    let entries = std::fs::read_dir(dir).map_err(|source| ObjectError::Io { file: dir.to_path_buf(), source })?;
+    let entries = std::fs::read_dir(dir).map_err(|source| ObjectError::Io {
+        file: dir.to_path_buf(),
+        source,
+    })?;
     let mut files = Vec::new();
     for entry in entries {
-        let entry = entry.map_err(|source| ObjectError::Io { file: dir.to_path_buf(), source })?;
+        let entry = entry.map_err(|source| ObjectError::Io {
+            file: dir.to_path_buf(),
+            source,
+        })?;
         let path = entry.path();
         if path.is_file() && path.extension().is_some_and(|e| e == "toml") {
             files.push(path);
         }
     }
     files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
-    files.into_iter().map(|f| load_object(&f).map(|m| (f, m))).collect()
+    files
+        .into_iter()
+        .map(|f| load_object(&f).map(|m| (f, m)))
+        .collect()
 }

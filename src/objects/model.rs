@@ -23,12 +23,18 @@ pub(crate) fn cuboid_corners(half: &Vector3) -> [Point3; 8] {
 
 /// Outward triangles of the corners of [`cuboid_corners`] (bit 0 = x, 1 = y, 2 = z).
 const CUBOID_TRIANGLES: [[u32; 3]; 12] = [
-    [0, 2, 3], [0, 3, 1], // −z
-    [4, 5, 7], [4, 7, 6], // +z
-    [0, 1, 5], [0, 5, 4], // −y
-    [2, 6, 7], [2, 7, 3], // +y
-    [0, 4, 6], [0, 6, 2], // −x
-    [1, 3, 7], [1, 7, 5], // +x
+    [0, 2, 3],
+    [0, 3, 1], // −z
+    [4, 5, 7],
+    [4, 7, 6], // +z
+    [0, 1, 5],
+    [0, 5, 4], // −y
+    [2, 6, 7],
+    [2, 7, 3], // +y
+    [0, 4, 6],
+    [0, 6, 2], // −x
+    [1, 3, 7],
+    [1, 7, 5], // +x
 ];
 
 impl SurfacePart {
@@ -37,13 +43,25 @@ impl SurfacePart {
     pub fn bounding_box(&self) -> (Point3, Point3) {
         match self {
             SurfacePart::Mesh { vertices, .. } => points_box(vertices.iter()),
-            SurfacePart::Cuboid { body_from_part, half_extents } => {
-                points_box(cuboid_corners(half_extents).iter().map(|p| body_from_part * p).collect::<Vec<_>>().iter())
-            }
-            SurfacePart::Cylinder { body_from_part, radius, half_height } => {
+            SurfacePart::Cuboid {
+                body_from_part,
+                half_extents,
+            } => points_box(
+                cuboid_corners(half_extents)
+                    .iter()
+                    .map(|p| body_from_part * p)
+                    .collect::<Vec<_>>()
+                    .iter(),
+            ),
+            SurfacePart::Cylinder {
+                body_from_part,
+                radius,
+                half_height,
+            } => {
                 let axis = body_from_part.rotation * Vector3::z();
                 let centre = Point3::from(body_from_part.translation.vector);
-                let extent = axis.map(|a| half_height * a.abs() + radius * (1.0 - a * a).max(0.0).sqrt());
+                let extent =
+                    axis.map(|a| half_height * a.abs() + radius * (1.0 - a * a).max(0.0).sqrt());
                 (centre - extent, centre + extent)
             }
         }
@@ -53,11 +71,18 @@ impl SurfacePart {
     /// volume for `Mesh`.
     pub fn volume_m3(&self) -> f64 {
         match self {
-            SurfacePart::Mesh { vertices, triangles } => signed_volume(vertices, triangles),
-            SurfacePart::Cuboid { half_extents, .. } => 8.0 * half_extents.x * half_extents.y * half_extents.z,
-            SurfacePart::Cylinder { radius, half_height, .. } => {
-                std::f64::consts::PI * radius * radius * 2.0 * half_height
+            SurfacePart::Mesh {
+                vertices,
+                triangles,
+            } => signed_volume(vertices, triangles),
+            SurfacePart::Cuboid { half_extents, .. } => {
+                8.0 * half_extents.x * half_extents.y * half_extents.z
             }
+            SurfacePart::Cylinder {
+                radius,
+                half_height,
+                ..
+            } => std::f64::consts::PI * radius * radius * 2.0 * half_height,
         }
     }
 
@@ -66,13 +91,29 @@ impl SurfacePart {
     /// area-preserving vertex radius).
     pub fn triangle_mesh(&self) -> (Vec<Point3>, Vec<[u32; 3]>) {
         match self {
-            SurfacePart::Mesh { vertices, triangles } => (vertices.clone(), triangles.clone()),
-            SurfacePart::Cuboid { body_from_part, half_extents } => (
-                cuboid_corners(half_extents).iter().map(|p| body_from_part * p).collect(),
+            SurfacePart::Mesh {
+                vertices,
+                triangles,
+            } => (vertices.clone(), triangles.clone()),
+            SurfacePart::Cuboid {
+                body_from_part,
+                half_extents,
+            } => (
+                cuboid_corners(half_extents)
+                    .iter()
+                    .map(|p| body_from_part * p)
+                    .collect(),
                 CUBOID_TRIANGLES.to_vec(),
             ),
-            SurfacePart::Cylinder { body_from_part, radius, half_height } => {
-                let shape = Revolution { profile: vec![[-half_height, *radius], [*half_height, *radius]], cavity: None };
+            SurfacePart::Cylinder {
+                body_from_part,
+                radius,
+                half_height,
+            } => {
+                let shape = Revolution {
+                    profile: vec![[-half_height, *radius], [*half_height, *radius]],
+                    cavity: None,
+                };
                 let (v, t) = shape.mesh(segment_count(*radius, MAX_TESSELLATION_ERROR_M));
                 (v.iter().map(|p| body_from_part * p).collect(), t)
             }
@@ -82,7 +123,8 @@ impl SurfacePart {
     fn translate(&mut self, shift: &Vector3) {
         match self {
             SurfacePart::Mesh { vertices, .. } => vertices.iter_mut().for_each(|p| *p += shift),
-            SurfacePart::Cuboid { body_from_part, .. } | SurfacePart::Cylinder { body_from_part, .. } => {
+            SurfacePart::Cuboid { body_from_part, .. }
+            | SurfacePart::Cylinder { body_from_part, .. } => {
                 body_from_part.translation.vector += shift
             }
         }
@@ -184,8 +226,14 @@ pub fn write_obj(path: &Path, model: &ObjectModel) -> Result<(), ObjectError> {
     for t in &triangles {
         text.push_str(&format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1));
     }
-    let write_err = |source| ObjectError::Write { file: path.to_path_buf(), source };
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "object.obj".into());
+    let write_err = |source| ObjectError::Write {
+        file: path.to_path_buf(),
+        source,
+    };
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "object.obj".into());
     let tmp = path.with_file_name(format!(".{file_name}.tmp"));
     let mut file = std::fs::File::create(&tmp).map_err(write_err)?;
     file.write_all(text.as_bytes()).map_err(write_err)?;

@@ -140,7 +140,12 @@ impl Revolution {
         let top_outer = outer[outer.len() - 1];
         match self.inner_profile() {
             None => {
-                let top = push_point(&mut vertices, 0.0, 0.0, self.profile[self.profile.len() - 1][0]);
+                let top = push_point(
+                    &mut vertices,
+                    0.0,
+                    0.0,
+                    self.profile[self.profile.len() - 1][0],
+                );
                 cap(&mut triangles, top, top_outer, n, true);
             }
             Some(inner) => {
@@ -183,11 +188,20 @@ impl Revolution {
             None => (self.profile.clone(), None),
             Some(c) => {
                 let floor = [c.floor_z_m, self.radius_at(c.floor_z_m)];
-                let mut below: Vec<[f64; 2]> =
-                    self.profile.iter().copied().filter(|p| p[0] < c.floor_z_m - 1e-12).collect();
+                let mut below: Vec<[f64; 2]> = self
+                    .profile
+                    .iter()
+                    .copied()
+                    .filter(|p| p[0] < c.floor_z_m - 1e-12)
+                    .collect();
                 below.push(floor);
                 let mut above = vec![floor];
-                above.extend(self.profile.iter().copied().filter(|p| p[0] > c.floor_z_m + 1e-12));
+                above.extend(
+                    self.profile
+                        .iter()
+                        .copied()
+                        .filter(|p| p[0] > c.floor_z_m + 1e-12),
+                );
                 (below, Some((above, c.wall_thickness_m)))
             }
         };
@@ -221,7 +235,8 @@ impl Revolution {
 /// Index ranges `(first, last)` of profile points such that each range's
 /// segments have non-increasing slope dr/dz: its solid is convex.
 fn concave_runs(profile: &[[f64; 2]]) -> Vec<(usize, usize)> {
-    let slope = |i: usize| (profile[i + 1][1] - profile[i][1]) / (profile[i + 1][0] - profile[i][0]);
+    let slope =
+        |i: usize| (profile[i + 1][1] - profile[i][1]) / (profile[i + 1][0] - profile[i][0]);
     let mut runs = Vec::new();
     let mut start = 0;
     for i in 1..profile.len().saturating_sub(1) {
@@ -313,7 +328,11 @@ pub fn distance_to_polyline(polyline: &[[f64; 2]], rho: f64, z: f64) -> f64 {
             let (ax, az, bx, bz) = (w[0][0], w[0][1], w[1][0], w[1][1]);
             let (dx, dz) = (bx - ax, bz - az);
             let len2 = dx * dx + dz * dz;
-            let s = if len2 > 0.0 { (((rho - ax) * dx + (z - az) * dz) / len2).clamp(0.0, 1.0) } else { 0.0 };
+            let s = if len2 > 0.0 {
+                (((rho - ax) * dx + (z - az) * dz) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
             let (px, pz) = (ax + s * dx, az + s * dz);
             ((rho - px).powi(2) + (z - pz).powi(2)).sqrt()
         })
@@ -325,7 +344,11 @@ pub fn signed_volume(vertices: &[Point3], triangles: &[[u32; 3]]) -> f64 {
     triangles
         .iter()
         .map(|t| {
-            let (a, b, c) = (vertices[t[0] as usize], vertices[t[1] as usize], vertices[t[2] as usize]);
+            let (a, b, c) = (
+                vertices[t[0] as usize],
+                vertices[t[1] as usize],
+                vertices[t[2] as usize],
+            );
             a.coords.dot(&b.coords.cross(&c.coords)) / 6.0
         })
         .sum()
@@ -356,13 +379,22 @@ mod tests {
     fn cup() -> Revolution {
         Revolution {
             profile: vec![[0.0, 0.03], [0.05, 0.036], [0.1, 0.0425]],
-            cavity: Some(Cavity { wall_thickness_m: 0.003, floor_z_m: 0.005 }),
+            cavity: Some(Cavity {
+                wall_thickness_m: 0.003,
+                floor_z_m: 0.005,
+            }),
         }
     }
 
     fn bottle() -> Revolution {
         Revolution {
-            profile: vec![[0.0, 0.03], [0.003, 0.0325], [0.15, 0.0325], [0.18, 0.014], [0.21, 0.014]],
+            profile: vec![
+                [0.0, 0.03],
+                [0.003, 0.0325],
+                [0.15, 0.0325],
+                [0.18, 0.014],
+                [0.21, 0.014],
+            ],
             cavity: None,
         }
     }
@@ -384,10 +416,16 @@ mod tests {
         for r in [0.002, 0.01, 0.0325, 0.08, 0.3] {
             let n = segment_count(r, MAX_TESSELLATION_ERROR_M);
             let sagitta = |n: usize| r * (1.0 - (PI / n as f64).cos());
-            assert!(sagitta(n) <= MAX_TESSELLATION_ERROR_M + 1e-15, "r {r} n {n}");
+            assert!(
+                sagitta(n) <= MAX_TESSELLATION_ERROR_M + 1e-15,
+                "r {r} n {n}"
+            );
             assert_eq!(n % 2, 0);
             if n > MIN_SEGMENTS {
-                assert!(sagitta(n - 2) > MAX_TESSELLATION_ERROR_M, "r {r}: {n} is not the smallest even count");
+                assert!(
+                    sagitta(n - 2) > MAX_TESSELLATION_ERROR_M,
+                    "r {r}: {n} is not the smallest even count"
+                );
             }
         }
         // A 500 ml bottle, r = 32.5 mm: 18 sides.
@@ -412,7 +450,10 @@ mod tests {
         let vol = signed_volume(&v, &t);
         let analytic = shape.volume_m3();
         assert!(vol > 0.0);
-        assert!((vol - analytic).abs() / analytic < 1e-9, "{vol} vs {analytic}");
+        assert!(
+            (vol - analytic).abs() / analytic < 1e-9,
+            "{vol} vs {analytic}"
+        );
         // Tessellation error: vertices, edge midpoints and face centres.
         let boundary = shape.boundary_rz();
         let mut worst: f64 = 0.0;
@@ -422,13 +463,21 @@ mod tests {
         };
         for tri in &t {
             let [a, b, c] = tri.map(|i| v[i as usize]);
-            for p in [a, nalgebra::center(&a, &b), nalgebra::center(&b, &c), nalgebra::center(&c, &a)] {
+            for p in [
+                a,
+                nalgebra::center(&a, &b),
+                nalgebra::center(&b, &c),
+                nalgebra::center(&c, &a),
+            ] {
                 measure(p);
             }
             measure(Point3::from((a.coords + b.coords + c.coords) / 3.0));
         }
         assert!(worst <= MAX_TESSELLATION_ERROR_M, "worst {worst}");
-        assert!(worst > 0.5 * MAX_TESSELLATION_ERROR_M * 0.3, "error suspiciously small: {worst}");
+        assert!(
+            worst > 0.5 * MAX_TESSELLATION_ERROR_M * 0.3,
+            "error suspiciously small: {worst}"
+        );
     }
 
     #[test]

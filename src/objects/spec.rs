@@ -8,7 +8,8 @@ use serde::Deserialize;
 use super::error::ObjectError;
 use super::mesh::{read_mesh, split_closed_runs, up_rotation};
 use super::revolution::{
-    Cavity, MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges, segment_count, signed_volume,
+    Cavity, MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges,
+    segment_count, signed_volume,
 };
 use super::{ObjectModel, SurfacePart};
 use crate::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
@@ -161,15 +162,20 @@ pub struct ObjectSpec {
 impl ObjectSpec {
     /// Parse TOML text; `file` names the source in errors.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, ObjectError> {
-        let mut spec: ObjectSpec =
-            toml::from_str(text).map_err(|e| ObjectError::Toml { file: file.to_path_buf(), message: e.to_string() })?;
+        let mut spec: ObjectSpec = toml::from_str(text).map_err(|e| ObjectError::Toml {
+            file: file.to_path_buf(),
+            message: e.to_string(),
+        })?;
         spec.file = file.to_path_buf();
         Ok(spec)
     }
 
     /// Read and parse an object file.
     pub fn load(file: &Path) -> Result<Self, ObjectError> {
-        let text = std::fs::read_to_string(file).map_err(|source| ObjectError::Io { file: file.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(file).map_err(|source| ObjectError::Io {
+            file: file.to_path_buf(),
+            source,
+        })?;
         Self::from_toml_str(&text, file)
     }
 
@@ -200,7 +206,12 @@ impl ObjectSpec {
             ("name", true),
         ];
         let allowed: &[&str] = match self.kind {
-            ObjectKind::Revolution => &["profile_m", "wall_thickness_m", "open_top", "cavity_floor_z_m"],
+            ObjectKind::Revolution => &[
+                "profile_m",
+                "wall_thickness_m",
+                "open_top",
+                "cavity_floor_z_m",
+            ],
             ObjectKind::Box => &["size_m"],
             ObjectKind::Composite => &["parts"],
             ObjectKind::Mesh => &["path", "scale", "up", "collision_path"],
@@ -301,15 +312,27 @@ impl ObjectSpec {
                     mesh: collision_file.clone(),
                     message: "its triangles do not form consecutive closed hulls".into(),
                 })?;
-                pieces.iter().map(|piece| piece.iter().map(transform).collect()).collect()
+                pieces
+                    .iter()
+                    .map(|piece| piece.iter().map(transform).collect())
+                    .collect()
             }
         };
-        Ok((vec![SurfacePart::Mesh { vertices, triangles: raw.triangles }], convex))
+        Ok((
+            vec![SurfacePart::Mesh {
+                vertices,
+                triangles: raw.triangles,
+            }],
+            convex,
+        ))
     }
 }
 
 /// Surface and convex parts of a solid of revolution placed by `body_from_part`.
-fn revolution_parts(shape: &Revolution, body_from_part: &Isometry3) -> (Vec<SurfacePart>, Vec<Vec<Point3>>) {
+fn revolution_parts(
+    shape: &Revolution,
+    body_from_part: &Isometry3,
+) -> (Vec<SurfacePart>, Vec<Vec<Point3>>) {
     let n = segment_count(shape.max_radius_m(), MAX_TESSELLATION_ERROR_M);
     let (vertices, triangles) = shape.mesh(n);
     let vertices = vertices.iter().map(|p| body_from_part * p).collect();
@@ -318,27 +341,51 @@ fn revolution_parts(shape: &Revolution, body_from_part: &Isometry3) -> (Vec<Surf
         .into_iter()
         .map(|piece| piece.iter().map(|p| body_from_part * p).collect())
         .collect();
-    (vec![SurfacePart::Mesh { vertices, triangles }], convex)
+    (
+        vec![SurfacePart::Mesh {
+            vertices,
+            triangles,
+        }],
+        convex,
+    )
 }
 
 fn box_parts(size: &[f64; 3], body_from_part: &Isometry3) -> (Vec<SurfacePart>, Vec<Vec<Point3>>) {
     let half = Vector3::new(size[0], size[1], size[2]) / 2.0;
-    let corners = super::model::cuboid_corners(&half).iter().map(|p| body_from_part * p).collect();
-    (vec![SurfacePart::Cuboid { body_from_part: *body_from_part, half_extents: half }], vec![corners])
+    let corners = super::model::cuboid_corners(&half)
+        .iter()
+        .map(|p| body_from_part * p)
+        .collect();
+    (
+        vec![SurfacePart::Cuboid {
+            body_from_part: *body_from_part,
+            half_extents: half,
+        }],
+        vec![corners],
+    )
 }
 
-fn cylinder_parts(radius: f64, height: f64, body_from_part: &Isometry3) -> (Vec<SurfacePart>, Vec<Vec<Point3>>) {
+fn cylinder_parts(
+    radius: f64,
+    height: f64,
+    body_from_part: &Isometry3,
+) -> (Vec<SurfacePart>, Vec<Vec<Point3>>) {
     let n = segment_count(radius, MAX_TESSELLATION_ERROR_M);
     let k = area_preserving_scale(n);
     let mut points = Vec::with_capacity(2 * n);
     for z in [-height / 2.0, height / 2.0] {
         for j in 0..n {
             let a = 2.0 * std::f64::consts::PI * j as f64 / n as f64;
-            points.push(body_from_part * Point3::new(k * radius * a.cos(), k * radius * a.sin(), z));
+            points
+                .push(body_from_part * Point3::new(k * radius * a.cos(), k * radius * a.sin(), z));
         }
     }
     (
-        vec![SurfacePart::Cylinder { body_from_part: *body_from_part, radius, half_height: height / 2.0 }],
+        vec![SurfacePart::Cylinder {
+            body_from_part: *body_from_part,
+            radius,
+            half_height: height / 2.0,
+        }],
         vec![points],
     )
 }
@@ -350,14 +397,28 @@ struct Validator<'a> {
 
 impl Validator<'_> {
     fn invalid(&self, field: &str, value: f64, reason: &str) -> ObjectError {
-        ObjectError::InvalidValue { file: self.file.to_path_buf(), field: field.into(), value, reason: reason.into() }
+        ObjectError::InvalidValue {
+            file: self.file.to_path_buf(),
+            field: field.into(),
+            value,
+            reason: reason.into(),
+        }
     }
 
     fn unexpected(&self, field: &str, kind: &str) -> ObjectError {
-        ObjectError::UnexpectedField { file: self.file.to_path_buf(), field: field.into(), kind: kind.into() }
+        ObjectError::UnexpectedField {
+            file: self.file.to_path_buf(),
+            field: field.into(),
+            kind: kind.into(),
+        }
     }
 
-    fn required<'b, T>(&self, field: &str, kind: &str, value: Option<&'b T>) -> Result<&'b T, ObjectError> {
+    fn required<'b, T>(
+        &self,
+        field: &str,
+        kind: &str,
+        value: Option<&'b T>,
+    ) -> Result<&'b T, ObjectError> {
         value.ok_or_else(|| ObjectError::MissingField {
             file: self.file.to_path_buf(),
             field: field.into(),
@@ -400,15 +461,24 @@ impl Validator<'_> {
     ) -> Result<Revolution, ObjectError> {
         let field = format!("{prefix}profile_m");
         if profile.len() < 2 {
-            return Err(self.invalid(&field, profile.len() as f64, "needs at least 2 points [z_m, radius_m]"));
+            return Err(self.invalid(
+                &field,
+                profile.len() as f64,
+                "needs at least 2 points [z_m, radius_m]",
+            ));
         }
         for (i, p) in profile.iter().enumerate() {
             if !p[0].is_finite() {
                 return Err(self.invalid(&format!("{field}[{i}][0]"), p[0], "z must be finite"));
             }
-            self.positive(&format!("{field}[{i}][1]"), p[1]).map_err(|_| {
-                self.invalid(&format!("{field}[{i}][1]"), p[1], "radius must be positive and finite")
-            })?;
+            self.positive(&format!("{field}[{i}][1]"), p[1])
+                .map_err(|_| {
+                    self.invalid(
+                        &format!("{field}[{i}][1]"),
+                        p[1],
+                        "radius must be positive and finite",
+                    )
+                })?;
             if i > 0 && p[0] <= profile[i - 1][0] {
                 return Err(ObjectError::ProfileNotIncreasing {
                     file: self.file.to_path_buf(),
@@ -452,9 +522,19 @@ impl Validator<'_> {
                 let floor = cavity_floor_z_m.unwrap_or(z0 + t);
                 let floor_field = format!("{prefix}cavity_floor_z_m");
                 if !(floor > z0 && floor < z_top) {
-                    return Err(self.invalid(&floor_field, floor, "the cavity floor must lie strictly inside the profile's z range"));
+                    return Err(self.invalid(
+                        &floor_field,
+                        floor,
+                        "the cavity floor must lie strictly inside the profile's z range",
+                    ));
                 }
-                let shape = Revolution { profile: profile.to_vec(), cavity: Some(Cavity { wall_thickness_m: t, floor_z_m: floor }) };
+                let shape = Revolution {
+                    profile: profile.to_vec(),
+                    cavity: Some(Cavity {
+                        wall_thickness_m: t,
+                        floor_z_m: floor,
+                    }),
+                };
                 for p in shape.inner_profile().expect("hollow") {
                     if p[1] <= 0.0 {
                         return Err(self.invalid(
@@ -464,13 +544,23 @@ impl Validator<'_> {
                         ));
                     }
                 }
-                Some(Cavity { wall_thickness_m: t, floor_z_m: floor })
+                Some(Cavity {
+                    wall_thickness_m: t,
+                    floor_z_m: floor,
+                })
             }
         };
-        Ok(Revolution { profile: profile.to_vec(), cavity })
+        Ok(Revolution {
+            profile: profile.to_vec(),
+            cavity,
+        })
     }
 
-    fn part(&self, i: usize, part: &PartSpec) -> Result<(Vec<SurfacePart>, Vec<Vec<Point3>>), ObjectError> {
+    fn part(
+        &self,
+        i: usize,
+        part: &PartSpec,
+    ) -> Result<(Vec<SurfacePart>, Vec<Vec<Point3>>), ObjectError> {
         let prefix = format!("parts[{i}].");
         let kind = format!("part {}", part.shape.name());
         let offset = part.offset_m.unwrap_or([0.0; 3]);
@@ -525,7 +615,11 @@ impl Validator<'_> {
 
     fn mesh_file(&self, field: &str, mesh: &Path) -> Result<super::mesh::RawMesh, ObjectError> {
         if !mesh.is_file() {
-            return Err(ObjectError::MissingMesh { file: self.file.to_path_buf(), field: field.into(), mesh: mesh.to_path_buf() });
+            return Err(ObjectError::MissingMesh {
+                file: self.file.to_path_buf(),
+                field: field.into(),
+                mesh: mesh.to_path_buf(),
+            });
         }
         read_mesh(mesh).map_err(|message| ObjectError::MalformedMesh {
             file: self.file.to_path_buf(),
