@@ -48,6 +48,8 @@ pub fn read_mesh(path: &Path) -> Result<RawMesh, String> {
 }
 
 fn read_obj(path: &Path) -> Result<RawMesh, String> {
+    // `..Default::default()` stays: tobj's optional features add fields.
+    #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: false,

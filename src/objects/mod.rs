@@ -1,7 +1,6 @@
 //! Objects (`objects/*.toml`): the paper's objects generated procedurally at
 //! real-world sizes, and mesh objects (OBJ/STL), turned into an
 //! [`ObjectModel`] standing on the table (scene.md).
-
 //!
 //! - [`ObjectSpec`] is the file; [`ObjectSpec::build`] / [`load_object`] give the
 //!   [`ObjectModel`]; [`load_objects_dir`] loads a folder; [`write_obj`] exports.
@@ -90,6 +89,17 @@ pub struct ObjectModel {
 /// Read `path` (an `objects/*.toml` file) and build its [`ObjectModel`],
 /// standing on the table at the origin (scene.md). Mesh paths are relative to
 /// the file's folder.
+///
+/// ```
+/// # fn main() -> Result<(), pcagrasp::objects::ObjectError> {
+/// let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("objects");
+/// let bottle = pcagrasp::objects::load_object(&dir.join("water_bottle.toml"))?;
+/// let size_m = bottle.extents_m();
+/// assert!((size_m.z - 0.21).abs() < 1e-9); // 21 cm tall, standing on z = 0
+/// assert!(bottle.bounding_box().0.z.abs() < 1e-9);
+/// # Ok(())
+/// # }
+/// ```
 pub fn load_object(path: &Path) -> Result<ObjectModel, ObjectError> {
     let spec = ObjectSpec::load(path)?;
     let base_dir = path.parent().unwrap_or_else(|| Path::new("."));

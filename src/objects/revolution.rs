@@ -184,7 +184,10 @@ impl Revolution {
     pub fn convex_parts(&self, n: usize) -> Vec<Vec<Point3>> {
         let k = area_preserving_scale(n);
         let mut parts = Vec::new();
-        let (solid, wall): (Vec<[f64; 2]>, Option<(Vec<[f64; 2]>, f64)>) = match self.cavity {
+        // The solid profile below the cavity floor, and the wall profile
+        // above it with the wall thickness.
+        type Split = (Vec<[f64; 2]>, Option<(Vec<[f64; 2]>, f64)>);
+        let (solid, wall): Split = match self.cavity {
             None => (self.profile.clone(), None),
             Some(c) => {
                 let floor = [c.floor_z_m, self.radius_at(c.floor_z_m)];

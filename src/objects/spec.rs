@@ -192,7 +192,7 @@ impl ObjectSpec {
             return Err(v.invalid("friction", self.friction, "must be in [0, 5]"));
         }
         let kind = self.kind.name();
-        let present: [(&str, bool); 11] = [
+        let present = [
             ("profile_m", self.profile_m.is_some()),
             ("wall_thickness_m", self.wall_thickness_m.is_some()),
             ("open_top", self.open_top.is_some()),
@@ -203,7 +203,6 @@ impl ObjectSpec {
             ("scale", self.scale.is_some()),
             ("up", self.up.is_some()),
             ("collision_path", self.collision_path.is_some()),
-            ("name", true),
         ];
         let allowed: &[&str] = match self.kind {
             ObjectKind::Revolution => &[
@@ -217,7 +216,7 @@ impl ObjectSpec {
             ObjectKind::Mesh => &["path", "scale", "up", "collision_path"],
         };
         for (field, is_present) in present {
-            if is_present && field != "name" && !allowed.contains(&field) {
+            if is_present && !allowed.contains(&field) {
                 return Err(v.unexpected(field, kind));
             }
         }
