@@ -358,6 +358,19 @@ fn vhacd_pieces_cover_the_scan() {
             hulls.len() > 1 && m.convex_parts.iter().all(|p| p.len() >= 4),
             "{name}"
         );
+        // The split by file order gives convex pieces: every point of a
+        // piece is a vertex of its hull (two hulls glued together would leave
+        // points inside or make the union non-convex).
+        for (piece, h) in m.convex_parts.iter().zip(&hulls) {
+            let mut unique = piece.clone();
+            unique.sort_by(|a, b| {
+                a.x.total_cmp(&b.x)
+                    .then(a.y.total_cmp(&b.y))
+                    .then(a.z.total_cmp(&b.z))
+            });
+            unique.dedup();
+            assert_eq!(unique.len(), h.0.len(), "{name}: a piece is not convex");
+        }
         // Every 10th scan vertex lies inside a piece grown by 3 mm (V-HACD
         // approximates; its hulls overlap, so their volumes do not add up).
         let SurfacePart::Mesh { vertices, .. } = &m.surface[0] else {

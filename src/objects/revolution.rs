@@ -526,4 +526,30 @@ mod tests {
             }
         }
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+
+        /// Any valid profile, solid or hollow: closed mesh, exact volume,
+        /// tessellation within the bound.
+        #[test]
+        fn random_profiles_closed_exact_and_within_bound(
+            radii in proptest::collection::vec(0.006f64..0.09, 2..8),
+            steps in proptest::collection::vec(0.002f64..0.05, 8),
+            hollow in proptest::bool::ANY,
+        ) {
+            let mut z = 0.0;
+            let profile: Vec<[f64; 2]> = radii.iter().zip(&steps).map(|(&r, &dz)| { z += dz; [z, r] }).collect();
+            let t = 0.002;
+            let floor = profile[0][0] + t;
+            let shape = Revolution {
+                cavity: (hollow && floor < profile[profile.len() - 1][0]).then_some(Cavity { wall_thickness_m: t, floor_z_m: floor }),
+                profile,
+            };
+            // Hollow shapes whose wall is thicker than the radius are rejected by validation.
+            let valid = shape.inner_profile().is_none_or(|inner| inner.iter().all(|p| p[1] > 0.0));
+            proptest::prop_assume!(valid);
+            check_mesh(&shape);
+        }
+    }
 }
