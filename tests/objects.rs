@@ -239,6 +239,7 @@ fn revolution_tessellation_within_half_a_millimetre() {
             worst > 1e-5,
             "{file:?}: error {worst} m: is the axis where the test thinks?"
         );
+        println!("{}: worst tessellation error {:.3} mm", m.name, worst * 1e3);
         checked += 1;
     }
     assert_eq!(checked, 7);
@@ -389,6 +390,11 @@ fn vhacd_pieces_cover_the_scan() {
             .filter(|p| hulls.iter().any(|h| grown(h, p)))
             .count();
         let fraction = covered as f64 / sample.len() as f64;
+        println!(
+            "{name}: {} pieces, {:.1} % of the scan within 3 mm of one",
+            hulls.len(),
+            fraction * 100.0
+        );
         assert!(
             fraction > 0.97,
             "{name}: {:.1} % of the scan within 3 mm of a piece",
