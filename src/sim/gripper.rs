@@ -222,12 +222,14 @@ impl Gripper {
             });
         }
         let link_index = |name: &str| -> Result<usize, GripperLoadError> {
-            let raw_index = raw.links.iter().position(|l| l.name == name).ok_or_else(|| {
-                GripperLoadError::MissingLink {
+            let raw_index = raw
+                .links
+                .iter()
+                .position(|l| l.name == name)
+                .ok_or_else(|| GripperLoadError::MissingLink {
                     urdf: urdf.clone(),
                     link: name.to_string(),
-                }
-            })?;
+                })?;
             robot
                 .links
                 .iter()
@@ -478,8 +480,14 @@ mod tests {
         .expect("write");
         let err = Gripper::from_urdf(&path).expect_err("one finger is not a gripper");
         let msg = err.to_string();
-        assert!(matches!(err, GripperLoadError::MissingJoint { .. }), "{msg}");
-        assert!(msg.contains("one_finger.urdf") && msg.contains("prismatic"), "{msg}");
+        assert!(
+            matches!(err, GripperLoadError::MissingJoint { .. }),
+            "{msg}"
+        );
+        assert!(
+            msg.contains("one_finger.urdf") && msg.contains("prismatic"),
+            "{msg}"
+        );
 
         let missing = dir.path().join("nope.urdf");
         let err = Gripper::from_urdf(&missing).expect_err("no file");

@@ -10,3 +10,7 @@
 pub mod gripper;
 
 pub use gripper::{FingerJoint, Gripper, GripperLoadError};
+pub mod fixtures;
+pub mod trial;
+
+pub use trial::{Phase, SimError, TrialOutcome, TrialParams, TrialStatus, run_trial};

@@ -1,0 +1,199 @@
+//! Stage boundary planner → sim: hand-built grasps in the contract's JSON executed on
+//! hand-built objects (issue 4, part 4).
+
+use pcagrasp::geom::Isometry3;
+use pcagrasp::planner::Grasp;
+use pcagrasp::sim::fixtures::{box_object, cup_object, cylinder_object};
+use pcagrasp::sim::{Gripper, TrialOutcome, TrialParams, TrialStatus, run_trial};
+use serde_json::json;
+
+fn our_gripper() -> Gripper {
+    Gripper::from_urdf(Gripper::default_urdf_path()).expect("our gripper loads")
+}
+
+fn franka() -> Gripper {
+    Gripper::from_urdf(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/objects/grippers/franka_panda_hand/panda_hand.urdf"
+    ))
+    .expect("Franka hand loads")
+}
+
+/// A grasp in the contract's JSON, parsed like any other tool's output.
+fn grasp(position: [f64; 3], approach: [f64; 3], closing: [f64; 3], width: f64) -> Grasp {
+    serde_json::from_value(json!({
+        "schema": "pcagrasp.grasp/1",
+        "status": "ok",
+        "failure": null,
+        "frame": "world",
+        "position": position,
+        "approach": approach,
+        "closing": closing,
+        "width": width,
+        "xoy_angle": 0.0,
+        "xoz_dz": 0.0,
+        "object_frame": null,
+        "camera": [0.0, -0.6, 0.3],
+        "points": 1000,
+        "millis": 1.0
+    }))
+    .expect("valid grasp JSON")
+}
+
+/// Side grasp of the 6 x 6 x 12 cm box at mid-height, from the camera's side (-y).
+fn centred_box_grasp() -> Grasp {
+    grasp([0.0, 0.0, 0.06], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06)
+}
+
+fn run(gripper: &Gripper, g: &Grasp, params: &TrialParams) -> TrialOutcome {
+    let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+    let out = run_trial(&object, &Isometry3::identity(), g, gripper, params).expect("trial runs");
+    eprintln!(
+        "{}",
+        serde_json::to_string(&out).expect("outcome serialises")
+    );
+    out
+}
+
+#[test]
+fn centred_grasp_on_the_box_succeeds() {
+    let out = run(
+        &our_gripper(),
+        &centred_box_grasp(),
+        &TrialParams::default(),
+    );
+    assert_eq!(out.status, TrialStatus::Success, "{}", out.reason);
+    assert!(out.success);
+    assert!(out.slip_m.expect("measured") < 0.02);
+    assert!(out.rise_m.expect("measured") > 0.08);
+    assert!(out.max_finger_penetration_m.expect("measured") < 0.003);
+}
+
+#[test]
+fn grasp_above_the_top_fails() {
+    // 5 cm above the 12 cm top: the fingers close on nothing.
+    let g = grasp([0.0, 0.0, 0.17], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+    let out = run(&our_gripper(), &g, &TrialParams::default());
+    assert_eq!(out.status, TrialStatus::Dropped, "{}", out.reason);
+    assert!(!out.success);
+    assert!(out.rise_m.expect("measured") < 0.01);
+}
+
+#[test]
+fn wider_than_the_stroke_is_refused_before_simulation() {
+    let gripper = our_gripper();
+    let g = grasp([0.0, 0.0, 0.06], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.09);
+    let out = run(&gripper, &g, &TrialParams::default());
+    assert_eq!(out.status, TrialStatus::Refused);
+    assert_eq!(out.steps, 0);
+    assert!(out.reason.contains("stroke"), "{}", out.reason);
+    // A no_grasp result is refused too.
+    let mut none = centred_box_grasp();
+    none.status = pcagrasp::planner::GraspStatus::NoGrasp;
+    none.failure = Some(pcagrasp::planner::FailureReason::TooWide);
+    let out = run(&gripper, &none, &TrialParams::default());
+    assert_eq!(out.status, TrialStatus::Refused);
+    assert_eq!(out.steps, 0);
+    assert!(out.reason.contains("too_wide"), "{}", out.reason);
+}
+
+#[test]
+fn zero_friction_fails() {
+    let params = TrialParams {
+        friction_override: Some(0.0),
+        hold_time_s: 0.5,
+        shake_time_s: 0.5,
+        ..Default::default()
+    };
+    let out = run(&our_gripper(), &centred_box_grasp(), &params);
+    assert_eq!(out.status, TrialStatus::Dropped, "{}", out.reason);
+    assert!(out.rise_m.expect("measured") < 0.08);
+}
+
+#[test]
+fn same_inputs_same_outcome() {
+    let gripper = our_gripper();
+    let mut a = run(&gripper, &centred_box_grasp(), &TrialParams::default());
+    let mut b = run(&gripper, &centred_box_grasp(), &TrialParams::default());
+    a.wall_ms = 0.0;
+    b.wall_ms = 0.0;
+    assert_eq!(a, b);
+    assert_eq!(
+        serde_json::to_string(&a).expect("json"),
+        serde_json::to_string(&b).expect("json")
+    );
+}
+
+#[test]
+fn gripper_in_the_table_at_pregrasp_is_unreachable() {
+    // Grasp centre 5 mm above the table: the 20 mm pads reach into it.
+    let g = grasp([0.0, 0.0, 0.005], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+    let out = run(&our_gripper(), &g, &TrialParams::default());
+    assert_eq!(out.status, TrialStatus::Unreachable, "{}", out.reason);
+    assert!(out.reason.contains("table"), "{}", out.reason);
+    // Only the settle steps ran; nothing moved after the gripper appeared.
+    assert!(out.simulated_time_s <= out.settle_time_s + 1e-9);
+}
+
+#[test]
+fn top_grasp_on_a_cylinder_and_a_cup_run_without_nan() {
+    // run_trial checks every body state each step and errors on NaN; both must return Ok.
+    let gripper = our_gripper();
+    let params = TrialParams {
+        hold_time_s: 0.5,
+        shake_time_s: 0.5,
+        ..Default::default()
+    };
+    let cylinder = cylinder_object(0.03, 0.10, 24, 0.3, 0.8);
+    let g = grasp([0.0, 0.0, 0.085], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], 0.06);
+    let out = run_trial(&cylinder, &Isometry3::identity(), &g, &gripper, &params).expect("no NaN");
+    eprintln!("cylinder {}", serde_json::to_string(&out).expect("json"));
+    assert_eq!(out.status, TrialStatus::Success, "{}", out.reason);
+    let cup = cup_object(0.04, 0.09, 0.004, 16, 0.15, 0.6);
+    let g = grasp(
+        [0.0, -0.036, 0.075],
+        [0.0, 0.0, -1.0],
+        [0.0, 1.0, 0.0],
+        0.008,
+    );
+    let out = run_trial(&cup, &Isometry3::identity(), &g, &gripper, &params).expect("no NaN");
+    eprintln!("cup rim {}", serde_json::to_string(&out).expect("json"));
+    assert!(out.steps > 0);
+}
+
+#[test]
+fn franka_hand_runs_the_trial() {
+    let gripper = franka();
+    assert!((gripper.max_opening_m - 0.08).abs() < 1e-9);
+    let params = TrialParams {
+        hold_time_s: 0.5,
+        shake_time_s: 0.5,
+        ..Default::default()
+    };
+    let out = run(&gripper, &centred_box_grasp(), &params);
+    assert!(out.steps > 0);
+    assert_ne!(out.status, TrialStatus::Refused);
+    // Wider than the Franka's 8 cm is refused, though our 8.5 cm gripper would take it.
+    let g = grasp([0.0, 0.0, 0.06], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.082);
+    assert_eq!(run(&gripper, &g, &params).status, TrialStatus::Refused);
+}
+
+#[test]
+fn fall_off_time_only_when_it_was_held() {
+    let params = TrialParams {
+        hold_time_s: 0.2,
+        shake_time_s: 0.2,
+        ..Default::default()
+    };
+    // Closing on nothing: never held, so it did not "fall".
+    let g = grasp([0.0, 0.0, 0.17], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+    assert_eq!(run(&our_gripper(), &g, &params).fall_off_time_s, None);
+    // Frictionless: held at closing, lost during the lift.
+    let slippery = TrialParams {
+        friction_override: Some(0.0),
+        ..params
+    };
+    let out = run(&our_gripper(), &centred_box_grasp(), &slippery);
+    let t = out.fall_off_time_s.expect("it fell");
+    assert!(t >= 0.0 && t < 0.5 + 0.2 + 0.2 + 1e-9, "{t}");
+}
