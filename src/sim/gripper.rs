@@ -24,12 +24,13 @@
 //! # URDF fields rapier ignores, and what we do with each
 //! rapier3d-urdf 0.36.1 imports links, collision shapes, inertials, joint frames, axes and
 //! position limits, and drops the rest:
-//! - `<mimic>`: dropped (the follower would stay closed). We drive **both** fingers with
-//!   equal force-bounded motors (same target speed, same force cap), so the fingers close
-//!   symmetrically in free space; in contact each finger stops on its own, like a compliant
-//!   (self-centring) hand. The mimic joint name, multiplier and offset are only checked for
-//!   sanity (multiplier 1, offset 0).
-//! - `limit effort`: not applied by rapier. We use it as the motor force cap:
+//! - `<mimic>`: dropped (the follower would stay closed). We recreate the single actuator
+//!   of a mimic pair in the trial: both finger joints get stiff force-based position motors
+//!   toward **one common target** q*, and q* is lowered at the closing speed but never below
+//!   mean(q) − F/k, so the squeeze on the object is bounded by F per finger while a sideways
+//!   load on both fingers is carried by the stiff motors, as by the real gear
+//!   (`sim::trial`, `Grip`). Only 1:1 mimics (multiplier 1, offset 0) are accepted.
+//! - `limit effort`: not applied by rapier. We use it as the cap of the squeeze:
 //!   grip force per finger = min(`TrialParams::grip_force_n`, effort).
 //! - `limit velocity`: not applied by rapier. We use it as the cap of the closing speed.
 //! - `<dynamics damping friction>`: ignored. The force-based velocity motor's own damping

@@ -16,10 +16,13 @@
 //!    gravity (an arm carries them).
 //! 3. **Approach**: the mocap moves 5 cm along `approach` (smooth-step profile) while
 //!    position motors hold the fingers open.
-//! 4. **Close**: both fingers get force-based velocity motors toward each other, capped at
-//!    min(`grip_force_n`, URDF effort) per finger (the URDF `<mimic>` is recreated by the
-//!    equal drives); closing ends when both fingers have stalled for 0.05 s, are shut, or
-//!    after `max_close_time_s`. The object pose relative to the palm is recorded here.
+//! 4. **Close**: both fingers track one common joint target with stiff force-based
+//!    position motors (the URDF `<mimic>` recreated as a single actuator, see `Grip`); the
+//!    target closes at the closing speed (capped by the URDF `velocity`) but never below
+//!    mean(q) − F/k, so each finger squeezes with at most F = min(`grip_force_n`, URDF
+//!    effort). Closing ends when both fingers have stalled for 0.05 s, are shut, or after
+//!    `max_close_time_s`; the squeeze goes on through lift, hold and shake. The object pose
+//!    relative to the palm is recorded here.
 //! 5. **Lift** 10 cm up (world +Z), then **hold** 2 s, then **shake** 2 s at 2 Hz: ±3 cm
 //!    along each world axis (phases 0, 120°, 240°) and ±20° about `approach` through the TCP,
 //!    the amplitude ramped in and out over a quarter period at each end (a real arm cannot

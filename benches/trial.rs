@@ -1,0 +1,45 @@
+//! One full physics trial (issue 4, part 6): the centred side grasp of a 6 x 6 x 12 cm,
+//! 0.3 kg box with our URDF gripper and the default protocol (about 5.5 s simulated).
+//! Target: under 30 ms of wall time on the 2-core machine.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use pcagrasp::geom::Isometry3;
+use pcagrasp::planner::Grasp;
+use pcagrasp::sim::fixtures::box_object;
+use pcagrasp::sim::{Gripper, TrialParams, TrialStatus, run_trial};
+
+fn bench_trial(c: &mut Criterion) {
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("our gripper loads");
+    let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+    let grasp: Grasp = serde_json::from_value(serde_json::json!({
+        "schema": "pcagrasp.grasp/1", "status": "ok", "failure": null, "frame": "world",
+        "position": [0.0, 0.0, 0.06], "approach": [0.0, 1.0, 0.0], "closing": [-1.0, 0.0, 0.0],
+        "width": 0.06, "xoy_angle": 0.0, "xoz_dz": 0.0, "object_frame": null,
+        "camera": [0.0, -0.6, 0.3], "points": 1000, "millis": 1.0
+    }))
+    .expect("valid grasp JSON");
+    let params = TrialParams::default();
+    let first =
+        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &params).expect("trial runs");
+    assert_eq!(first.status, TrialStatus::Success, "{}", first.reason);
+    eprintln!(
+        "trial: {} steps, {:.2} s simulated, slip {:.4} m, penetration {:.5} m",
+        first.steps,
+        first.simulated_time_s,
+        first.slip_m.unwrap_or(f64::NAN),
+        first.max_penetration_m.unwrap_or(f64::NAN)
+    );
+    c.bench_function("trial_box_centred", |b| {
+        b.iter(|| {
+            run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &params)
+                .expect("trial runs")
+        })
+    });
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(20);
+    targets = bench_trial
+}
+criterion_main!(benches);
