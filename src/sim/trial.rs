@@ -226,8 +226,11 @@ pub struct TrialOutcome {
     pub final_gap_m: Option<f64>,
     /// Whether each finger touches the object at the end of the shake.
     pub fingers_touching: [bool; 2],
-    /// Measured normal force of each finger on the object at the end of closing, newtons.
+    /// Normal force of each finger on the object, mean over the last 0.05 s of closing,
+    /// newtons.
     pub grip_force_n: Option<[f64; 2]>,
+    /// Normal force of each finger on the object, mean over the hold, newtons.
+    pub hold_grip_force_n: Option<[f64; 2]>,
     /// RMS speed of the object relative to the palm during the hold, m/s (contact jitter).
     pub hold_jitter_m_s: Option<f64>,
     /// Whether the object came to rest before the settle time cap.
@@ -409,10 +412,15 @@ pub fn run_trial(
     let min_close = window;
     let cap = steps_for(params.max_close_time_s, params.dt_s).max(1);
     let mut stalled = 0u64;
+    let mut recent: std::collections::VecDeque<[f64; 2]> = Default::default();
     for i in 0..cap {
         sim.squeeze(&hand, &mut grip);
         sim.step(Phase::Close)?;
         sim.observe(&hand);
+        recent.push_back(sim.finger_forces(&hand));
+        if recent.len() as u64 > window {
+            recent.pop_front();
+        }
         let v = sim.finger_speeds(&hand);
         let shut = sim.gap(&hand) < 1e-4;
         stalled = if v[0] < params.stall_speed_m_s && v[1] < params.stall_speed_m_s {
@@ -427,7 +435,7 @@ pub fn run_trial(
     let close_palm_from_body = sim.palm_from_body(&hand);
     let close_com_in_palm = sim.com_in_palm(&hand);
     out.closed_gap_m = Some(sim.gap(&hand));
-    out.grip_force_n = Some(sim.finger_forces(&hand));
+    out.grip_force_n = Some(mean_forces(recent.iter()));
     let held_after_close = {
         let t = sim.touching(&hand);
         t[0] || t[1]
@@ -461,6 +469,7 @@ pub fn run_trial(
     let lifted = lift(1.0);
     let n = steps_for(params.hold_time_s, params.dt_s);
     let mut jitter_sq = 0.0;
+    let mut hold_forces = Vec::with_capacity(n as usize);
     for _ in 0..n {
         sim.drive_mocap(&hand, &lifted);
         sim.squeeze(&hand, &mut grip);
@@ -468,9 +477,11 @@ pub fn run_trial(
         sim.observe(&hand);
         track(&sim, Phase::Hold, &mut lost_at);
         jitter_sq += sim.relative_speed(&hand).powi(2);
+        hold_forces.push(sim.finger_forces(&hand));
     }
     out.slip_after_hold_m = Some((sim.com_in_palm(&hand) - close_com_in_palm).norm());
     if n > 0 {
+        out.hold_grip_force_n = Some(mean_forces(hold_forces.iter()));
         out.hold_jitter_m_s = Some((jitter_sq / n as f64).sqrt());
     }
     let n = steps_for(params.shake_time_s, params.dt_s);
@@ -597,6 +608,7 @@ impl TrialOutcome {
             final_gap_m: None,
             fingers_touching: [false, false],
             grip_force_n: None,
+            hold_grip_force_n: None,
             hold_jitter_m_s: None,
             settled: false,
             settle_time_s: 0.0,
@@ -666,6 +678,21 @@ fn validate_params(p: &TrialParams) -> Result<(), SimError> {
         });
     }
     Ok(())
+}
+
+/// Mean of per-step finger forces (zero when there are none).
+fn mean_forces<'a>(forces: impl Iterator<Item = &'a [f64; 2]>) -> [f64; 2] {
+    let (mut sum, mut n) = ([0.0; 2], 0usize);
+    for f in forces {
+        sum[0] += f[0];
+        sum[1] += f[1];
+        n += 1;
+    }
+    if n == 0 {
+        sum
+    } else {
+        [sum[0] / n as f64, sum[1] / n as f64]
+    }
 }
 
 fn ms_since(start: Instant) -> f64 {
