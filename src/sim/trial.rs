@@ -963,9 +963,35 @@ impl Sim {
         })
     }
 
-    /// One physics step, then the NaN check of every body state.
+    /// One physics step, then the NaN check of every body state (ours, and rapier's
+    /// quarantine report).
     fn step(&mut self, phase: Phase) -> Result<(), SimError> {
         self.world.step();
+        // rapier 0.36 neutralises a non-finite body itself (resets and disables it, the
+        // "quarantine"): that is a NaN for us too.
+        let q = self.world.quarantine();
+        if let Some(&h) = q.bodies().first() {
+            let body = if h == self.object {
+                "object"
+            } else {
+                self.extra_bodies
+                    .iter()
+                    .find(|(b, _)| *b == h)
+                    .map_or("table", |(_, name)| *name)
+            };
+            return Err(SimError::NonFinite {
+                step: self.steps,
+                phase,
+                body,
+            });
+        }
+        if !q.colliders().is_empty() {
+            return Err(SimError::NonFinite {
+                step: self.steps,
+                phase,
+                body: "collider",
+            });
+        }
         let check = |b: &RigidBody| {
             b.position().translation.is_finite()
                 && b.position().rotation.is_finite()
@@ -1302,6 +1328,76 @@ mod tests {
         assert_eq!(smoothstep(1.0), 1.0);
         assert!((smoothstep(0.5) - 0.5).abs() < 1e-12);
         assert_eq!(steps_for(0.5, 1.0 / 240.0), 120);
+    }
+
+    #[test]
+    fn a_nan_state_is_an_error_naming_the_step() {
+        let object = crate::sim::fixtures::box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+        let params = TrialParams::default();
+        let mut sim = Sim::new(&object, &Isometry3::identity(), &params).expect("valid object");
+        for _ in 0..3 {
+            sim.step(Phase::Settle).expect("finite while untouched");
+        }
+        sim.world.bodies[sim.object].set_linvel(Vector::new(f32::NAN, 0.0, 0.0), true);
+        match sim.step(Phase::Settle) {
+            Err(SimError::NonFinite { step, phase, body }) => {
+                assert_eq!((step, phase, body), (3, Phase::Settle, "object"));
+            }
+            other => panic!("expected NonFinite, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_inputs_are_errors_not_outcomes() {
+        let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
+        let object = crate::sim::fixtures::box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+        let mut g: Grasp = serde_json::from_value(serde_json::json!({
+            "schema": "pcagrasp.grasp/1", "status": "ok", "failure": null, "frame": "world",
+            "position": [0.0, 0.0, 0.06], "approach": [0.0, 1.0, 0.0], "closing": [0.0, 2.0, 0.0],
+            "width": 0.06, "xoy_angle": 0.0, "xoz_dz": 0.0, "object_frame": null,
+            "camera": [0.0, -0.6, 0.3], "points": 10, "millis": 1.0
+        }))
+        .expect("valid JSON");
+        let p = TrialParams::default();
+        let id = Isometry3::identity();
+        let err = run_trial(&object, &id, &g, &gripper, &p).expect_err("closing ∥ approach");
+        assert!(
+            matches!(
+                err,
+                SimError::InvalidGrasp {
+                    field: "closing",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        g.closing = Some([1.0, 0.0, 0.0]);
+        g.position = None;
+        let err = run_trial(&object, &id, &g, &gripper, &p).expect_err("no position");
+        assert!(
+            matches!(
+                err,
+                SimError::InvalidGrasp {
+                    field: "position",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        g.position = Some([0.0, 0.0, 0.06]);
+        let mut flat = object.clone();
+        flat.convex_parts = vec![vec![Point3::origin(); 4]];
+        let err = run_trial(&flat, &id, &g, &gripper, &p).expect_err("degenerate part");
+        assert!(matches!(err, SimError::InvalidObject { .. }), "{err}");
+        let bad = TrialParams {
+            dt_s: 0.0,
+            ..Default::default()
+        };
+        let err = run_trial(&object, &id, &g, &gripper, &bad).expect_err("dt 0");
+        assert!(
+            matches!(err, SimError::InvalidParams { field: "dt_s", .. }),
+            "{err}"
+        );
     }
 
     #[test]
