@@ -78,7 +78,8 @@ pub struct TrialParams {
     pub grip_force_n: f64,
     /// Close: give up after this long, seconds (default 1.0).
     pub max_close_time_s: f64,
-    /// Close: a finger counts as stalled below this speed, m/s (default 0.001).
+    /// Close: the fingers count as stalled when the gap changes slower than this on average
+    /// over the settle window while the squeeze is at its force limit, m/s (default 0.001).
     pub stall_speed_m_s: f64,
     /// Lift height, metres (default 0.10).
     pub lift_height_m: f64,
@@ -220,6 +221,8 @@ pub struct TrialOutcome {
     pub fall_off_phase: Option<Phase>,
     /// Rise of the object's centre of mass from rest to the end of the shake, metres.
     pub rise_m: Option<f64>,
+    /// Time spent closing, seconds.
+    pub close_time_s: Option<f64>,
     /// Finger gap at the end of closing, metres.
     pub closed_gap_m: Option<f64>,
     /// Finger gap at the end of the shake, metres.
@@ -408,10 +411,12 @@ pub fn run_trial(
         stiffness: GRIP_STIFFNESS_N_M,
         damping: GRIP_DAMPING_N_S_M,
         max_force: 10.0 * force,
+        at_force_limit: false,
     };
     let min_close = window;
     let cap = steps_for(params.max_close_time_s, params.dt_s).max(1);
-    let mut stalled = 0u64;
+    let mut gaps: std::collections::VecDeque<f64> = Default::default();
+    let close_start = sim.time_s;
     let mut recent: std::collections::VecDeque<[f64; 2]> = Default::default();
     for i in 0..cap {
         sim.squeeze(&hand, &mut grip);
@@ -421,20 +426,24 @@ pub fn run_trial(
         if recent.len() as u64 > window {
             recent.pop_front();
         }
-        let v = sim.finger_speeds(&hand);
-        let shut = sim.gap(&hand) < 1e-4;
-        stalled = if v[0] < params.stall_speed_m_s && v[1] < params.stall_speed_m_s {
-            stalled + 1
-        } else {
-            0
-        };
-        if shut || (i >= min_close && stalled >= window) {
+        // Stalled: the squeeze is at its force limit and the gap changed less than
+        // `stall_speed_m_s` on average over the last window (robust to contact jitter).
+        let gap = sim.gap(&hand);
+        gaps.push_back(gap);
+        if gaps.len() as u64 > window + 1 {
+            gaps.pop_front();
+        }
+        let shut = gap < 1e-4;
+        let still = gaps.len() as u64 == window + 1
+            && (gaps[0] - gap).abs() < params.stall_speed_m_s * window as f64 * params.dt_s;
+        if shut || (i >= min_close && still && grip.at_force_limit) {
             break;
         }
     }
     let close_palm_from_body = sim.palm_from_body(&hand);
     let close_com_in_palm = sim.com_in_palm(&hand);
     out.closed_gap_m = Some(sim.gap(&hand));
+    out.close_time_s = Some(sim.time_s - close_start);
     out.grip_force_n = Some(mean_forces(recent.iter()));
     let held_after_close = {
         let t = sim.touching(&hand);
@@ -604,6 +613,7 @@ impl TrialOutcome {
             fall_off_time_s: None,
             fall_off_phase: None,
             rise_m: None,
+            close_time_s: None,
             closed_gap_m: None,
             final_gap_m: None,
             fingers_touching: [false, false],
@@ -853,6 +863,8 @@ struct Grip {
     damping: f64,
     /// Motor force cap per finger, N (the gear's strength, not the squeeze).
     max_force: f64,
+    /// Whether the target sits at the squeeze-force floor (the fingers push with F).
+    at_force_limit: bool,
 }
 
 /// Stiffness of the emulated gear, N/m: a 1.4 N sideways load shifts the fingers 0.07 mm.
@@ -1126,6 +1138,7 @@ impl Sim {
             stiffness: GRIP_STIFFNESS_N_M,
             damping: GRIP_DAMPING_N_S_M,
             max_force: 10.0 * p.grip_force_n.min(min_effort(gripper)),
+            at_force_limit: false,
         };
         self.drive_fingers(&hand, &hold);
         hand
@@ -1181,8 +1194,10 @@ impl Sim {
         if let Some((speed, force)) = grip.squeeze {
             let q = self.finger_q(hand);
             let q_mean = 0.5 * (q[0] + q[1]);
-            grip.target_q =
-                (grip.target_q - speed * hand.dt_s).max(q_mean - force / grip.stiffness);
+            let floor = q_mean - force / grip.stiffness;
+            let next = grip.target_q - speed * hand.dt_s;
+            grip.at_force_limit = next <= floor;
+            grip.target_q = next.max(floor);
         }
         self.drive_fingers(hand, grip);
     }
@@ -1211,26 +1226,6 @@ impl Sim {
     fn gap(&self, hand: &Hand) -> f64 {
         let q = self.finger_q(hand);
         (q[0] + q[1]).max(0.0)
-    }
-
-    /// Speed of each finger along its axis relative to the palm, m/s.
-    fn finger_speeds(&self, hand: &Hand) -> [f64; 2] {
-        let palm = &self.world.bodies[hand.palm];
-        let mut v = [0.0; 2];
-        for k in 0..2 {
-            let f = &self.world.bodies[hand.fingers[k]];
-            let rel = f.linvel() - palm.velocity_at_point(f.center_of_mass());
-            let axis = to_vec(
-                palm.position().rotation
-                    * Vector::new(
-                        hand.axes_in_palm[k].x as f32,
-                        hand.axes_in_palm[k].y as f32,
-                        hand.axes_in_palm[k].z as f32,
-                    ),
-            );
-            v[k] = to_vec(rel).dot(&axis).abs();
-        }
-        v
     }
 
     fn palm_from_body(&self, hand: &Hand) -> Isometry3 {
