@@ -197,3 +197,28 @@ fn fall_off_time_only_when_it_was_held() {
     let t = out.fall_off_time_s.expect("it fell");
     assert!(t >= 0.0 && t < 0.5 + 0.2 + 0.2 + 1e-9, "{t}");
 }
+
+mod shift {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 3, ..ProptestConfig::default() })]
+        /// Moving the object and the grasp together across the table changes nothing but
+        /// f32 rounding: same status, slip within 5 mm.
+        #[test]
+        fn shifting_the_scene_keeps_the_outcome(dx in -0.3f64..0.3, dy in -0.3f64..0.3) {
+            let gripper = our_gripper();
+            let params = TrialParams { hold_time_s: 0.3, shake_time_s: 0.5, ..Default::default() };
+            let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+            let base = run_trial(&object, &Isometry3::identity(), &centred_box_grasp(), &gripper, &params)
+                .expect("trial runs");
+            let moved = grasp([dx, dy, 0.06], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+            let out = run_trial(&object, &Isometry3::translation(dx, dy, 0.0), &moved, &gripper, &params)
+                .expect("trial runs");
+            prop_assert_eq!(out.status, base.status);
+            let (a, b) = (out.slip_m.expect("slip"), base.slip_m.expect("slip"));
+            prop_assert!((a - b).abs() < 0.005, "slip {} vs {}", a, b);
+        }
+    }
+}

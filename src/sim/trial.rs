@@ -1396,6 +1396,24 @@ mod tests {
     }
 
     #[test]
+    fn several_parts_make_one_body_of_the_given_mass() {
+        let cup = crate::sim::fixtures::cup_object(0.04, 0.09, 0.004, 16, 0.15, 0.6);
+        assert_eq!(cup.convex_parts.len(), 17);
+        let sim = Sim::new(&cup, &Isometry3::identity(), &TrialParams::default()).expect("cup");
+        assert_eq!(sim.object_colliders.len(), 17);
+        let body = &sim.world.bodies[sim.object];
+        assert!(
+            (body.mass() as f64 - 0.15).abs() < 1e-4,
+            "mass {}",
+            body.mass()
+        );
+        // Hollow: the centre of mass is low (bottom disc plus walls), on the axis.
+        let com = body.center_of_mass();
+        assert!(com.x.abs() < 1e-4 && com.y.abs() < 1e-4, "{com:?}");
+        assert!(com.z > 0.0 && com.z < 0.045, "{com:?}");
+    }
+
+    #[test]
     fn pose_conversion_round_trips() {
         let iso = Isometry3::from_parts(
             Vector3::new(0.1, -0.2, 0.3).into(),
