@@ -35,6 +35,28 @@ fn bench_trial(c: &mut Criterion) {
                 .expect("trial runs")
         })
     });
+    // The coarser alternative: dt 1/120 s with 8 substeps (half the steps, twice the
+    // solver iterations per step).
+    let coarse = TrialParams {
+        dt_s: 1.0 / 120.0,
+        substeps: 8,
+        ..TrialParams::default()
+    };
+    let out =
+        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse).expect("trial runs");
+    eprintln!(
+        "coarse trial: {:?}, {} steps, slip {:.4} m, penetration {:.5} m",
+        out.status,
+        out.steps,
+        out.slip_m.unwrap_or(f64::NAN),
+        out.max_penetration_m.unwrap_or(f64::NAN)
+    );
+    c.bench_function("trial_box_centred_dt120_sub8", |b| {
+        b.iter(|| {
+            run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse)
+                .expect("trial runs")
+        })
+    });
 }
 
 criterion_group! {
