@@ -8,6 +8,28 @@ use pcagrasp::planner::Grasp;
 use pcagrasp::sim::fixtures::box_object;
 use pcagrasp::sim::{Gripper, TrialParams, TrialStatus, run_trial};
 
+/// Nanoseconds this thread has spent on a CPU (Linux `/proc/thread-self/schedstat`), to tell
+/// the trial's own cost from waiting for a core on a shared machine.
+fn thread_cpu_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Wall and on-CPU milliseconds per trial over `n` runs.
+fn cpu_and_wall_ms(n: u32, mut f: impl FnMut()) -> (f64, Option<f64>) {
+    let cpu0 = thread_cpu_ns();
+    let t0 = std::time::Instant::now();
+    for _ in 0..n {
+        f();
+    }
+    let wall = t0.elapsed().as_secs_f64() * 1e3 / n as f64;
+    let cpu = match (cpu0, thread_cpu_ns()) {
+        (Some(a), Some(b)) => Some((b - a) as f64 / 1e6 / n as f64),
+        _ => None,
+    };
+    (wall, cpu)
+}
+
 fn bench_trial(c: &mut Criterion) {
     let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("our gripper loads");
     let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
@@ -29,32 +51,39 @@ fn bench_trial(c: &mut Criterion) {
         first.slip_m.unwrap_or(f64::NAN),
         first.max_penetration_m.unwrap_or(f64::NAN)
     );
+    let (wall, cpu) = cpu_and_wall_ms(10, || {
+        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &params).expect("trial runs");
+    });
+    eprintln!("default: {wall:.1} ms wall, {cpu:.1?} ms on-CPU per trial");
     c.bench_function("trial_box_centred", |b| {
         b.iter(|| {
             run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &params)
                 .expect("trial runs")
         })
     });
-    // The coarser alternative: dt 1/120 s with 8 substeps (half the steps, twice the
-    // solver iterations per step).
-    let coarse = TrialParams {
-        dt_s: 1.0 / 120.0,
-        substeps: 8,
+    // The finer alternative: dt 1/240 s with 4 substeps (twice the steps, half the solver
+    // iterations per step).
+    let fine = TrialParams {
+        dt_s: 1.0 / 240.0,
+        substeps: 4,
         ..TrialParams::default()
     };
     let out =
-        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse).expect("trial runs");
+        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &fine).expect("trial runs");
     eprintln!(
-        "coarse trial: {:?}, {} steps, slip {:.4} m, penetration {:.5} m",
+        "fine trial: {:?}, {} steps, slip {:.4} m, penetration {:.5} m",
         out.status,
         out.steps,
         out.slip_m.unwrap_or(f64::NAN),
         out.max_penetration_m.unwrap_or(f64::NAN)
     );
-    c.bench_function("trial_box_centred_dt120_sub8", |b| {
+    let (wall, cpu) = cpu_and_wall_ms(10, || {
+        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &fine).expect("trial runs");
+    });
+    eprintln!("fine: {wall:.1} ms wall, {cpu:.1?} ms on-CPU per trial");
+    c.bench_function("trial_box_centred_dt240_sub4", |b| {
         b.iter(|| {
-            run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse)
-                .expect("trial runs")
+            run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &fine).expect("trial runs")
         })
     });
 }

@@ -51,9 +51,11 @@ use crate::sim::gripper::Gripper;
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrialParams {
-    /// Physics time step, seconds (default 1/240).
+    /// Physics time step, seconds (default 1/120: with 8 substeps it matches 1/240 s with 4
+    /// in penetration (0.45 mm) and hold jitter (2.6 mm/s) on the benchmark box at ~25 %
+    /// less cost; 1/120 s with 4 substeps let the box turn 29° in the shake, 1/60 s dropped it).
     pub dt_s: f64,
-    /// Solver substeps (rapier `num_solver_iterations`) per step (default 4).
+    /// Solver substeps (rapier `num_solver_iterations`) per step (default 8).
     pub substeps: usize,
     /// rapier `length_unit`, metres (default 0.1: tabletop scale, pitfall 7 of the note).
     pub length_unit_m: f64,
@@ -120,8 +122,8 @@ pub struct TrialParams {
 impl Default for TrialParams {
     fn default() -> Self {
         TrialParams {
-            dt_s: 1.0 / 240.0,
-            substeps: 4,
+            dt_s: 1.0 / 120.0,
+            substeps: 8,
             length_unit_m: 0.1,
             contact_natural_frequency_hz: 120.0,
             settle_speed_m_s: 0.01,
