@@ -61,29 +61,30 @@ fn bench_trial(c: &mut Criterion) {
                 .expect("trial runs")
         })
     });
-    // The finer alternative: dt 1/240 s with 4 substeps (twice the steps, half the solver
-    // iterations per step).
-    let fine = TrialParams {
-        dt_s: 1.0 / 240.0,
-        substeps: 4,
+    // The coarser alternative: dt 1/120 s with 8 substeps (half the steps, twice the
+    // solver iterations per step).
+    let coarse = TrialParams {
+        dt_s: 1.0 / 120.0,
+        substeps: 8,
         ..TrialParams::default()
     };
     let out =
-        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &fine).expect("trial runs");
+        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse).expect("trial runs");
     eprintln!(
-        "fine trial: {:?}, {} steps, slip {:.4} m, penetration {:.5} m",
+        "coarse trial: {:?}, {} steps, slip {:.4} m, penetration {:.5} m",
         out.status,
         out.steps,
         out.slip_m.unwrap_or(f64::NAN),
         out.max_penetration_m.unwrap_or(f64::NAN)
     );
     let (wall, cpu) = cpu_and_wall_ms(10, || {
-        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &fine).expect("trial runs");
+        run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse).expect("trial runs");
     });
-    eprintln!("fine: {wall:.1} ms wall, {cpu:.1?} ms on-CPU per trial");
-    c.bench_function("trial_box_centred_dt240_sub4", |b| {
+    eprintln!("coarse: {wall:.1} ms wall, {cpu:.1?} ms on-CPU per trial");
+    c.bench_function("trial_box_centred_dt120_sub8", |b| {
         b.iter(|| {
-            run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &fine).expect("trial runs")
+            run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse)
+                .expect("trial runs")
         })
     });
 }

@@ -51,11 +51,14 @@ use crate::sim::gripper::Gripper;
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct TrialParams {
-    /// Physics time step, seconds (default 1/120: with 8 substeps it matches 1/240 s with 4
-    /// in penetration (0.45 mm) and hold jitter (2.6 mm/s) on the benchmark box at ~25 %
-    /// less cost; 1/120 s with 4 substeps let the box turn 29° in the shake, 1/60 s dropped it).
+    /// Physics time step, seconds (default 1/240). Measured on the benchmark box: 1/240 s
+    /// with 4 substeps and 1/120 s with 8 give the same penetration (0.45 mm) and hold jitter
+    /// (2.6 mm/s) and cost within ~10 % of each other (21 vs 19 ms on-CPU), but the slip
+    /// halves (0.45 vs 1.04 cm) and fast shakes move 1.6 mm per step instead of 3.2: we keep
+    /// the finer step. 1/120 s with 4 substeps let the box turn 29° in the shake and dropped
+    /// a top grasp; 1/60 s dropped everything.
     pub dt_s: f64,
-    /// Solver substeps (rapier `num_solver_iterations`) per step (default 8).
+    /// Solver substeps (rapier `num_solver_iterations`) per step (default 4).
     pub substeps: usize,
     /// rapier `length_unit`, metres (default 0.1: tabletop scale, pitfall 7 of the note).
     pub length_unit_m: f64,
@@ -122,8 +125,8 @@ pub struct TrialParams {
 impl Default for TrialParams {
     fn default() -> Self {
         TrialParams {
-            dt_s: 1.0 / 120.0,
-            substeps: 8,
+            dt_s: 1.0 / 240.0,
+            substeps: 4,
             length_unit_m: 0.1,
             contact_natural_frequency_hz: 120.0,
             settle_speed_m_s: 0.01,
