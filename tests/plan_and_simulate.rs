@@ -195,7 +195,7 @@ fn fall_off_time_only_when_it_was_held() {
     };
     let out = run(&our_gripper(), &centred_box_grasp(), &slippery);
     let t = out.fall_off_time_s.expect("it fell");
-    assert!(t >= 0.0 && t < 0.5 + 0.2 + 0.2 + 1e-9, "{t}");
+    assert!((0.0..0.5 + 0.2 + 0.2 + 1e-9).contains(&t), "{t}");
 }
 
 mod shift {

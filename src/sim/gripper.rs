@@ -387,6 +387,8 @@ impl Gripper {
 
     /// The planner's gripper figures from this URDF: G_r (step 5) = `max_opening_m`, and the
     /// window height (step 6) = `finger_pad_height_m`; everything else at its default.
+    // The planner's other fields (added by the planner work) keep their defaults.
+    #[allow(clippy::needless_update)]
     pub fn planner_params(&self) -> PlannerParams {
         PlannerParams {
             gripper_range_m: self.max_opening_m,

@@ -193,7 +193,7 @@ pub enum Phase {
 }
 
 /// What a trial measured. Figures are `None` when the trial stopped before they exist.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct TrialOutcome {
     /// How it ended.
     pub status: TrialStatus,
@@ -589,11 +589,12 @@ pub fn run_trial(
     } else {
         out.status = TrialStatus::Dropped;
         out.reason = why.join(", ");
-        if held_after_close && !(touching[0] || touching[1]) {
-            if let Some((t, phase)) = lost_at {
-                out.fall_off_time_s = Some(t);
-                out.fall_off_phase = Some(phase);
-            }
+        if held_after_close
+            && !(touching[0] || touching[1])
+            && let Some((t, phase)) = lost_at
+        {
+            out.fall_off_time_s = Some(t);
+            out.fall_off_phase = Some(phase);
         }
     }
     out.steps = sim.steps;
@@ -889,6 +890,8 @@ struct Sim {
     extra_bodies: Vec<(RigidBodyHandle, &'static str)>,
 }
 
+// Per-finger loops index several parallel arrays (fingers, axes, origins) at once.
+#[allow(clippy::needless_range_loop)]
 impl Sim {
     fn new(
         object: &ObjectModel,
@@ -947,7 +950,7 @@ impl Sim {
                 ))
             })?;
             let volume = shape.mass_properties(1.0).mass();
-            if !(volume > 0.0) {
+            if volume.is_nan() || volume <= 0.0 {
                 return Err(bad(format!("convex part {i} has no volume")));
             }
             shapes.push((shape, volume));
