@@ -1,1 +1,0 @@
-//! Paper step 1: distance filter, voxel grid, RANSAC table removal, clustering.

@@ -1,0 +1,384 @@
+//! Paper step 1, last stage: keep the object. The paper's scenes hold one
+//! object; real scans hold several, so the points left after the table
+//! removal are split into Euclidean clusters and one is chosen.
+
+use std::collections::HashMap;
+
+use crate::geom::{Point3, Vector3};
+
+/// Euclidean clustering and the choice of the object (paper step 1).
+///
+/// Defaults for the 5 mm voxel grid: neighbouring voxel centroids on a
+/// surface are 5–7 mm apart (up to 8.7 mm across a cube diagonal), so a
+/// tolerance of 2 voxels, 0.01 m, keeps a bottle's surface connected even
+/// where it curves away from the camera and the sampling thins out, while
+/// objects on a table stand centimetres apart and a wall or shelf behind them
+/// tens of centimetres. `min_points` = 50 voxels is a visible patch of about
+/// 3.5 × 3.5 cm; smaller clusters are sensor speckle or table remnants.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ClusterParams {
+    /// Two points are neighbours when at most this far apart, metres (default
+    /// 0.01). Zero, negative or non-finite forms no clusters.
+    pub tolerance_m: f64,
+    /// Clusters with fewer points are dropped (default 50).
+    pub min_points: usize,
+    /// Which cluster is the object (default `nearest_view_axis`).
+    pub selection: ClusterSelection,
+}
+
+impl Default for ClusterParams {
+    fn default() -> Self {
+        ClusterParams {
+            tolerance_m: 0.01,
+            min_points: 50,
+            selection: ClusterSelection::NearestViewAxis,
+        }
+    }
+}
+
+/// The rule that picks the object among the clusters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClusterSelection {
+    /// The cluster with the most points (ties: the first in order).
+    Largest,
+    /// The cluster whose centroid is nearest the camera's optical axis: the
+    /// smallest perpendicular distance from the ray camera → view axis (a
+    /// centroid behind the camera counts its distance to the camera); ties by
+    /// size (larger first; distances compared at 1 mm resolution), then
+    /// order. A robot centres its target in view.
+    NearestViewAxis,
+}
+
+/// One Euclidean cluster of a point set.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+pub struct Cluster {
+    /// Indices into the clustered points, ascending.
+    pub indices: Vec<usize>,
+    /// Mean of the cluster's points, same frame as the points (world), metres.
+    pub centroid: Point3,
+    /// Minimum corner of the cluster's axis-aligned bounding box, metres.
+    pub min: Point3,
+    /// Maximum corner of the cluster's axis-aligned bounding box, metres.
+    pub max: Point3,
+}
+
+impl Cluster {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// True when the cluster has no points (never for a returned cluster).
+    pub fn is_empty(&self) -> bool {
+        self.indices.is_empty()
+    }
+}
+
+/// Resolution of the view-axis distance in [`select_object`], metres.
+const AXIS_DISTANCE_RESOLUTION_M: f64 = 0.001;
+
+type CellKey = [i64; 3];
+type CellMap = HashMap<CellKey, u32, foldhash::fast::FixedState>;
+
+/// Splits `points` (world frame, metres) into Euclidean clusters: the
+/// connected components of the graph joining points at most `tolerance_m`
+/// apart (PCL's `EuclideanClusterExtraction`), keeping those with at least
+/// `min_points` points.
+///
+/// Neighbours are found on a hash grid of cells `tolerance_m` wide (the 27
+/// cells around a point's cell), which costs O(n · points per cell) and no
+/// tree. Cell indices are `i64` from a saturating float conversion, so huge
+/// coordinates cannot overflow (points beyond ±9.2e18 cells share edge cells,
+/// which only costs time; the distance test stays exact). Non-finite points
+/// are in no cluster.
+///
+/// Order: by size, largest first, ties by the smallest index; the result
+/// depends only on the point set and its order, never on hashing.
+pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Cluster> {
+    let tolerance = params.tolerance_m;
+    if !(tolerance > 0.0 && tolerance.is_finite()) || points.is_empty() {
+        return Vec::new();
+    }
+    const NONE: u32 = u32::MAX;
+    let n = points.len();
+    let finite = |p: &Point3| p.coords.iter().all(|v| v.is_finite());
+
+    // Cell of every point; cells numbered in order of first appearance.
+    let mut cells: CellMap = HashMap::with_capacity_and_hasher(n / 2 + 1, Default::default());
+    let mut cell_keys: Vec<CellKey> = Vec::new();
+    let cell_of: Vec<u32> = points
+        .iter()
+        .map(|p| {
+            if !finite(p) {
+                return NONE;
+            }
+            let key: CellKey = std::array::from_fn(|a| (p[a] / tolerance).floor() as i64);
+            *cells.entry(key).or_insert_with(|| {
+                cell_keys.push(key);
+                (cell_keys.len() - 1) as u32
+            })
+        })
+        .collect();
+
+    // Members of each cell, compressed rows.
+    let num_cells = cell_keys.len();
+    let mut start = vec![0usize; num_cells + 1];
+    for &c in &cell_of {
+        if c != NONE {
+            start[c as usize + 1] += 1;
+        }
+    }
+    for c in 0..num_cells {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut members = vec![0u32; start[num_cells]];
+    for (i, &c) in cell_of.iter().enumerate() {
+        if c != NONE {
+            members[fill[c as usize]] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+
+    // Neighbouring cells (including itself) of every cell, compressed rows.
+    let mut neighbour_start = Vec::with_capacity(num_cells + 1);
+    let mut neighbours: Vec<u32> = Vec::with_capacity(num_cells * 9);
+    neighbour_start.push(0);
+    for key in &cell_keys {
+        for dx in -1..=1i64 {
+            for dy in -1..=1i64 {
+                for dz in -1..=1i64 {
+                    let probe = [
+                        key[0].saturating_add(dx),
+                        key[1].saturating_add(dy),
+                        key[2].saturating_add(dz),
+                    ];
+                    // Saturation can map two offsets to one cell: skip repeats.
+                    if let Some(&c) = cells.get(&probe) {
+                        let row = &neighbours[neighbour_start[neighbour_start.len() - 1]..];
+                        if !row.contains(&c) {
+                            neighbours.push(c);
+                        }
+                    }
+                }
+            }
+        }
+        neighbour_start.push(neighbours.len());
+    }
+
+    // Breadth-first flood fill in index order.
+    let tolerance_sq = tolerance * tolerance;
+    let mut label = vec![NONE; n];
+    let mut clusters = Vec::new();
+    let mut queue: Vec<u32> = Vec::new();
+    for seed in 0..n {
+        if label[seed] != NONE || cell_of[seed] == NONE {
+            continue;
+        }
+        let id = clusters.len() as u32;
+        label[seed] = id;
+        queue.clear();
+        queue.push(seed as u32);
+        let mut head = 0;
+        while head < queue.len() {
+            let i = queue[head] as usize;
+            head += 1;
+            let p = points[i];
+            let c = cell_of[i] as usize;
+            for &nc in &neighbours[neighbour_start[c]..neighbour_start[c + 1]] {
+                let nc = nc as usize;
+                for &j in &members[start[nc]..start[nc + 1]] {
+                    if label[j as usize] == NONE
+                        && (points[j as usize] - p).norm_squared() <= tolerance_sq
+                    {
+                        label[j as usize] = id;
+                        queue.push(j);
+                    }
+                }
+            }
+        }
+        if queue.len() >= params.min_points.max(1) {
+            let mut indices: Vec<usize> = queue.iter().map(|&i| i as usize).collect();
+            indices.sort_unstable();
+            clusters.push(summarise(points, indices));
+        } else {
+            // Keep the labels (so the points are not revisited) but no cluster.
+            clusters.push(Cluster {
+                indices: Vec::new(),
+                centroid: Point3::origin(),
+                min: Point3::origin(),
+                max: Point3::origin(),
+            });
+        }
+    }
+    clusters.retain(|c| !c.indices.is_empty());
+    clusters.sort_by(|a, b| b.len().cmp(&a.len()).then(a.indices[0].cmp(&b.indices[0])));
+    clusters
+}
+
+/// Centroid and bounding box of a non-empty index set.
+fn summarise(points: &[Point3], indices: Vec<usize>) -> Cluster {
+    let first = points[indices[0]];
+    let (mut min, mut max, mut sum) = (first, first, Vector3::zeros());
+    for &i in &indices {
+        let p = &points[i];
+        min = min.inf(p);
+        max = max.sup(p);
+        sum += p.coords;
+    }
+    let centroid = Point3::from(sum / indices.len() as f64).sup(&min).inf(&max);
+    Cluster {
+        indices,
+        centroid,
+        min,
+        max,
+    }
+}
+
+/// Perpendicular distance of `p` from the ray `origin + t · axis`, t ≥ 0
+/// (`axis` need not be unit); distance to `origin` when `p` is behind it.
+fn distance_from_ray(p: &Point3, origin: &Point3, axis: &Vector3) -> f64 {
+    let d = p - origin;
+    let along = d.dot(axis);
+    if along <= 0.0 {
+        return d.norm();
+    }
+    (d - axis * (along / axis.norm_squared())).norm()
+}
+
+/// Picks the object among `clusters` (paper step 1: the target object),
+/// returning its index, or `None` when there are no clusters.
+///
+/// `camera_in_world` and `view_axis_in_world` (the optical axis, camera +Z,
+/// any length) are in the clusters' frame. With
+/// [`ClusterSelection::NearestViewAxis`] and a zero or non-finite view axis
+/// the largest cluster is taken.
+pub fn select_object(
+    clusters: &[Cluster],
+    camera_in_world: &Point3,
+    view_axis_in_world: &Vector3,
+    selection: ClusterSelection,
+) -> Option<usize> {
+    if clusters.is_empty() {
+        return None;
+    }
+    let axis_ok = view_axis_in_world.norm_squared() > 0.0
+        && view_axis_in_world.iter().all(|v| v.is_finite());
+    let largest = || {
+        // First of the largest: min by (−size, index).
+        (0..clusters.len()).min_by_key(|&i| (std::cmp::Reverse(clusters[i].len()), i))
+    };
+    match selection {
+        ClusterSelection::Largest => largest(),
+        ClusterSelection::NearestViewAxis if !axis_ok => largest(),
+        ClusterSelection::NearestViewAxis => (0..clusters.len()).min_by_key(|&i| {
+            let d = distance_from_ray(&clusters[i].centroid, camera_in_world, view_axis_in_world);
+            // Distances compared at 1 mm resolution (`as` saturates), so
+            // near-equal ones are a tie that the larger cluster wins.
+            let bin = (d / AXIS_DISTANCE_RESOLUTION_M).floor() as u64;
+            (bin, std::cmp::Reverse(clusters[i].len()), i)
+        }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cloud::filter::test_support::assert_near;
+
+    /// A cubic lattice of `side³` points spaced `step` from `corner`.
+    fn blob(corner: Point3, side: usize, step: f64) -> Vec<Point3> {
+        let mut out = Vec::new();
+        for i in 0..side {
+            for j in 0..side {
+                for k in 0..side {
+                    out.push(corner + Vector3::new(i as f64, j as f64, k as f64) * step);
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn two_separated_blobs_are_two_clusters_largest_first() {
+        let mut points = blob(Point3::new(0.0, 0.0, 1.0), 4, 0.005); // 64 points
+        points.extend(blob(Point3::new(0.1, 0.0, 1.0), 5, 0.005)); // 125 points
+        points.push(Point3::new(0.5, 0.5, 0.5)); // lone speckle
+        let params = ClusterParams {
+            min_points: 10,
+            ..Default::default()
+        };
+        let clusters = euclidean_clusters(&points, &params);
+        assert_eq!(clusters.len(), 2);
+        assert_eq!(clusters[0].indices, (64..189).collect::<Vec<_>>());
+        assert_eq!(clusters[1].indices, (0..64).collect::<Vec<_>>());
+        assert_near(&clusters[1].centroid, &Point3::new(0.0075, 0.0075, 1.0075), 1e-12);
+        assert_near(&clusters[0].min, &Point3::new(0.1, 0.0, 1.0), 1e-12);
+        assert_near(&clusters[0].max, &Point3::new(0.12, 0.02, 1.02), 1e-12);
+    }
+
+    #[test]
+    fn a_chain_within_tolerance_is_one_cluster_and_a_gap_splits_it() {
+        // Points 9 mm apart along x chain up; a 12 mm gap splits.
+        let mut points: Vec<Point3> = (0..60).map(|i| Point3::new(i as f64 * 0.009, 0.0, 1.0)).collect();
+        points.extend((0..60).map(|i| Point3::new(0.531 + 0.012 + i as f64 * 0.009, 0.0, 1.0)));
+        let clusters = euclidean_clusters(&points, &ClusterParams::default());
+        assert_eq!(clusters.len(), 2);
+        assert_eq!(clusters[0].len(), 60);
+        assert_eq!(clusters[0].indices[0], 0);
+        assert_eq!(clusters[1].indices[0], 60);
+    }
+
+    #[test]
+    fn selection_picks_the_cluster_on_the_view_axis() {
+        let mut points = blob(Point3::new(0.3, 0.0, 1.0), 6, 0.005); // big, off-axis
+        points.extend(blob(Point3::new(-0.01, -0.01, 1.2), 4, 0.005)); // small, on-axis
+        let clusters = euclidean_clusters(&points, &ClusterParams { min_points: 10, ..Default::default() });
+        assert_eq!(clusters.len(), 2);
+        let camera = Point3::origin();
+        let axis = Vector3::z();
+        assert_eq!(select_object(&clusters, &camera, &axis, ClusterSelection::Largest), Some(0));
+        assert_eq!(select_object(&clusters, &camera, &axis, ClusterSelection::NearestViewAxis), Some(1));
+        // Looking the other way, both are behind: the nearer to the camera wins.
+        assert_eq!(select_object(&clusters, &camera, &-axis, ClusterSelection::NearestViewAxis), Some(0));
+        // No usable axis: the largest.
+        assert_eq!(select_object(&clusters, &camera, &Vector3::zeros(), ClusterSelection::NearestViewAxis), Some(0));
+        assert_eq!(select_object(&[], &camera, &axis, ClusterSelection::Largest), None);
+    }
+
+    #[test]
+    fn ties_on_the_axis_go_to_the_larger_cluster() {
+        // Two clusters whose centroids are the same distance from the axis.
+        // Centroids (0.1075, 0, 1.0075) and (-0.1078, 0, 1.01): 0.3 mm apart
+        // in axis distance, a tie at 1 mm resolution.
+        let mut points = blob(Point3::new(0.1, -0.0075, 1.0), 4, 0.005);
+        points.extend(blob(Point3::new(-0.1178, -0.01, 1.0), 5, 0.005));
+        let clusters = euclidean_clusters(&points, &ClusterParams { min_points: 10, ..Default::default() });
+        assert_eq!(clusters.len(), 2);
+        let d: Vec<f64> = clusters
+            .iter()
+            .map(|c| distance_from_ray(&c.centroid, &Point3::origin(), &Vector3::z()))
+            .collect();
+        assert!((d[0] - d[1]).abs() < 0.001 && d[0] > d[1], "{d:?}");
+        let chosen = select_object(&clusters, &Point3::origin(), &Vector3::z(), ClusterSelection::NearestViewAxis);
+        assert_eq!(chosen, Some(0));
+        assert_eq!(clusters[0].len(), 125);
+    }
+
+    #[test]
+    fn degenerate_inputs_do_not_panic() {
+        let params = ClusterParams::default();
+        assert!(euclidean_clusters(&[], &params).is_empty());
+        let one = [Point3::new(1.0, 2.0, 3.0)];
+        let single = ClusterParams { min_points: 1, ..Default::default() };
+        assert_eq!(euclidean_clusters(&one, &single).len(), 1);
+        let dup = vec![Point3::new(1.0, 2.0, 3.0); 100];
+        assert_eq!(euclidean_clusters(&dup, &params)[0].len(), 100);
+        let huge = [Point3::new(1e300, -1e300, 0.0), Point3::new(f64::MAX, f64::MAX, 1.0), Point3::new(f64::NAN, 0.0, 0.0)];
+        assert_eq!(euclidean_clusters(&huge, &single).len(), 2);
+        let bad = ClusterParams { tolerance_m: 0.0, ..single };
+        assert!(euclidean_clusters(&one, &bad).is_empty());
+    }
+}

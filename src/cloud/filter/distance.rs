@@ -1,0 +1,96 @@
+//! Paper step 1, first stage: the distance filter ("remove those points that
+//! are out of the reach of the robot arm").
+
+use crate::geom::Point3;
+
+/// Range gate around the camera's optical centre (paper step 1, distance filtering).
+///
+/// A point is kept when `min_range_m ≤ |p − camera| ≤ max_range_m` (Euclidean
+/// distance in the world frame, not depth along the optical axis, so the gate
+/// does not depend on where the camera looks).
+///
+/// Defaults suit a Kinect/Xtion-class sensor used at 0.5–2 m, the paper's
+/// setting: such sensors return nothing closer than about 0.35–0.5 m
+/// (`scene.md`: usable depth 0.35–3.5 m), so `min_range_m = 0.2` only drops
+/// spurious returns (dust, the gripper itself in an eye-in-hand rig) and
+/// never a real object; `max_range_m = 2.0` is the far end of the paper's
+/// working range. Beyond 2 m the axial noise of a structured-light sensor
+/// exceeds about 6 mm (σ_z ≈ 1.2 mm + 1.9 mm·(z − 0.4 m)²/m², Nguyen et al.
+/// 2012), larger than the plane-removal margin, and the points are far
+/// beyond the reach of a UR5-sized arm (0.85 m) carrying the camera.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DistanceFilterParams {
+    /// Nearest kept distance from the camera centre, metres (default 0.2).
+    pub min_range_m: f64,
+    /// Farthest kept distance from the camera centre, metres (default 2.0).
+    /// `f64::INFINITY` disables the far gate.
+    pub max_range_m: f64,
+}
+
+impl Default for DistanceFilterParams {
+    fn default() -> Self {
+        DistanceFilterParams {
+            min_range_m: 0.2,
+            max_range_m: 2.0,
+        }
+    }
+}
+
+/// Keeps the points whose distance from `camera_in_world` lies in
+/// `[min_range_m, max_range_m]` (paper step 1, distance filtering).
+///
+/// Points and camera are in the same frame (world), metres. Non-finite
+/// points are always dropped. Input order is preserved. A NaN bound keeps
+/// nothing (every comparison with NaN is false).
+pub fn distance_filter(
+    points: &[Point3],
+    camera_in_world: &Point3,
+    params: &DistanceFilterParams,
+) -> Vec<Point3> {
+    let min_sq = params.min_range_m.max(0.0).powi(2);
+    let max_sq = params.max_range_m.powi(2);
+    let c = camera_in_world.coords;
+    points
+        .iter()
+        .filter(|p| {
+            let d_sq = (p.coords - c).norm_squared();
+            p.coords.iter().all(|v| v.is_finite()) && d_sq >= min_sq && d_sq <= max_sq
+        })
+        .copied()
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keeps_only_points_inside_the_range_shell() {
+        let camera = Point3::new(1.0, 0.0, 0.0);
+        let points = [
+            Point3::new(1.0, 0.0, 0.1),   // 0.1 m: too near
+            Point3::new(1.0, 0.5, 0.0),   // 0.5 m: kept
+            Point3::new(1.0, 0.0, -1.99), // 1.99 m: kept
+            Point3::new(3.5, 0.0, 0.0),   // 2.5 m: too far
+            Point3::new(f64::NAN, 0.0, 0.0),
+            Point3::new(f64::INFINITY, 0.0, 0.0),
+        ];
+        let kept = distance_filter(&points, &camera, &DistanceFilterParams::default());
+        assert_eq!(kept, vec![points[1], points[2]]);
+    }
+
+    #[test]
+    fn infinite_max_range_disables_the_far_gate_but_not_finiteness() {
+        let params = DistanceFilterParams {
+            min_range_m: 0.0,
+            max_range_m: f64::INFINITY,
+        };
+        let points = [
+            Point3::new(1e9, -1e9, 1e9),
+            Point3::new(f64::INFINITY, 0.0, 0.0),
+        ];
+        let kept = distance_filter(&points, &Point3::origin(), &params);
+        assert_eq!(kept, vec![points[0]]);
+    }
+}

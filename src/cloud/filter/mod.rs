@@ -1,0 +1,229 @@
+//! Paper step 1: from the raw single-view cloud to the object's points.
+//!
+//! "Distance filtering is initially applied on the raw point cloud to remove
+//! those points that are out of the reach of the robot arm [...]. Then down
+//! sampling is used to reduce the density of the points. After that, Random
+//! Sample Consensus (RANSAC) method is employed to remove the table plane."
+//!
+//! [`filter_scene`] runs, in the world frame:
+//! 1. [`distance_filter`]: a range gate around the camera centre;
+//! 2. [`voxel_grid`]: one centroid per occupied voxel, in key order;
+//! 3. [`fit_dominant_plane`]: seeded RANSAC + least-squares refit, and the
+//!    [`is_support_plane`] test (is it the table, or a face of the object?);
+//! 4. [`remove_plane`]: drops the table (within a few mm) and all below it;
+//! 5. [`euclidean_clusters`] + [`select_object`]: keeps one object.
+//!
+//! Deviation from paper: the paper's scenes hold one object on a table, so it
+//! stops after the plane removal. Real scans hold several objects and walls,
+//! so we add stage 5, and we only remove the plane when it passes the support
+//! test, so that an object-only cloud keeps its largest face.
+//!
+//! With the voxel grid on, the output depends only on the set of input
+//! points, not on their order (the voxel grid is order-invariant bit for bit
+//! and everything after it is deterministic).
+
+mod cluster;
+mod distance;
+mod plane;
+mod voxel;
+
+use std::time::Instant;
+
+pub use cluster::{Cluster, ClusterParams, ClusterSelection, euclidean_clusters, select_object};
+pub use distance::{DistanceFilterParams, distance_filter};
+pub use plane::{
+    Plane, PlaneFit, PlaneParams, SideCounts, fit_dominant_plane, is_support_plane, remove_plane,
+    side_counts,
+};
+pub use voxel::{VoxelGridParams, voxel_grid};
+
+use crate::geom::{Point3, Vector3};
+use crate::planner::grasp::StageReport;
+
+/// Parameters of all step 1 stages; in config files, nested tables
+/// `[distance]`, `[voxel]`, `[plane]`, `[cluster]`.
+#[derive(Debug, Clone, PartialEq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterParams {
+    /// Range gate around the camera (stage 1).
+    pub distance: DistanceFilterParams,
+    /// Voxel-grid down-sampling (stage 2).
+    pub voxel: VoxelGridParams,
+    /// RANSAC table fit, support test and removal (stages 3–4).
+    pub plane: PlaneParams,
+    /// Euclidean clustering and choice of the object (stage 5).
+    pub cluster: ClusterParams,
+}
+
+/// What [`filter_scene`] found. All points in the world frame, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilterOutput {
+    /// The object's points: the chosen cluster of `remaining`, in order.
+    /// Empty when no cluster has `min_points` points.
+    pub object: Vec<Point3>,
+    /// The plane that was removed as the table, if any.
+    pub plane: Option<PlaneFit>,
+    /// The dominant plane found but kept because it failed the support test
+    /// ([`is_support_plane`]: most off-plane points lie behind it, so it is a
+    /// face of the object), if any.
+    pub rejected_plane: Option<PlaneFit>,
+    /// The down-sampled points left after the plane removal; `clusters`
+    /// index into it.
+    pub remaining: Vec<Point3>,
+    /// Clusters of `remaining`, largest first.
+    pub clusters: Vec<Cluster>,
+    /// Index into `clusters` of the object.
+    pub chosen_cluster: Option<usize>,
+    /// One report per stage: `distance_filter`, `voxel_grid`,
+    /// `ransac_plane`, `plane_removal`, `clustering`.
+    pub stages: Vec<StageReport>,
+}
+
+/// Paper step 1: isolates the object in a world-frame scene cloud.
+///
+/// `camera_in_world` is the sensor's optical centre and `view_axis_in_world`
+/// its optical axis (camera +Z, any length), both in the points' frame
+/// (world), metres. Never panics; degenerate input gives an empty object.
+pub fn filter_scene(
+    points_in_world: &[Point3],
+    camera_in_world: &Point3,
+    view_axis_in_world: &Vector3,
+    params: &FilterParams,
+) -> FilterOutput {
+    let mut stages = Vec::with_capacity(5);
+    let mut report = |name: &str, started: Instant, count: usize, detail: String| {
+        stages.push(StageReport {
+            name: name.to_owned(),
+            millis: started.elapsed().as_secs_f64() * 1e3,
+            count,
+            detail,
+        });
+    };
+
+    let started = Instant::now();
+    let near = distance_filter(points_in_world, camera_in_world, &params.distance);
+    report(
+        "distance_filter",
+        started,
+        near.len(),
+        format!(
+            "kept {} of {} within {:.3}..{:.3} m",
+            near.len(),
+            points_in_world.len(),
+            params.distance.min_range_m,
+            params.distance.max_range_m
+        ),
+    );
+
+    let started = Instant::now();
+    let voxels = voxel_grid(&near, &params.voxel);
+    drop(near);
+    report(
+        "voxel_grid",
+        started,
+        voxels.len(),
+        format!("voxel {:.4} m", params.voxel.voxel_size_m),
+    );
+
+    let started = Instant::now();
+    let fit = if params.plane.enabled {
+        fit_dominant_plane(&voxels, camera_in_world, &params.plane)
+    } else {
+        None
+    };
+    let (plane, rejected_plane) = match fit {
+        Some(fit) if is_support_plane(&voxels, &fit, &params.plane) => (Some(fit), None),
+        Some(fit) => (None, Some(fit)),
+        None => (None, None),
+    };
+    let detail = match (&plane, &rejected_plane) {
+        (Some(fit), _) => describe_plane(fit, voxels.len(), "table"),
+        (None, Some(fit)) => {
+            describe_plane(fit, voxels.len(), "kept: most off-plane points behind it")
+        }
+        (None, None) if !params.plane.enabled => "disabled".to_owned(),
+        (None, None) => "no plane with enough inliers".to_owned(),
+    };
+    let inliers = plane.map_or(0, |f| f.num_inliers);
+    report("ransac_plane", started, inliers, detail);
+
+    let started = Instant::now();
+    let remaining = match &plane {
+        Some(fit) => remove_plane(&voxels, &fit.plane, params.plane.removal_margin_m),
+        None => voxels,
+    };
+    report(
+        "plane_removal",
+        started,
+        remaining.len(),
+        format!("margin {:.4} m", params.plane.removal_margin_m),
+    );
+
+    let started = Instant::now();
+    let clusters = euclidean_clusters(&remaining, &params.cluster);
+    let chosen_cluster = select_object(
+        &clusters,
+        camera_in_world,
+        view_axis_in_world,
+        params.cluster.selection,
+    );
+    let object: Vec<Point3> = chosen_cluster
+        .map(|c| clusters[c].indices.iter().map(|&i| remaining[i]).collect())
+        .unwrap_or_default();
+    let detail = match chosen_cluster {
+        Some(c) => {
+            let p = clusters[c].centroid;
+            format!(
+                "clusters={} chosen=#{c} n={} centroid=({:.3},{:.3},{:.3})",
+                clusters.len(),
+                clusters[c].len(),
+                p.x,
+                p.y,
+                p.z
+            )
+        }
+        None => format!("clusters={} chosen=none", clusters.len()),
+    };
+    report("clustering", started, object.len(), detail);
+
+    FilterOutput {
+        object,
+        plane,
+        rejected_plane,
+        remaining,
+        clusters,
+        chosen_cluster,
+        stages,
+    }
+}
+
+fn describe_plane(fit: &PlaneFit, num_points: usize, verdict: &str) -> String {
+    let n = fit.plane.normal;
+    let share = 100.0 * fit.num_inliers as f64 / num_points.max(1) as f64;
+    format!(
+        "plane n=({:.3},{:.3},{:.3}) d={:.3} inliers={share:.0}% ({verdict})",
+        n.x, n.y, n.z, fit.plane.offset_m
+    )
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    use crate::geom::Point3;
+    use rand::Rng;
+
+    /// Asserts `|a − b| ≤ tolerance` (metres).
+    #[track_caller]
+    pub fn assert_near(a: &Point3, b: &Point3, tolerance: f64) {
+        assert!((a - b).norm() <= tolerance, "{a:?} vs {b:?} (tolerance {tolerance})");
+    }
+
+    /// A normal sample (Box–Muller), metres when `sigma` is.
+    pub fn gaussian(rng: &mut impl Rng, sigma: f64) -> f64 {
+        let u1: f64 = rng.random::<f64>().max(1e-300);
+        let u2: f64 = rng.random();
+        sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+#[cfg(test)]
+mod tests;

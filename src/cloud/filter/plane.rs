@@ -1,0 +1,426 @@
+//! Paper step 1, third stage: RANSAC removal of the table plane ("Random
+//! Sample Consensus (RANSAC) method is employed to remove the table plane").
+
+use rand::seq::index;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use crate::geom::{Matrix3, Point3, Vector3};
+
+/// A plane `normal · p + offset_m = 0` in the world frame.
+///
+/// `normal` is a unit vector oriented toward the camera, so the signed
+/// distance `normal · p + offset_m` of a point (metres) is positive on the
+/// camera's side of the plane (above a table the camera looks down on).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
+pub struct Plane {
+    /// Unit normal, world frame, pointing to the camera's side.
+    pub normal: Vector3,
+    /// Offset `d` of `n · p + d = 0`, metres: minus the distance of the
+    /// plane from the world origin along `normal`.
+    pub offset_m: f64,
+}
+
+impl Plane {
+    /// Signed distance of `p` from the plane, metres, positive on the camera side.
+    pub fn signed_distance(&self, p: &Point3) -> f64 {
+        self.normal.dot(&p.coords) + self.offset_m
+    }
+}
+
+/// RANSAC plane fit and table removal (paper step 1).
+///
+/// Noise budget behind the defaults (Kinect/Xtion at 0.5–2 m): the raw axial
+/// noise is σ_z ≈ 1.2 mm + 1.9 mm·(z − 0.4 m)²/m² (Nguyen et al. 2012), i.e.
+/// 1.9 mm at 1 m and 6 mm at 2 m, plus 1–3 mm of depth quantisation at the far
+/// end; the voxel grid averages 2–8 points per cube. RANSAC therefore counts
+/// inliers within 1 cm (≈3σ at 1.5 m), which also absorbs a slightly warped
+/// or carpeted support; the least-squares refit then finds the plane to well
+/// under a millimetre, and only points within `removal_margin_m` = 5 mm of the
+/// refined plane (≈3σ of a voxel centroid at 1–1.5 m) are removed, so the top
+/// of an object as thin as 8 mm (a table-tennis blade lying flat) survives.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PlaneParams {
+    /// Turns the stage off when false (default true): nothing is removed.
+    pub enabled: bool,
+    /// RANSAC inlier band: largest |signed distance| of an inlier of a
+    /// hypothesis and of the refit, metres (default 0.01).
+    pub distance_threshold_m: f64,
+    /// Upper bound on RANSAC hypotheses (default 500). The adaptive stopping
+    /// rule usually ends far earlier (about 10 hypotheses when 80 % of the
+    /// points are on the table).
+    pub max_iterations: usize,
+    /// Probability that at least one all-inlier sample was drawn, for the
+    /// adaptive iteration count N = ln(1 − p) / ln(1 − w³) with w the best
+    /// inlier ratio so far (Hartley & Zisserman, eq. 4.18), unitless
+    /// (default 0.999).
+    pub confidence: f64,
+    /// Hypotheses are scored on a random subset of at most this many points
+    /// (default 2000); the winner's inliers are then taken from all points.
+    pub max_sample_points: usize,
+    /// Least-squares refits of the inlier set (default 2): each takes the
+    /// inliers of the current plane among all points and replaces the plane by
+    /// their centroid and smallest covariance eigenvector.
+    pub refit_iterations: usize,
+    /// Smallest share of the points the plane's inliers must have to be a
+    /// support candidate, unitless 0–1 (default 0.2).
+    pub min_inlier_fraction: f64,
+    /// Support test: of the points farther than `removal_margin_m` from the
+    /// plane, at most this share may lie on the far side (away from the
+    /// camera) for the plane to be removed as the table, unitless 0–1
+    /// (default 0.5). See [`is_support_plane`].
+    pub max_far_side_fraction: f64,
+    /// Points at most this far above the refined plane (and all below it)
+    /// are removed, metres (default 0.005).
+    pub removal_margin_m: f64,
+    /// Seed of the `ChaCha8Rng` that draws the samples (default 0).
+    pub seed: u64,
+}
+
+impl Default for PlaneParams {
+    fn default() -> Self {
+        PlaneParams {
+            enabled: true,
+            distance_threshold_m: 0.01,
+            max_iterations: 500,
+            confidence: 0.999,
+            max_sample_points: 2000,
+            refit_iterations: 2,
+            min_inlier_fraction: 0.2,
+            max_far_side_fraction: 0.5,
+            removal_margin_m: 0.005,
+            seed: 0,
+        }
+    }
+}
+
+/// The dominant plane found by [`fit_dominant_plane`].
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
+pub struct PlaneFit {
+    /// The least-squares refined plane, world frame.
+    pub plane: Plane,
+    /// Points of the input within `distance_threshold_m` of `plane`.
+    pub num_inliers: usize,
+}
+
+/// How the points lie around a plane, for the support test.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SideCounts {
+    /// Points within the margin of the plane (or not finite).
+    pub on_plane: usize,
+    /// Points farther than the margin on the camera's side.
+    pub camera_side: usize,
+    /// Points farther than the margin on the other side.
+    pub far_side: usize,
+}
+
+/// Fits the dominant plane of `points` (world frame, metres) by RANSAC and a
+/// least-squares refit (paper step 1).
+///
+/// Hypotheses are planes through three distinct random points of a seeded
+/// subsample (`max_sample_points`), scored by their inlier count, with the
+/// adaptive stopping rule of [`PlaneParams::confidence`]. The best one's
+/// inliers among all points are refit `refit_iterations` times: centroid and
+/// the eigenvector of the smallest eigenvalue of their covariance (1/n).
+/// The normal is oriented toward `camera_in_world`.
+///
+/// Returns `None` with fewer than 3 points, when every sample is degenerate
+/// (all points collinear or coincident), or when the refined plane's inliers
+/// are less than `min_inlier_fraction` of the points. Same input and seed give
+/// the same plane.
+pub fn fit_dominant_plane(
+    points: &[Point3],
+    camera_in_world: &Point3,
+    params: &PlaneParams,
+) -> Option<PlaneFit> {
+    let n = points.len();
+    if n < 3 {
+        return None;
+    }
+    let threshold = params.distance_threshold_m;
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let sample: Vec<Point3> = if n > params.max_sample_points.max(3) {
+        let mut picked = index::sample(&mut rng, n, params.max_sample_points.max(3)).into_vec();
+        picked.sort_unstable();
+        picked.into_iter().map(|i| points[i]).collect()
+    } else {
+        points.to_vec()
+    };
+    let m = sample.len();
+
+    let mut best: Option<(Plane, usize)> = None;
+    let mut needed = params.max_iterations;
+    let mut iteration = 0;
+    while iteration < needed.min(params.max_iterations) {
+        iteration += 1;
+        let picked = index::sample(&mut rng, m, 3);
+        let Some(plane) = plane_through(&sample[picked.index(0)], &sample[picked.index(1)], &sample[picked.index(2)])
+        else {
+            continue;
+        };
+        let count = sample
+            .iter()
+            .filter(|p| plane.signed_distance(p).abs() <= threshold)
+            .count();
+        if best.is_none_or(|(_, c)| count > c) {
+            best = Some((plane, count));
+            let w = count as f64 / m as f64;
+            needed = adaptive_iterations(w, params.confidence).unwrap_or(needed);
+        }
+    }
+    let (mut plane, _) = best?;
+
+    for _ in 0..params.refit_iterations {
+        match refit(points, &plane, threshold) {
+            Some(refined) => plane = refined,
+            None => break,
+        }
+    }
+    if plane.signed_distance(camera_in_world) < 0.0 {
+        plane = Plane {
+            normal: -plane.normal,
+            offset_m: -plane.offset_m,
+        };
+    }
+    let num_inliers = points
+        .iter()
+        .filter(|p| plane.signed_distance(p).abs() <= threshold)
+        .count();
+    let fraction = num_inliers as f64 / n as f64;
+    (fraction >= params.min_inlier_fraction).then_some(PlaneFit { plane, num_inliers })
+}
+
+/// RANSAC's adaptive hypothesis count N = ln(1 − p) / ln(1 − w³) for a
+/// three-point sample, inlier ratio `w` and confidence `p`; `None` when it is
+/// undefined (w = 0 or p outside (0, 1)).
+fn adaptive_iterations(w: f64, confidence: f64) -> Option<usize> {
+    if !(confidence > 0.0 && confidence < 1.0) || !(w > 0.0) {
+        return None;
+    }
+    let all_inliers = w.powi(3);
+    if all_inliers >= 1.0 {
+        return Some(1);
+    }
+    let n = (1.0 - confidence).ln() / (1.0 - all_inliers).ln();
+    // n is positive; `as` saturates a huge value.
+    Some(n.ceil().max(1.0) as usize)
+}
+
+/// The plane through three points, `None` when they are (nearly) collinear.
+fn plane_through(a: &Point3, b: &Point3, c: &Point3) -> Option<Plane> {
+    let u = b - a;
+    let v = c - a;
+    let cross = u.cross(&v);
+    let norm = cross.norm();
+    // Collinear (or coincident) to within 1e-9 rad of the smaller angle.
+    if !(norm > 1e-9 * u.norm() * v.norm()) || !(norm > 0.0) {
+        return None;
+    }
+    let normal = cross / norm;
+    Some(Plane {
+        normal,
+        offset_m: -normal.dot(&a.coords),
+    })
+}
+
+/// Least-squares plane of the points within `threshold` of `plane`: their
+/// centroid and smallest covariance eigenvector. `None` with < 3 inliers or a
+/// degenerate (collinear) inlier set.
+fn refit(points: &[Point3], plane: &Plane, threshold: f64) -> Option<Plane> {
+    // Accumulate about a point of the current plane, for precision far
+    // from the origin.
+    let anchor = Point3::from(-plane.normal * plane.offset_m);
+    let mut count = 0usize;
+    let mut sum = Vector3::zeros();
+    let mut sum_sq = Matrix3::zeros();
+    for p in points {
+        if plane.signed_distance(p).abs() <= threshold {
+            let d = p - anchor;
+            count += 1;
+            sum += d;
+            sum_sq += d * d.transpose();
+        }
+    }
+    if count < 3 {
+        return None;
+    }
+    let n = count as f64;
+    let mean = sum / n;
+    let covariance = sum_sq / n - mean * mean.transpose();
+    let eigen = covariance.symmetric_eigen();
+    let (smallest, _) = eigen
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(b.1))?;
+    let mut sorted: Vec<f64> = eigen.eigenvalues.iter().copied().collect();
+    sorted.sort_by(f64::total_cmp);
+    // Collinear inliers: the two smallest eigenvalues vanish together and the
+    // normal is undetermined; keep the RANSAC plane.
+    if !(sorted[1] > 1e-12 * sorted[2]) {
+        return None;
+    }
+    let normal = eigen.eigenvectors.column(smallest).normalize();
+    if !normal.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let centroid = anchor + mean;
+    Some(Plane {
+        normal,
+        offset_m: -normal.dot(&centroid.coords),
+    })
+}
+
+/// Counts the points on, above (camera side) and below `plane` with a band
+/// of `margin_m` metres.
+pub fn side_counts(points: &[Point3], plane: &Plane, margin_m: f64) -> SideCounts {
+    let mut counts = SideCounts::default();
+    for p in points {
+        let s = plane.signed_distance(p);
+        if s > margin_m {
+            counts.camera_side += 1;
+        } else if s < -margin_m {
+            counts.far_side += 1;
+        } else {
+            counts.on_plane += 1;
+        }
+    }
+    counts
+}
+
+/// The support test: is `fit` the table (or floor) the objects stand on,
+/// rather than a face of the object itself?
+///
+/// Rule: a support has the objects on the camera's side, a visible face of a
+/// (convex) object has the rest of the object behind it. So the plane is the
+/// support when, of the points farther than `removal_margin_m` from it, at
+/// most `max_far_side_fraction` lie on the far side. An object-only cloud
+/// (`milk.pcd`: a carton whose largest face is its dominant plane) has its
+/// other faces behind that face and fails the test; a table scene has its
+/// objects above the table and passes; a plane with nothing off it passes
+/// (the cloud is only a table: nothing is left, which is the honest answer).
+/// [`fit_dominant_plane`] has already required `min_inlier_fraction`.
+///
+/// Deviation from paper: the paper removes the RANSAC plane unconditionally;
+/// it assumes a table is always in view.
+pub fn is_support_plane(points: &[Point3], fit: &PlaneFit, params: &PlaneParams) -> bool {
+    let counts = side_counts(points, &fit.plane, params.removal_margin_m);
+    let off = counts.camera_side + counts.far_side;
+    counts.far_side as f64 <= params.max_far_side_fraction * off as f64
+}
+
+/// Keeps only the points on the camera's side of `plane` farther than
+/// `margin_m` from it (paper step 1: "remove the table plane"), which drops
+/// the table and anything under it. World frame, metres; input order kept.
+pub fn remove_plane(points: &[Point3], plane: &Plane, margin_m: f64) -> Vec<Point3> {
+    points
+        .iter()
+        .filter(|p| plane.signed_distance(p) > margin_m)
+        .copied()
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cloud::filter::test_support::gaussian;
+
+    fn angle_deg(a: &Vector3, b: &Vector3) -> f64 {
+        a.normalize().dot(&b.normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+    }
+
+    #[test]
+    fn recovers_a_known_plane_from_noisy_samples_with_outliers() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        // Plane through (0.1, -0.2, 0.8) with a tilted normal.
+        let normal = Vector3::new(0.2, -0.9, -0.4).normalize();
+        let origin = Point3::new(0.1, -0.2, 0.8);
+        let u = normal.cross(&Vector3::x()).normalize();
+        let v = normal.cross(&u);
+        let mut points = Vec::new();
+        for _ in 0..7000 {
+            let (a, b) = (rng.random_range(-0.5..0.5), rng.random_range(-0.4..0.4));
+            points.push(origin + u * a + v * b + normal * gaussian(&mut rng, 0.001));
+        }
+        for _ in 0..3000 {
+            // 30 % outliers in a box around the patch.
+            points.push(Point3::new(
+                rng.random_range(-0.5..0.7),
+                rng.random_range(-0.7..0.3),
+                rng.random_range(0.3..1.3),
+            ));
+        }
+        let camera = Point3::origin();
+        let fit = fit_dominant_plane(&points, &camera, &PlaneParams::default()).expect("plane");
+        let truth = if normal.dot(&(camera - origin)) > 0.0 { normal } else { -normal };
+        assert!(angle_deg(&fit.plane.normal, &truth) < 0.5, "{:?}", fit.plane);
+        assert!(fit.plane.signed_distance(&origin).abs() < 0.001, "{:?}", fit.plane);
+        assert!(fit.plane.signed_distance(&camera) > 0.0);
+        assert!(fit.num_inliers >= 7000 && fit.num_inliers < 7700, "{}", fit.num_inliers);
+    }
+
+    #[test]
+    fn degenerate_inputs_give_none() {
+        let camera = Point3::origin();
+        let params = PlaneParams::default();
+        assert!(fit_dominant_plane(&[], &camera, &params).is_none());
+        let two = [Point3::new(0.0, 0.0, 1.0), Point3::new(0.1, 0.0, 1.0)];
+        assert!(fit_dominant_plane(&two, &camera, &params).is_none());
+        let line: Vec<Point3> = (0..100).map(|i| Point3::new(i as f64 * 0.01, 0.0, 1.0)).collect();
+        assert!(fit_dominant_plane(&line, &camera, &params).is_none());
+        let same = vec![Point3::new(0.3, 0.2, 1.0); 50];
+        assert!(fit_dominant_plane(&same, &camera, &params).is_none());
+    }
+
+    #[test]
+    fn same_seed_same_plane() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let points: Vec<Point3> = (0..5000)
+            .map(|i| {
+                if i % 3 == 0 {
+                    Point3::new(rng.random(), rng.random(), rng.random())
+                } else {
+                    Point3::new(rng.random(), rng.random(), 0.01 * rng.random::<f64>())
+                }
+            })
+            .collect();
+        let camera = Point3::new(0.5, 0.5, 2.0);
+        let a = fit_dominant_plane(&points, &camera, &PlaneParams::default());
+        let b = fit_dominant_plane(&points, &camera, &PlaneParams::default());
+        assert!(a.is_some());
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn remove_plane_keeps_only_the_camera_side_beyond_the_margin() {
+        let plane = Plane {
+            normal: Vector3::z(),
+            offset_m: 0.0,
+        };
+        let points = [
+            Point3::new(0.0, 0.0, 0.004),
+            Point3::new(0.0, 0.0, 0.006),
+            Point3::new(0.0, 0.0, -0.3),
+            Point3::new(0.0, 0.0, 0.2),
+        ];
+        assert_eq!(remove_plane(&points, &plane, 0.005), vec![points[1], points[3]]);
+        let counts = side_counts(&points, &plane, 0.005);
+        assert_eq!(
+            counts,
+            SideCounts {
+                on_plane: 1,
+                camera_side: 2,
+                far_side: 1
+            }
+        );
+    }
+
+    #[test]
+    fn adaptive_count_matches_the_formula() {
+        // w = 0.5: N = ln(0.001) / ln(0.875) = 51.7 → 52.
+        assert_eq!(adaptive_iterations(0.5, 0.999), Some(52));
+        assert_eq!(adaptive_iterations(1.0, 0.999), Some(1));
+        assert_eq!(adaptive_iterations(0.0, 0.999), None);
+    }
+}

@@ -1,0 +1,364 @@
+//! Whole-pipeline tests of step 1 on synthetic scenes built here, plus
+//! real-scan tests (ignored until the PCD reader is merged).
+
+use proptest::prelude::*;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::test_support::gaussian;
+use super::*;
+
+/// Raw density of the synthetic sensor: points per square metre of surface
+/// (a Kinect at ~1 m sees ~3e5 points/m² facing it; we use less for speed).
+const DENSITY: f64 = 60_000.0;
+
+/// Points on the faces of the axis-aligned box `[lo, hi]` that face
+/// `camera` (a convex box hides its other faces), with normal noise σ.
+fn visible_box(
+    rng: &mut ChaCha8Rng,
+    lo: Point3,
+    hi: Point3,
+    camera: &Point3,
+    sigma: f64,
+) -> Vec<Point3> {
+    let mut out = Vec::new();
+    for axis in 0..3 {
+        for (side, value) in [(-1.0, lo[axis]), (1.0, hi[axis])] {
+            // The face is visible when the camera is outside it along `axis`.
+            if (camera[axis] - value) * side <= 0.0 {
+                continue;
+            }
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let area = (hi[u] - lo[u]) * (hi[v] - lo[v]);
+            for _ in 0..(area * DENSITY) as usize {
+                let mut p = Point3::origin();
+                p[axis] = value + gaussian(rng, sigma);
+                p[u] = rng.random_range(lo[u]..hi[u]);
+                p[v] = rng.random_range(lo[v]..hi[v]);
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// A table top z = 0 of `size_x × size_y` centred on the origin, noise σ in z,
+/// without the points under `footprints` (hidden by objects standing there).
+fn table(
+    rng: &mut ChaCha8Rng,
+    size_x: f64,
+    size_y: f64,
+    sigma: f64,
+    footprints: &[(Point3, Point3)],
+) -> Vec<Point3> {
+    let n = (size_x * size_y * DENSITY) as usize;
+    (0..n)
+        .map(|_| {
+            Point3::new(
+                rng.random_range(-size_x / 2.0..size_x / 2.0),
+                rng.random_range(-size_y / 2.0..size_y / 2.0),
+                gaussian(rng, sigma),
+            )
+        })
+        .filter(|p| {
+            !footprints
+                .iter()
+                .any(|(lo, hi)| p.x > lo.x && p.x < hi.x && p.y > lo.y && p.y < hi.y)
+        })
+        .collect()
+}
+
+/// Camera 0.6 m above the table, 0.7 m in front, looking at `target`.
+fn camera_looking_at(target: &Point3) -> (Point3, Vector3) {
+    let camera = Point3::new(0.0, -0.7, 0.6);
+    (camera, target - camera)
+}
+
+fn inside(p: &Point3, lo: &Point3, hi: &Point3, pad: f64) -> bool {
+    (0..3).all(|a| p[a] >= lo[a] - pad && p[a] <= hi[a] + pad)
+}
+
+#[test]
+fn box_on_a_big_table_loses_only_the_table() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let (lo, hi) = (Point3::new(-0.04, -0.06, 0.0), Point3::new(0.04, 0.06, 0.2));
+    let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.1));
+    let mut points = table(&mut rng, 1.2, 0.8, 0.001, &[(lo, hi)]);
+    let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
+    points.extend(&object);
+    let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
+
+    let plane = out.plane.expect("the table is removed").plane;
+    assert!(plane.normal.dot(&Vector3::z()) > 0.9999, "{plane:?}");
+    assert!(plane.offset_m.abs() < 0.001, "{plane:?}");
+    // The object: box points only, and nearly all of its voxels.
+    assert!(out.object.iter().all(|p| inside(p, &lo, &hi, 0.005)));
+    let expected = voxel_grid(&object, &VoxelGridParams::default())
+        .iter()
+        .filter(|p| p.z > 0.005)
+        .count();
+    assert!(
+        out.object.len() as f64 > 0.97 * expected as f64,
+        "{} of {expected}",
+        out.object.len()
+    );
+    let names: Vec<&str> = out.stages.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "distance_filter",
+            "voxel_grid",
+            "ransac_plane",
+            "plane_removal",
+            "clustering"
+        ]
+    );
+    assert_eq!(out.stages[4].count, out.object.len());
+}
+
+#[test]
+fn a_box_alone_seen_obliquely_keeps_all_its_faces() {
+    // milk.pcd's situation: no table, and the largest face is a plane with
+    // more than `min_inlier_fraction` of the points.
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let (lo, hi) = (Point3::new(-0.07, -0.045, 0.0), Point3::new(0.07, 0.045, 0.25));
+    let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.12));
+    let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
+    let out = filter_scene(&object, &camera, &axis, &FilterParams::default());
+    let face = out.rejected_plane.expect("a face is found but kept");
+    assert!(face.num_inliers as f64 > 0.2 * out.remaining.len() as f64);
+    assert!(out.plane.is_none());
+    let voxels = voxel_grid(&object, &VoxelGridParams::default()).len();
+    assert!(out.object.len() as f64 > 0.99 * voxels as f64);
+    // Points of all three visible faces: front (y = lo), top, and side.
+    let count = |test: &dyn Fn(&Point3) -> bool| out.object.iter().filter(|p| test(p)).count();
+    let front = count(&|p| (p.y - lo.y).abs() < 0.003 && p.z < hi.z - 0.01);
+    let top = count(&|p| (p.z - hi.z).abs() < 0.003 && p.y > lo.y + 0.01);
+    let side = count(&|p| (p.x.abs() - hi.x).abs() < 0.003 && p.y > lo.y + 0.01);
+    assert!(front > 100 && top > 100 && side > 100, "front {front} top {top} side {side}");
+}
+
+#[test]
+fn a_thin_blade_lying_on_a_noisy_table_survives() {
+    // A table-tennis blade: 9 mm thick, 15 × 25 cm, flat on a table with
+    // σ = 1 mm noise on both.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let (lo, hi) = (Point3::new(-0.075, -0.125, 0.0), Point3::new(0.075, 0.125, 0.009));
+    let (camera, axis) = camera_looking_at(&Point3::origin());
+    let mut points = table(&mut rng, 1.2, 0.8, 0.001, &[(lo, hi)]);
+    let blade = visible_box(&mut rng, lo, hi, &camera, 0.001);
+    points.extend(&blade);
+    let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
+    assert!(out.plane.is_some());
+    let top: Vec<Point3> = blade.iter().filter(|p| p.z > 0.006).copied().collect();
+    let top_voxels = voxel_grid(&top, &VoxelGridParams::default()).len();
+    let kept_top = out
+        .object
+        .iter()
+        .filter(|p| p.z > 0.006 && inside(p, &lo, &hi, 0.003))
+        .count();
+    assert!(
+        kept_top as f64 > 0.9 * top_voxels as f64,
+        "{kept_top} of {top_voxels} top voxels kept"
+    );
+}
+
+#[test]
+fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let a = (Point3::new(-0.03, -0.03, 0.0), Point3::new(0.03, 0.03, 0.18));
+    let b = (Point3::new(0.15, -0.05, 0.0), Point3::new(0.27, 0.05, 0.25));
+    let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.09));
+    let mut points = table(&mut rng, 1.2, 0.8, 0.001, &[a, b]);
+    let object = visible_box(&mut rng, a.0, a.1, &camera, 0.001);
+    points.extend(&object);
+    points.extend(visible_box(&mut rng, b.0, b.1, &camera, 0.001));
+    // A wall 1 m wide, 0.6 m high at the back edge of the table.
+    let wall = (Point3::new(-0.5, 0.4, 0.0), Point3::new(0.5, 0.41, 0.6));
+    points.extend(visible_box(&mut rng, wall.0, wall.1, &camera, 0.001));
+    let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
+    assert!(out.clusters.len() >= 3, "{:?}", out.stages);
+    let chosen = &out.clusters[out.chosen_cluster.expect("a cluster")];
+    assert!(chosen.centroid.x.abs() < 0.01 && chosen.centroid.y < 0.0, "{chosen:?}");
+    assert!(out.object.iter().all(|p| inside(p, &a.0, &a.1, 0.005)));
+    // The wall is the largest cluster: `Largest` would take it.
+    let largest = FilterParams {
+        cluster: ClusterParams {
+            selection: ClusterSelection::Largest,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let out = filter_scene(&points, &camera, &axis, &largest);
+    assert!(out.object.iter().all(|p| p.y > 0.39));
+}
+
+#[test]
+fn shuffled_input_gives_the_same_output() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (lo, hi) = (Point3::new(-0.04, -0.04, 0.0), Point3::new(0.04, 0.04, 0.15));
+    let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.07));
+    let mut points = table(&mut rng, 0.8, 0.6, 0.001, &[(lo, hi)]);
+    points.extend(visible_box(&mut rng, lo, hi, &camera, 0.001));
+    let params = FilterParams::default();
+    let reference = filter_scene(&points, &camera, &axis, &params);
+    assert!(!reference.object.is_empty());
+    points.shuffle(&mut rng);
+    let shuffled = filter_scene(&points, &camera, &axis, &params);
+    assert_eq!(shuffled.object, reference.object);
+    assert_eq!(shuffled.plane, reference.plane);
+    assert_eq!(shuffled.clusters, reference.clusters);
+}
+
+#[test]
+fn degenerate_inputs_never_panic() {
+    let camera = Point3::origin();
+    let axis = Vector3::z();
+    let params = FilterParams::default();
+    let run = |points: &[Point3]| filter_scene(points, &camera, &axis, &params);
+    assert!(run(&[]).object.is_empty());
+    assert!(run(&[Point3::new(0.0, 0.0, 1.0)]).object.is_empty());
+    assert!(run(&[Point3::new(0.0, 0.0, 1.0), Point3::new(0.0, 0.1, 1.0)]).object.is_empty());
+    // All collinear, 1 mm apart: no plane, one cluster (a line is an object).
+    let line: Vec<Point3> = (0..500).map(|i| Point3::new(-0.25 + i as f64 * 0.001, 0.0, 1.0)).collect();
+    let out = run(&line);
+    assert!(out.plane.is_none() && out.rejected_plane.is_none());
+    assert_eq!(out.object.len(), voxel_grid(&line, &params.voxel).len());
+    // Only a plane: it is the table, nothing is left.
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let flat: Vec<Point3> = (0..20_000)
+        .map(|_| Point3::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5), 1.0 + gaussian(&mut rng, 0.001)))
+        .collect();
+    let out = run(&flat);
+    assert!(out.plane.is_some());
+    assert!(out.object.is_empty() && out.chosen_cluster.is_none());
+    // Duplicates: one voxel, below min_points.
+    assert!(run(&vec![Point3::new(0.1, 0.1, 1.0); 10_000]).object.is_empty());
+    // Coordinates of 1e9 (outside the range gate, then with it off).
+    let huge = [Point3::new(1e9, 1e9, 1e9), Point3::new(-1e9, 0.0, 1e9), Point3::new(0.0, 0.0, 1.0)];
+    assert!(run(&huge).object.is_empty());
+    let open = FilterParams {
+        distance: DistanceFilterParams {
+            min_range_m: 0.0,
+            max_range_m: f64::INFINITY,
+        },
+        cluster: ClusterParams {
+            min_points: 1,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let out = filter_scene(&huge, &camera, &axis, &open);
+    assert_eq!(out.clusters.len(), 3);
+    assert_eq!(out.object, vec![Point3::new(0.0, 0.0, 1.0)]);
+}
+
+#[test]
+#[ignore = "10 million points: ~0.5 GB and tens of seconds in the test profile; run with --ignored"]
+fn ten_million_points_filter_without_trouble() {
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let points: Vec<Point3> = (0..10_000_000)
+        .map(|_| Point3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(0.0..2.0)))
+        .collect();
+    let (camera, axis) = (Point3::new(0.0, 0.0, -0.5), Vector3::z());
+    let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
+    assert!(out.stages[1].count <= 8_000_000 / 125 + 1, "{:?}", out.stages);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+
+    #[test]
+    fn any_finite_input_stays_inside_its_bounding_box(
+        raw in prop::collection::vec((-3.0..3.0f64, -3.0..3.0f64, -3.0..3.0f64), 0..400),
+        scale in prop_oneof![Just(1.0), Just(0.01), Just(1e9)],
+        voxel in prop_oneof![Just(0.0), Just(0.005), Just(0.2)],
+        seed in 0u64..4,
+    ) {
+        let points: Vec<Point3> = raw.iter().map(|&(x, y, z)| Point3::new(x, y, z) * scale).collect();
+        let params = FilterParams {
+            distance: DistanceFilterParams { min_range_m: 0.0, max_range_m: f64::INFINITY },
+            voxel: VoxelGridParams { voxel_size_m: voxel * scale },
+            plane: PlaneParams { seed, ..Default::default() },
+            cluster: ClusterParams { tolerance_m: 0.3 * scale, min_points: 1, ..Default::default() },
+        };
+        let out = filter_scene(&points, &Point3::origin(), &Vector3::z(), &params);
+        if let Some((lo, hi)) = voxel::bounding_box(points.iter()) {
+            for p in out.object.iter().chain(&out.remaining) {
+                prop_assert!((0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]), "{p:?} outside {lo:?}..{hi:?}");
+            }
+        } else {
+            prop_assert!(out.object.is_empty());
+        }
+        prop_assert!(out.object.len() <= points.len());
+    }
+}
+
+/// Real scans, read from XYZ text dumps (x y z per line, camera frame) in
+/// `$PCAGRASP_XYZ_DIR` until the PCD reader lands.
+mod real {
+    use super::*;
+
+    fn load(name: &str) -> Vec<Point3> {
+        let dir = std::env::var("PCAGRASP_XYZ_DIR").expect("set PCAGRASP_XYZ_DIR to the XYZ dumps");
+        let text = std::fs::read_to_string(format!("{dir}/{name}.xyz")).expect("dump readable");
+        text.lines()
+            .filter_map(|l| {
+                let v: Vec<f64> = l.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+                (v.len() == 3).then(|| Point3::new(v[0], v[1], v[2]))
+            })
+            .collect()
+    }
+
+    /// Camera-frame clouds: the camera at the origin looking along +Z.
+    fn run(name: &str) -> FilterOutput {
+        let points = load(name);
+        let out = filter_scene(&points, &Point3::origin(), &Vector3::z(), &FilterParams::default());
+        for s in &out.stages {
+            eprintln!("{name}: {} {:.2} ms {} {}", s.name, s.millis, s.count, s.detail);
+        }
+        for (i, c) in out.clusters.iter().enumerate() {
+            eprintln!("  #{i}: n={} centroid={:.3?} min={:.3?} max={:.3?}", c.len(), c.centroid.coords.as_slice(), c.min.coords.as_slice(), c.max.coords.as_slice());
+        }
+        out
+    }
+
+    #[test]
+    #[ignore = "needs the PCD reader (XYZ dumps in $PCAGRASP_XYZ_DIR for now)"]
+    fn milk_scene_isolates_the_carton_on_the_axis() {
+        let out = run("milk_cartoon_all_small_clorox");
+        let plane = out.plane.expect("the floor is removed");
+        // Up is the camera's −Y: the floor normal has a large −Y part.
+        assert!(plane.plane.normal.y < -0.7, "{plane:?}");
+        let c = &out.clusters[out.chosen_cluster.expect("an object")];
+        // One object: narrower than 30 cm, well above the floor.
+        let size = c.max - c.min;
+        assert!(size.x < 0.3 && size.y < 0.35 && size.z < 0.3, "{c:?}");
+        assert!(out.object.iter().all(|p| plane.plane.signed_distance(p) > 0.005));
+    }
+
+    #[test]
+    #[ignore = "needs the PCD reader (XYZ dumps in $PCAGRASP_XYZ_DIR for now)"]
+    fn milk_carton_alone_keeps_its_faces() {
+        let points = load("milk");
+        let out = run("milk");
+        assert!(out.plane.is_none(), "{:?}", out.plane);
+        let voxels = voxel_grid(&points, &VoxelGridParams::default()).len();
+        assert!(out.object.len() as f64 > 0.95 * voxels as f64, "{} of {voxels}", out.object.len());
+    }
+
+    #[test]
+    #[ignore = "needs the PCD reader (XYZ dumps in $PCAGRASP_XYZ_DIR for now)"]
+    fn mug_scenes_isolate_the_mug() {
+        for name in ["table_scene_mug_stereo_textured", "table_mug"] {
+            let out = run(name);
+            let plane = out.plane.expect("the table is removed");
+            assert!(plane.plane.normal.y < -0.7, "{name}: {plane:?}");
+            let c = &out.clusters[out.chosen_cluster.expect("an object")];
+            // A mug: about 12 × 9 × 10 cm with its handle.
+            let size = c.max - c.min;
+            assert!(size.norm() < 0.25 && c.len() > 200, "{name}: {c:?}");
+        }
+    }
+}

@@ -1,0 +1,310 @@
+//! Paper step 1, second stage: voxel-grid down-sampling ("down sampling is
+//! used to reduce the density of the points").
+
+use crate::geom::Point3;
+
+/// Voxel-grid down-sampling (paper step 1), as PCL's `VoxelGrid`: every
+/// occupied cube of edge `voxel_size_m` is replaced by the centroid of its
+/// points.
+///
+/// Default 0.005 m: a Kinect/Xtion pixel covers 1.75 mm at 1 m and 3.5 mm at
+/// 2 m (fx = 570 px), so 5 mm cubes hold about 2–8 raw points on a surface
+/// facing the camera at 0.5–2 m, which evens out the density between near
+/// and far parts of the scene, averages the axial noise of the points in a
+/// cube, and keeps the 5 mm detail the planner's scanlines (Δy = 5 mm) use.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct VoxelGridParams {
+    /// Voxel edge, metres (default 0.005). Zero, negative or non-finite
+    /// disables the stage (points pass through, non-finite ones dropped).
+    pub voxel_size_m: f64,
+}
+
+impl Default for VoxelGridParams {
+    fn default() -> Self {
+        VoxelGridParams {
+            voxel_size_m: 0.005,
+        }
+    }
+}
+
+/// Largest voxel index per axis we form keys for: beyond it (an extent of
+/// more than 2^62 voxels, e.g. 1e-300 m voxels) the stage is skipped.
+const MAX_AXIS_VOXELS: f64 = (1u64 << 62) as f64;
+
+/// 2^32: fixed-point scale of the in-voxel offsets.
+const FRACTION_SCALE: f64 = 4_294_967_296.0;
+
+/// One input point, by voxel key and its offset inside the voxel in 32-bit
+/// fixed point (units of `voxel / 2^32`).
+#[derive(Clone, Copy, Default)]
+struct Record<K> {
+    key: K,
+    fraction: [u32; 3],
+}
+
+/// Down-samples `points` to the centroid of each occupied voxel (paper step 1).
+///
+/// Frame: any (world in the pipeline); metres. The grid is anchored at the
+/// minimum corner of the points' bounding box, so voxel `(i, j, k)` covers
+/// `min + [i, i+1) × [j, j+1) × [k, k+1) · voxel_size_m`.
+///
+/// Output order: ascending voxel key `(i, j, k)` (lexicographic), and each
+/// centroid is accumulated in integer fixed point (offset inside the voxel,
+/// 2^-32 voxel resolution, i.e. ~1e-12 m at 5 mm), so the output is bit-for-bit
+/// the same whatever the order of the input points. Centroids are clamped to
+/// the input's bounding box.
+///
+/// Keys and overflow: voxel indices are `u64` per axis relative to the box
+/// minimum (never negative). When the three indices fit in 64 bits together
+/// (extent below ~2^21 voxels per axis, i.e. 10 km at 5 mm) the packed key is
+/// sorted with a linear-time LSD radix sort; otherwise (e.g. coordinates of
+/// 1e9 m) by a comparison sort of the three indices. When an axis spans more
+/// than 2^62 voxels the grid is meaningless and the stage is skipped: the
+/// points are returned sorted lexicographically by coordinates.
+///
+/// Non-finite points are dropped. A non-positive or non-finite voxel size
+/// disables the stage (input order kept).
+pub fn voxel_grid(points: &[Point3], params: &VoxelGridParams) -> Vec<Point3> {
+    let finite = |p: &&Point3| p.coords.iter().all(|v| v.is_finite());
+    let size = params.voxel_size_m;
+    if !(size > 0.0 && size.is_finite()) {
+        return points.iter().filter(finite).copied().collect();
+    }
+    let Some((min, max)) = bounding_box(points.iter().filter(finite)) else {
+        return Vec::new();
+    };
+    let extent = (max - min) / size;
+    if extent.iter().any(|e| !(*e < MAX_AXIS_VOXELS)) {
+        let mut out: Vec<Point3> = points.iter().filter(finite).copied().collect();
+        out.sort_unstable_by(|a, b| {
+            a.x.total_cmp(&b.x)
+                .then(a.y.total_cmp(&b.y))
+                .then(a.z.total_cmp(&b.z))
+        });
+        return out;
+    }
+    let bits: [u32; 3] = std::array::from_fn(|a| 64 - (extent[a] as u64).leading_zeros());
+    let total_bits: u32 = bits.iter().sum();
+
+    let split = |p: &Point3| -> ([u64; 3], [u32; 3]) {
+        let mut index = [0u64; 3];
+        let mut fraction = [0u32; 3];
+        for a in 0..3 {
+            let q = (p[a] - min[a]) / size;
+            let i = q.floor();
+            index[a] = i as u64; // q ≥ 0 and < 2^62: exact
+            fraction[a] = ((q - i) * FRACTION_SCALE) as u32; // saturating cast
+        }
+        (index, fraction)
+    };
+
+    let mut out = Vec::new();
+    let bbox = (min, max);
+    if total_bits <= 64 {
+        let shift_y = bits[2];
+        let shift_x = bits[1] + bits[2];
+        let mut records: Vec<Record<u64>> = points
+            .iter()
+            .filter(finite)
+            .map(|p| {
+                let (i, fraction) = split(p);
+                let key = (i[0] << shift_x) | (i[1] << shift_y) | i[2];
+                Record { key, fraction }
+            })
+            .collect();
+        radix_sort(&mut records, total_bits);
+        let mask_z = (1u64 << bits[2]) - 1;
+        let mask_y = (1u64 << bits[1]) - 1;
+        accumulate(&records, size, bbox, &mut out, |key| {
+            [key >> shift_x, (key >> shift_y) & mask_y, key & mask_z]
+        });
+    } else {
+        let mut records: Vec<Record<[u64; 3]>> = points
+            .iter()
+            .filter(finite)
+            .map(|p| {
+                let (key, fraction) = split(p);
+                Record { key, fraction }
+            })
+            .collect();
+        records.sort_unstable_by_key(|r| r.key);
+        accumulate(&records, size, bbox, &mut out, |key| key);
+    }
+    out
+}
+
+/// Axis-aligned bounding box `(min, max)` of some points, `None` when empty.
+pub(crate) fn bounding_box<'a>(
+    points: impl Iterator<Item = &'a Point3>,
+) -> Option<(Point3, Point3)> {
+    let mut it = points;
+    let first = *it.next()?;
+    Some(it.fold((first, first), |(lo, hi), p| (lo.inf(p), hi.sup(p))))
+}
+
+/// Turns key-sorted records into one centroid per run of equal keys.
+fn accumulate<K: Copy + PartialEq>(
+    records: &[Record<K>],
+    size: f64,
+    (min, max): (Point3, Point3),
+    out: &mut Vec<Point3>,
+    decode: impl Fn(K) -> [u64; 3],
+) {
+    let mut start = 0;
+    while start < records.len() {
+        let key = records[start].key;
+        let mut end = start;
+        // Bound: a voxel holds < 2^32 points, so the u64 sums cannot overflow.
+        let mut sum = [0u64; 3];
+        while end < records.len() && records[end].key == key {
+            for (s, f) in sum.iter_mut().zip(records[end].fraction) {
+                *s += u64::from(f);
+            }
+            end += 1;
+        }
+        let n = (end - start) as f64;
+        let index = decode(key);
+        let centroid: [f64; 3] = std::array::from_fn(|a| {
+            let offset = sum[a] as f64 / n / FRACTION_SCALE;
+            (min[a] + (index[a] as f64 + offset) * size).clamp(min[a], max[a])
+        });
+        out.push(Point3::from(centroid));
+        start = end;
+    }
+}
+
+/// Stable LSD radix sort of records by the low `bits` bits of their key,
+/// 11 bits per pass (two passes for a table-top scene at 5 mm).
+///
+/// Written by hand: the voxel grid is on the 10 ms hot path and a linear
+/// two-pass sort of 200 000 keys takes a fraction of the time of a comparison
+/// sort or a hash map; no dependency of ours offers one.
+fn radix_sort(records: &mut Vec<Record<u64>>, bits: u32) {
+    const DIGIT: u32 = 11;
+    const BUCKETS: usize = 1 << DIGIT;
+    let mut buffer = vec![Record::default(); records.len()];
+    let mut shift = 0;
+    while shift < bits {
+        let mut offsets = vec![0usize; BUCKETS];
+        let digit = |r: &Record<u64>| ((r.key >> shift) as usize) & (BUCKETS - 1);
+        for r in records.iter() {
+            offsets[digit(r)] += 1;
+        }
+        let mut running = 0;
+        for o in offsets.iter_mut() {
+            let count = *o;
+            *o = running;
+            running += count;
+        }
+        for r in records.iter() {
+            let d = digit(r);
+            buffer[offsets[d]] = *r;
+            offsets[d] += 1;
+        }
+        std::mem::swap(records, &mut buffer);
+        shift += DIGIT;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cloud::filter::test_support::assert_near;
+    use rand::seq::SliceRandom;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn params(size: f64) -> VoxelGridParams {
+        VoxelGridParams { voxel_size_m: size }
+    }
+
+    #[test]
+    fn centroids_of_a_known_set_in_key_order() {
+        // Grid anchored at the box minimum (0, 0, 0), 1 m voxels.
+        let points = [
+            Point3::new(1.5, 0.2, 0.0), // voxel (1,0,0)
+            Point3::new(0.0, 0.0, 0.0), // voxel (0,0,0)
+            Point3::new(0.5, 0.5, 0.5), // voxel (0,0,0)
+            Point3::new(1.9, 0.4, 0.2), // voxel (1,0,0)
+            Point3::new(0.2, 1.2, 2.0), // voxel (0,1,2): the box max
+        ];
+        let out = voxel_grid(&points, &params(1.0));
+        assert_eq!(out.len(), 3);
+        // Key order: (0,0,0) < (0,1,2) < (1,0,0).
+        assert_near(&out[0], &Point3::new(0.25, 0.25, 0.25), 1e-9);
+        assert_near(&out[1], &Point3::new(0.2, 1.2, 2.0), 1e-9);
+        assert_near(&out[2], &Point3::new(1.7, 0.3, 0.1), 1e-9);
+    }
+
+    #[test]
+    fn shuffled_input_gives_bit_identical_output() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut points: Vec<Point3> = (0..5000)
+            .map(|_| {
+                Point3::new(
+                    rng.random_range(-0.3..0.3),
+                    rng.random_range(-0.2..0.2),
+                    rng.random_range(0.5..0.6),
+                )
+            })
+            .collect();
+        let reference = voxel_grid(&points, &params(0.01));
+        assert!(reference.len() > 100 && reference.len() < 5000);
+        for _ in 0..3 {
+            points.shuffle(&mut rng);
+            assert_eq!(voxel_grid(&points, &params(0.01)), reference);
+        }
+    }
+
+    #[test]
+    fn duplicates_collapse_and_disabled_size_passes_through() {
+        let p = Point3::new(0.1, 0.2, 0.3);
+        let points = vec![p; 1000];
+        assert_eq!(voxel_grid(&points, &params(0.005)), vec![p]);
+        let with_nan = [p, Point3::new(f64::NAN, 0.0, 0.0), p];
+        assert_eq!(voxel_grid(&with_nan, &params(0.0)), vec![p, p]);
+        assert_eq!(voxel_grid(&with_nan, &params(f64::NAN)), vec![p, p]);
+        assert!(voxel_grid(&[], &params(0.005)).is_empty());
+    }
+
+    #[test]
+    fn huge_coordinates_use_the_wide_key_path_without_overflow() {
+        // 2e9 m extent at 5 mm: 4e11 voxels per axis, 3 × 39 bits > 64.
+        let points = [
+            Point3::new(1e9, -1e9, 1e9),
+            Point3::new(-1e9, 1e9, -1e9),
+            Point3::new(1e9, -1e9, 1e9),
+            Point3::new(0.0, 0.0, 0.0),
+        ];
+        let out = voxel_grid(&points, &params(0.005));
+        assert_eq!(out.len(), 3);
+        assert_eq!(out[0], Point3::new(-1e9, 1e9, -1e9));
+        assert_near(&out[1], &Point3::new(0.0, 0.0, 0.0), 1e-3);
+        assert_eq!(out[2], Point3::new(1e9, -1e9, 1e9));
+        // An absurd voxel size (extent > 2^62 voxels) skips the stage.
+        let skipped = voxel_grid(&points, &params(1e-300));
+        assert_eq!(skipped.len(), 4);
+        assert_eq!(skipped[0], Point3::new(-1e9, 1e9, -1e9));
+    }
+
+    #[test]
+    fn radix_and_wide_paths_agree() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let points: Vec<Point3> = (0..2000)
+            .map(|_| Point3::new(rng.random(), rng.random(), rng.random()))
+            .collect();
+        let size = 0.05;
+        let narrow = voxel_grid(&points, &params(size));
+        // Same points plus two far outliers: wide keys; the grid anchor moves
+        // by a whole number of voxels, so the unit-cube voxels are the same.
+        let mut wide_input = points.clone();
+        wide_input.push(Point3::new(-1e9 * size, -1e9 * size, -1e9 * size));
+        wide_input.push(Point3::new(1e9 * size, 1e9 * size, 1e9 * size));
+        let wide = voxel_grid(&wide_input, &params(size));
+        assert_eq!(wide.len(), narrow.len() + 2);
+        for (a, b) in wide[1..wide.len() - 1].iter().zip(&narrow) {
+            assert_near(a, b, 1e-6);
+        }
+    }
+}
