@@ -123,7 +123,8 @@ fn a_box_alone_seen_obliquely_keeps_all_its_faces() {
     // more than `min_inlier_fraction` of the points.
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let (lo, hi) = (Point3::new(-0.07, -0.045, 0.0), Point3::new(0.07, 0.045, 0.25));
-    let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.12));
+    let camera = Point3::new(0.35, -0.6, 0.5);
+    let axis = Point3::new(0.0, 0.0, 0.12) - camera;
     let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
     let out = filter_scene(&object, &camera, &axis, &FilterParams::default());
     let face = out.rejected_plane.expect("a face is found but kept");
@@ -242,6 +243,10 @@ fn degenerate_inputs_never_panic() {
         distance: DistanceFilterParams {
             min_range_m: 0.0,
             max_range_m: f64::INFINITY,
+        },
+        plane: PlaneParams {
+            enabled: false,
+            ..Default::default()
         },
         cluster: ClusterParams {
             min_points: 1,

@@ -291,9 +291,12 @@ mod tests {
     #[test]
     fn radix_and_wide_paths_agree() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let points: Vec<Point3> = (0..2000)
+        let mut points: Vec<Point3> = (0..2000)
             .map(|_| Point3::new(rng.random(), rng.random(), rng.random()))
             .collect();
+        // Anchor the narrow grid at the origin, a whole number of voxels
+        // from the wide grid's anchor.
+        points.push(Point3::origin());
         let size = 0.05;
         let narrow = voxel_grid(&points, &params(size));
         // Same points plus two far outliers: wide keys; the grid anchor moves
