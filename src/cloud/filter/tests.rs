@@ -367,3 +367,27 @@ mod real {
         }
     }
 }
+
+#[test]
+fn params_read_from_nested_tables_and_reject_unknown_keys() {
+    let text = r#"
+        [voxel]
+        voxel_size_m = 0.004
+        [plane]
+        removal_margin_m = 0.003
+        seed = 9
+        [cluster]
+        selection = "largest"
+    "#;
+    let params: FilterParams = toml::from_str(text).expect("valid config");
+    assert_eq!(params.voxel.voxel_size_m, 0.004);
+    assert_eq!(params.plane.removal_margin_m, 0.003);
+    assert_eq!(params.plane.seed, 9);
+    assert_eq!(params.plane.distance_threshold_m, PlaneParams::default().distance_threshold_m);
+    assert_eq!(params.cluster.selection, ClusterSelection::Largest);
+    assert_eq!(params.distance, DistanceFilterParams::default());
+    let round_trip: FilterParams = toml::from_str(&toml::to_string(&params).expect("serialises")).expect("parses");
+    assert_eq!(round_trip, params);
+    assert!(toml::from_str::<FilterParams>("[plane]\nmargin_m = 0.003\n").is_err());
+    assert!(toml::from_str::<FilterParams>("[cluster]\nselection = \"nearest\"\n").is_err());
+}

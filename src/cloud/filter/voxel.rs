@@ -74,7 +74,10 @@ pub fn voxel_grid(points: &[Point3], params: &VoxelGridParams) -> Vec<Point3> {
     let Some((min, max)) = bounding_box(points.iter().filter(finite)) else {
         return Vec::new();
     };
-    let extent = (max - min) / size;
+    let inverse = 1.0 / size;
+    // The same expression as in `split` below, so the box maximum gets the
+    // largest index and the bit widths hold every index (both monotonic).
+    let extent = (max - min) * inverse;
     if extent.iter().any(|e| !(*e < MAX_AXIS_VOXELS)) {
         let mut out: Vec<Point3> = points.iter().filter(finite).copied().collect();
         out.sort_unstable_by(|a, b| {
@@ -91,7 +94,7 @@ pub fn voxel_grid(points: &[Point3], params: &VoxelGridParams) -> Vec<Point3> {
         let mut index = [0u64; 3];
         let mut fraction = [0u32; 3];
         for a in 0..3 {
-            let q = (p[a] - min[a]) / size;
+            let q = (p[a] - min[a]) * inverse;
             let i = q.floor();
             index[a] = i as u64; // q ≥ 0 and < 2^62: exact
             fraction[a] = ((q - i) * FRACTION_SCALE) as u32; // saturating cast
@@ -183,27 +186,34 @@ fn accumulate<K: Copy + PartialEq>(
 fn radix_sort(records: &mut Vec<Record<u64>>, bits: u32) {
     const DIGIT: u32 = 11;
     const BUCKETS: usize = 1 << DIGIT;
-    let mut buffer = vec![Record::default(); records.len()];
-    let mut shift = 0;
-    while shift < bits {
-        let mut offsets = vec![0usize; BUCKETS];
-        let digit = |r: &Record<u64>| ((r.key >> shift) as usize) & (BUCKETS - 1);
-        for r in records.iter() {
-            offsets[digit(r)] += 1;
+    let passes = bits.div_ceil(DIGIT) as usize;
+    if passes == 0 || records.len() < 2 {
+        return;
+    }
+    // All digit histograms in one read of the records.
+    let mut offsets = vec![[0usize; BUCKETS]; passes];
+    for r in records.iter() {
+        for (pass, histogram) in offsets.iter_mut().enumerate() {
+            histogram[((r.key >> (pass as u32 * DIGIT)) as usize) & (BUCKETS - 1)] += 1;
         }
+    }
+    for histogram in offsets.iter_mut() {
         let mut running = 0;
-        for o in offsets.iter_mut() {
+        for o in histogram.iter_mut() {
             let count = *o;
             *o = running;
             running += count;
         }
+    }
+    let mut buffer = vec![Record::default(); records.len()];
+    for (pass, histogram) in offsets.iter_mut().enumerate() {
+        let shift = pass as u32 * DIGIT;
         for r in records.iter() {
-            let d = digit(r);
-            buffer[offsets[d]] = *r;
-            offsets[d] += 1;
+            let d = ((r.key >> shift) as usize) & (BUCKETS - 1);
+            buffer[histogram[d]] = *r;
+            histogram[d] += 1;
         }
         std::mem::swap(records, &mut buffer);
-        shift += DIGIT;
     }
 }
 
