@@ -48,7 +48,10 @@ fn bench_filter(c: &mut Criterion) {
     let params = FilterParams::default();
     let out = filter_scene(&points, &camera, &axis, &params);
     for s in &out.stages {
-        eprintln!("{:<16} {:>8.3} ms {:>7} {}", s.name, s.millis, s.count, s.detail);
+        eprintln!(
+            "{:<16} {:>8.3} ms {:>7} {}",
+            s.name, s.millis, s.count, s.detail
+        );
     }
     assert!(out.plane.is_some() && !out.object.is_empty());
     c.bench_function("filter_scene_200k", |b| {

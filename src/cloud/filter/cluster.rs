@@ -264,8 +264,8 @@ pub fn select_object(
     if clusters.is_empty() {
         return None;
     }
-    let axis_ok = view_axis_in_world.norm_squared() > 0.0
-        && view_axis_in_world.iter().all(|v| v.is_finite());
+    let axis_ok =
+        view_axis_in_world.norm_squared() > 0.0 && view_axis_in_world.iter().all(|v| v.is_finite());
     let largest = || {
         // First of the largest: min by (−size, index).
         (0..clusters.len()).min_by_key(|&i| (std::cmp::Reverse(clusters[i].len()), i))
@@ -314,7 +314,11 @@ mod tests {
         assert_eq!(clusters.len(), 2);
         assert_eq!(clusters[0].indices, (64..189).collect::<Vec<_>>());
         assert_eq!(clusters[1].indices, (0..64).collect::<Vec<_>>());
-        assert_near(&clusters[1].centroid, &Point3::new(0.0075, 0.0075, 1.0075), 1e-12);
+        assert_near(
+            &clusters[1].centroid,
+            &Point3::new(0.0075, 0.0075, 1.0075),
+            1e-12,
+        );
         assert_near(&clusters[0].min, &Point3::new(0.1, 0.0, 1.0), 1e-12);
         assert_near(&clusters[0].max, &Point3::new(0.12, 0.02, 1.02), 1e-12);
     }
@@ -322,7 +326,9 @@ mod tests {
     #[test]
     fn a_chain_within_tolerance_is_one_cluster_and_a_gap_splits_it() {
         // Points 9 mm apart along x chain up; a 12 mm gap splits.
-        let mut points: Vec<Point3> = (0..60).map(|i| Point3::new(i as f64 * 0.009, 0.0, 1.0)).collect();
+        let mut points: Vec<Point3> = (0..60)
+            .map(|i| Point3::new(i as f64 * 0.009, 0.0, 1.0))
+            .collect();
         points.extend((0..60).map(|i| Point3::new(0.531 + 0.012 + i as f64 * 0.009, 0.0, 1.0)));
         let clusters = euclidean_clusters(&points, &ClusterParams::default());
         assert_eq!(clusters.len(), 2);
@@ -335,17 +341,48 @@ mod tests {
     fn selection_picks_the_cluster_on_the_view_axis() {
         let mut points = blob(Point3::new(0.3, 0.0, 1.0), 6, 0.005); // big, off-axis
         points.extend(blob(Point3::new(-0.01, -0.01, 1.2), 4, 0.005)); // small, on-axis
-        let clusters = euclidean_clusters(&points, &ClusterParams { min_points: 10, ..Default::default() });
+        let clusters = euclidean_clusters(
+            &points,
+            &ClusterParams {
+                min_points: 10,
+                ..Default::default()
+            },
+        );
         assert_eq!(clusters.len(), 2);
         let camera = Point3::origin();
         let axis = Vector3::z();
-        assert_eq!(select_object(&clusters, &camera, &axis, ClusterSelection::Largest), Some(0));
-        assert_eq!(select_object(&clusters, &camera, &axis, ClusterSelection::NearestViewAxis), Some(1));
+        assert_eq!(
+            select_object(&clusters, &camera, &axis, ClusterSelection::Largest),
+            Some(0)
+        );
+        assert_eq!(
+            select_object(&clusters, &camera, &axis, ClusterSelection::NearestViewAxis),
+            Some(1)
+        );
         // Looking the other way, both are behind: the nearer to the camera wins.
-        assert_eq!(select_object(&clusters, &camera, &-axis, ClusterSelection::NearestViewAxis), Some(0));
+        assert_eq!(
+            select_object(
+                &clusters,
+                &camera,
+                &-axis,
+                ClusterSelection::NearestViewAxis
+            ),
+            Some(0)
+        );
         // No usable axis: the largest.
-        assert_eq!(select_object(&clusters, &camera, &Vector3::zeros(), ClusterSelection::NearestViewAxis), Some(0));
-        assert_eq!(select_object(&[], &camera, &axis, ClusterSelection::Largest), None);
+        assert_eq!(
+            select_object(
+                &clusters,
+                &camera,
+                &Vector3::zeros(),
+                ClusterSelection::NearestViewAxis
+            ),
+            Some(0)
+        );
+        assert_eq!(
+            select_object(&[], &camera, &axis, ClusterSelection::Largest),
+            None
+        );
     }
 
     #[test]
@@ -355,14 +392,25 @@ mod tests {
         // in axis distance, a tie at 1 mm resolution.
         let mut points = blob(Point3::new(0.1, -0.0075, 1.0), 4, 0.005);
         points.extend(blob(Point3::new(-0.1178, -0.01, 1.0), 5, 0.005));
-        let clusters = euclidean_clusters(&points, &ClusterParams { min_points: 10, ..Default::default() });
+        let clusters = euclidean_clusters(
+            &points,
+            &ClusterParams {
+                min_points: 10,
+                ..Default::default()
+            },
+        );
         assert_eq!(clusters.len(), 2);
         let d: Vec<f64> = clusters
             .iter()
             .map(|c| distance_from_ray(&c.centroid, &Point3::origin(), &Vector3::z()))
             .collect();
         assert!((d[0] - d[1]).abs() < 0.001 && d[0] > d[1], "{d:?}");
-        let chosen = select_object(&clusters, &Point3::origin(), &Vector3::z(), ClusterSelection::NearestViewAxis);
+        let chosen = select_object(
+            &clusters,
+            &Point3::origin(),
+            &Vector3::z(),
+            ClusterSelection::NearestViewAxis,
+        );
         assert_eq!(chosen, Some(0));
         assert_eq!(clusters[0].len(), 125);
     }
@@ -372,13 +420,23 @@ mod tests {
         let params = ClusterParams::default();
         assert!(euclidean_clusters(&[], &params).is_empty());
         let one = [Point3::new(1.0, 2.0, 3.0)];
-        let single = ClusterParams { min_points: 1, ..Default::default() };
+        let single = ClusterParams {
+            min_points: 1,
+            ..Default::default()
+        };
         assert_eq!(euclidean_clusters(&one, &single).len(), 1);
         let dup = vec![Point3::new(1.0, 2.0, 3.0); 100];
         assert_eq!(euclidean_clusters(&dup, &params)[0].len(), 100);
-        let huge = [Point3::new(1e300, -1e300, 0.0), Point3::new(f64::MAX, f64::MAX, 1.0), Point3::new(f64::NAN, 0.0, 0.0)];
+        let huge = [
+            Point3::new(1e300, -1e300, 0.0),
+            Point3::new(f64::MAX, f64::MAX, 1.0),
+            Point3::new(f64::NAN, 0.0, 0.0),
+        ];
         assert_eq!(euclidean_clusters(&huge, &single).len(), 2);
-        let bad = ClusterParams { tolerance_m: 0.0, ..single };
+        let bad = ClusterParams {
+            tolerance_m: 0.0,
+            ..single
+        };
         assert!(euclidean_clusters(&one, &bad).is_empty());
     }
 }

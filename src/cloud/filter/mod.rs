@@ -214,7 +214,10 @@ pub(crate) mod test_support {
     /// Asserts `|a − b| ≤ tolerance` (metres).
     #[track_caller]
     pub fn assert_near(a: &Point3, b: &Point3, tolerance: f64) {
-        assert!((a - b).norm() <= tolerance, "{a:?} vs {b:?} (tolerance {tolerance})");
+        assert!(
+            (a - b).norm() <= tolerance,
+            "{a:?} vs {b:?} (tolerance {tolerance})"
+        );
     }
 
     /// A normal sample (Box–Muller), metres when `sigma` is.

@@ -155,8 +155,11 @@ pub fn fit_dominant_plane(
     while iteration < needed.min(params.max_iterations) {
         iteration += 1;
         let picked = index::sample(&mut rng, m, 3);
-        let Some(plane) = plane_through(&sample[picked.index(0)], &sample[picked.index(1)], &sample[picked.index(2)])
-        else {
+        let Some(plane) = plane_through(
+            &sample[picked.index(0)],
+            &sample[picked.index(1)],
+            &sample[picked.index(2)],
+        ) else {
             continue;
         };
         let count = sample
@@ -327,7 +330,11 @@ mod tests {
     use crate::cloud::filter::test_support::gaussian;
 
     fn angle_deg(a: &Vector3, b: &Vector3) -> f64 {
-        a.normalize().dot(&b.normalize()).clamp(-1.0, 1.0).acos().to_degrees()
+        a.normalize()
+            .dot(&b.normalize())
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
     }
 
     #[test]
@@ -353,11 +360,27 @@ mod tests {
         }
         let camera = Point3::origin();
         let fit = fit_dominant_plane(&points, &camera, &PlaneParams::default()).expect("plane");
-        let truth = if normal.dot(&(camera - origin)) > 0.0 { normal } else { -normal };
-        assert!(angle_deg(&fit.plane.normal, &truth) < 0.5, "{:?}", fit.plane);
-        assert!(fit.plane.signed_distance(&origin).abs() < 0.001, "{:?}", fit.plane);
+        let truth = if normal.dot(&(camera - origin)) > 0.0 {
+            normal
+        } else {
+            -normal
+        };
+        assert!(
+            angle_deg(&fit.plane.normal, &truth) < 0.5,
+            "{:?}",
+            fit.plane
+        );
+        assert!(
+            fit.plane.signed_distance(&origin).abs() < 0.001,
+            "{:?}",
+            fit.plane
+        );
         assert!(fit.plane.signed_distance(&camera) > 0.0);
-        assert!(fit.num_inliers >= 7000 && fit.num_inliers < 7700, "{}", fit.num_inliers);
+        assert!(
+            fit.num_inliers >= 7000 && fit.num_inliers < 7700,
+            "{}",
+            fit.num_inliers
+        );
     }
 
     #[test]
@@ -367,7 +390,9 @@ mod tests {
         assert!(fit_dominant_plane(&[], &camera, &params).is_none());
         let two = [Point3::new(0.0, 0.0, 1.0), Point3::new(0.1, 0.0, 1.0)];
         assert!(fit_dominant_plane(&two, &camera, &params).is_none());
-        let line: Vec<Point3> = (0..100).map(|i| Point3::new(i as f64 * 0.01, 0.0, 1.0)).collect();
+        let line: Vec<Point3> = (0..100)
+            .map(|i| Point3::new(i as f64 * 0.01, 0.0, 1.0))
+            .collect();
         assert!(fit_dominant_plane(&line, &camera, &params).is_none());
         let same = vec![Point3::new(0.3, 0.2, 1.0); 50];
         assert!(fit_dominant_plane(&same, &camera, &params).is_none());
@@ -404,7 +429,10 @@ mod tests {
             Point3::new(0.0, 0.0, -0.3),
             Point3::new(0.0, 0.0, 0.2),
         ];
-        assert_eq!(remove_plane(&points, &plane, 0.005), vec![points[1], points[3]]);
+        assert_eq!(
+            remove_plane(&points, &plane, 0.005),
+            vec![points[1], points[3]]
+        );
         let counts = side_counts(&points, &plane, 0.005);
         assert_eq!(
             counts,

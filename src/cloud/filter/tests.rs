@@ -122,7 +122,10 @@ fn a_box_alone_seen_obliquely_keeps_all_its_faces() {
     // milk.pcd's situation: no table, and the largest face is a plane with
     // more than `min_inlier_fraction` of the points.
     let mut rng = ChaCha8Rng::seed_from_u64(2);
-    let (lo, hi) = (Point3::new(-0.07, -0.045, 0.0), Point3::new(0.07, 0.045, 0.25));
+    let (lo, hi) = (
+        Point3::new(-0.07, -0.045, 0.0),
+        Point3::new(0.07, 0.045, 0.25),
+    );
     let camera = Point3::new(0.35, -0.6, 0.5);
     let axis = Point3::new(0.0, 0.0, 0.12) - camera;
     let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
@@ -137,7 +140,10 @@ fn a_box_alone_seen_obliquely_keeps_all_its_faces() {
     let front = count(&|p| (p.y - lo.y).abs() < 0.003 && p.z < hi.z - 0.01);
     let top = count(&|p| (p.z - hi.z).abs() < 0.003 && p.y > lo.y + 0.01);
     let side = count(&|p| (p.x.abs() - hi.x).abs() < 0.003 && p.y > lo.y + 0.01);
-    assert!(front > 100 && top > 100 && side > 100, "front {front} top {top} side {side}");
+    assert!(
+        front > 100 && top > 100 && side > 100,
+        "front {front} top {top} side {side}"
+    );
 }
 
 #[test]
@@ -145,7 +151,10 @@ fn a_thin_blade_lying_on_a_noisy_table_survives() {
     // A table-tennis blade: 9 mm thick, 15 × 25 cm, flat on a table with
     // σ = 1 mm noise on both.
     let mut rng = ChaCha8Rng::seed_from_u64(3);
-    let (lo, hi) = (Point3::new(-0.075, -0.125, 0.0), Point3::new(0.075, 0.125, 0.009));
+    let (lo, hi) = (
+        Point3::new(-0.075, -0.125, 0.0),
+        Point3::new(0.075, 0.125, 0.009),
+    );
     let (camera, axis) = camera_looking_at(&Point3::origin());
     let mut points = table(&mut rng, 1.2, 0.8, 0.001, &[(lo, hi)]);
     let blade = visible_box(&mut rng, lo, hi, &camera, 0.001);
@@ -168,7 +177,10 @@ fn a_thin_blade_lying_on_a_noisy_table_survives() {
 #[test]
 fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
     let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let a = (Point3::new(-0.03, -0.03, 0.0), Point3::new(0.03, 0.03, 0.18));
+    let a = (
+        Point3::new(-0.03, -0.03, 0.0),
+        Point3::new(0.03, 0.03, 0.18),
+    );
     let b = (Point3::new(0.15, -0.05, 0.0), Point3::new(0.27, 0.05, 0.25));
     let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.09));
     let mut points = table(&mut rng, 1.2, 0.8, 0.001, &[a, b]);
@@ -181,7 +193,10 @@ fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
     let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
     assert!(out.clusters.len() >= 3, "{:?}", out.stages);
     let chosen = &out.clusters[out.chosen_cluster.expect("a cluster")];
-    assert!(chosen.centroid.x.abs() < 0.01 && chosen.centroid.y < 0.0, "{chosen:?}");
+    assert!(
+        chosen.centroid.x.abs() < 0.01 && chosen.centroid.y < 0.0,
+        "{chosen:?}"
+    );
     assert!(out.object.iter().all(|p| inside(p, &a.0, &a.1, 0.005)));
     // The wall is the largest cluster: `Largest` would take it.
     let largest = FilterParams {
@@ -198,7 +213,10 @@ fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
 #[test]
 fn shuffled_input_gives_the_same_output() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let (lo, hi) = (Point3::new(-0.04, -0.04, 0.0), Point3::new(0.04, 0.04, 0.15));
+    let (lo, hi) = (
+        Point3::new(-0.04, -0.04, 0.0),
+        Point3::new(0.04, 0.04, 0.15),
+    );
     let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.07));
     let mut points = table(&mut rng, 0.8, 0.6, 0.001, &[(lo, hi)]);
     points.extend(visible_box(&mut rng, lo, hi, &camera, 0.001));
@@ -220,24 +238,44 @@ fn degenerate_inputs_never_panic() {
     let run = |points: &[Point3]| filter_scene(points, &camera, &axis, &params);
     assert!(run(&[]).object.is_empty());
     assert!(run(&[Point3::new(0.0, 0.0, 1.0)]).object.is_empty());
-    assert!(run(&[Point3::new(0.0, 0.0, 1.0), Point3::new(0.0, 0.1, 1.0)]).object.is_empty());
+    assert!(
+        run(&[Point3::new(0.0, 0.0, 1.0), Point3::new(0.0, 0.1, 1.0)])
+            .object
+            .is_empty()
+    );
     // All collinear, 1 mm apart: no plane, one cluster (a line is an object).
-    let line: Vec<Point3> = (0..500).map(|i| Point3::new(-0.25 + i as f64 * 0.001, 0.0, 1.0)).collect();
+    let line: Vec<Point3> = (0..500)
+        .map(|i| Point3::new(-0.25 + i as f64 * 0.001, 0.0, 1.0))
+        .collect();
     let out = run(&line);
     assert!(out.plane.is_none() && out.rejected_plane.is_none());
     assert_eq!(out.object.len(), voxel_grid(&line, &params.voxel).len());
     // Only a plane: it is the table, nothing is left.
     let mut rng = ChaCha8Rng::seed_from_u64(6);
     let flat: Vec<Point3> = (0..20_000)
-        .map(|_| Point3::new(rng.random_range(-0.5..0.5), rng.random_range(-0.5..0.5), 1.0 + gaussian(&mut rng, 0.001)))
+        .map(|_| {
+            Point3::new(
+                rng.random_range(-0.5..0.5),
+                rng.random_range(-0.5..0.5),
+                1.0 + gaussian(&mut rng, 0.001),
+            )
+        })
         .collect();
     let out = run(&flat);
     assert!(out.plane.is_some());
     assert!(out.object.is_empty() && out.chosen_cluster.is_none());
     // Duplicates: one voxel, below min_points.
-    assert!(run(&vec![Point3::new(0.1, 0.1, 1.0); 10_000]).object.is_empty());
+    assert!(
+        run(&vec![Point3::new(0.1, 0.1, 1.0); 10_000])
+            .object
+            .is_empty()
+    );
     // Coordinates of 1e9 (outside the range gate, then with it off).
-    let huge = [Point3::new(1e9, 1e9, 1e9), Point3::new(-1e9, 0.0, 1e9), Point3::new(0.0, 0.0, 1.0)];
+    let huge = [
+        Point3::new(1e9, 1e9, 1e9),
+        Point3::new(-1e9, 0.0, 1e9),
+        Point3::new(0.0, 0.0, 1.0),
+    ];
     assert!(run(&huge).object.is_empty());
     let open = FilterParams {
         distance: DistanceFilterParams {
@@ -264,11 +302,21 @@ fn degenerate_inputs_never_panic() {
 fn ten_million_points_filter_without_trouble() {
     let mut rng = ChaCha8Rng::seed_from_u64(8);
     let points: Vec<Point3> = (0..10_000_000)
-        .map(|_| Point3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(0.0..2.0)))
+        .map(|_| {
+            Point3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(0.0..2.0),
+            )
+        })
         .collect();
     let (camera, axis) = (Point3::new(0.0, 0.0, -0.5), Vector3::z());
     let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
-    assert!(out.stages[1].count <= 8_000_000 / 125 + 1, "{:?}", out.stages);
+    assert!(
+        out.stages[1].count <= 8_000_000 / 125 + 1,
+        "{:?}",
+        out.stages
+    );
 }
 
 proptest! {
@@ -310,7 +358,10 @@ mod real {
         let text = std::fs::read_to_string(format!("{dir}/{name}.xyz")).expect("dump readable");
         text.lines()
             .filter_map(|l| {
-                let v: Vec<f64> = l.split_whitespace().filter_map(|t| t.parse().ok()).collect();
+                let v: Vec<f64> = l
+                    .split_whitespace()
+                    .filter_map(|t| t.parse().ok())
+                    .collect();
                 (v.len() == 3).then(|| Point3::new(v[0], v[1], v[2]))
             })
             .collect()
@@ -319,12 +370,26 @@ mod real {
     /// Camera-frame clouds: the camera at the origin looking along +Z.
     fn run(name: &str) -> FilterOutput {
         let points = load(name);
-        let out = filter_scene(&points, &Point3::origin(), &Vector3::z(), &FilterParams::default());
+        let out = filter_scene(
+            &points,
+            &Point3::origin(),
+            &Vector3::z(),
+            &FilterParams::default(),
+        );
         for s in &out.stages {
-            eprintln!("{name}: {} {:.2} ms {} {}", s.name, s.millis, s.count, s.detail);
+            eprintln!(
+                "{name}: {} {:.2} ms {} {}",
+                s.name, s.millis, s.count, s.detail
+            );
         }
         for (i, c) in out.clusters.iter().enumerate() {
-            eprintln!("  #{i}: n={} centroid={:.3?} min={:.3?} max={:.3?}", c.len(), c.centroid.coords.as_slice(), c.min.coords.as_slice(), c.max.coords.as_slice());
+            eprintln!(
+                "  #{i}: n={} centroid={:.3?} min={:.3?} max={:.3?}",
+                c.len(),
+                c.centroid.coords.as_slice(),
+                c.min.coords.as_slice(),
+                c.max.coords.as_slice()
+            );
         }
         out
     }
@@ -339,8 +404,24 @@ mod real {
         let c = &out.clusters[out.chosen_cluster.expect("an object")];
         // One object: narrower than 30 cm, well above the floor.
         let size = c.max - c.min;
-        assert!(size.x < 0.3 && size.y < 0.35 && size.z < 0.3, "{c:?}");
-        assert!(out.object.iter().all(|p| plane.plane.signed_distance(p) > 0.005));
+        assert!(size.x < 0.3 && size.y < 0.35 && size.z < 0.3, "{size:?}");
+        assert!(
+            out.object
+                .iter()
+                .all(|p| plane.plane.signed_distance(p) > 0.005)
+        );
+        // It is the carton: milk.pcd is the carton cut out of this scene.
+        let carton = load("milk");
+        let (lo, hi) = voxel::bounding_box(carton.iter()).expect("milk.pcd has points");
+        let carton_voxels = voxel_grid(&carton, &VoxelGridParams::default());
+        let centroid = carton_voxels.iter().fold(Vector3::zeros(), |s, p| s + p.coords)
+            / carton_voxels.len() as f64;
+        assert!(
+            (c.centroid.coords - centroid).norm() < 0.005,
+            "chosen centroid {:?}, carton {centroid:?}",
+            c.centroid
+        );
+        assert!(out.object.iter().all(|p| inside(p, &lo, &hi, 0.01)));
     }
 
     #[test]
@@ -350,7 +431,11 @@ mod real {
         let out = run("milk");
         assert!(out.plane.is_none(), "{:?}", out.plane);
         let voxels = voxel_grid(&points, &VoxelGridParams::default()).len();
-        assert!(out.object.len() as f64 > 0.95 * voxels as f64, "{} of {voxels}", out.object.len());
+        assert!(
+            out.object.len() as f64 > 0.95 * voxels as f64,
+            "{} of {voxels}",
+            out.object.len()
+        );
     }
 
     #[test]
@@ -363,7 +448,7 @@ mod real {
             let c = &out.clusters[out.chosen_cluster.expect("an object")];
             // A mug: about 12 × 9 × 10 cm with its handle.
             let size = c.max - c.min;
-            assert!(size.norm() < 0.25 && c.len() > 200, "{name}: {c:?}");
+            assert!(size.norm() < 0.25 && c.len() > 200, "{name}: {size:?} n={}", c.len());
         }
     }
 }
@@ -383,10 +468,14 @@ fn params_read_from_nested_tables_and_reject_unknown_keys() {
     assert_eq!(params.voxel.voxel_size_m, 0.004);
     assert_eq!(params.plane.removal_margin_m, 0.003);
     assert_eq!(params.plane.seed, 9);
-    assert_eq!(params.plane.distance_threshold_m, PlaneParams::default().distance_threshold_m);
+    assert_eq!(
+        params.plane.distance_threshold_m,
+        PlaneParams::default().distance_threshold_m
+    );
     assert_eq!(params.cluster.selection, ClusterSelection::Largest);
     assert_eq!(params.distance, DistanceFilterParams::default());
-    let round_trip: FilterParams = toml::from_str(&toml::to_string(&params).expect("serialises")).expect("parses");
+    let round_trip: FilterParams =
+        toml::from_str(&toml::to_string(&params).expect("serialises")).expect("parses");
     assert_eq!(round_trip, params);
     assert!(toml::from_str::<FilterParams>("[plane]\nmargin_m = 0.003\n").is_err());
     assert!(toml::from_str::<FilterParams>("[cluster]\nselection = \"nearest\"\n").is_err());
