@@ -298,25 +298,36 @@ fn degenerate_inputs_never_panic() {
 }
 
 #[test]
-#[ignore = "10 million points: ~0.5 GB and tens of seconds in the test profile; run with --ignored"]
+#[ignore = "10 million points: ~1 GB peak (about 100 bytes per input point) and ~5 s in the test profile; run with --ignored"]
 fn ten_million_points_filter_without_trouble() {
+    // A dense scan of the box-on-table scene: 9.5 M table points, 0.5 M box.
     let mut rng = ChaCha8Rng::seed_from_u64(8);
-    let points: Vec<Point3> = (0..10_000_000)
-        .map(|_| {
-            Point3::new(
-                rng.random_range(-1.0..1.0),
-                rng.random_range(-1.0..1.0),
-                rng.random_range(0.0..2.0),
-            )
-        })
-        .collect();
-    let (camera, axis) = (Point3::new(0.0, 0.0, -0.5), Vector3::z());
+    let (lo, hi) = (Point3::new(-0.04, -0.06, 0.0), Point3::new(0.04, 0.06, 0.2));
+    let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.1));
+    let mut points = Vec::with_capacity(10_000_000);
+    while points.len() < 9_500_000 {
+        let p = Point3::new(
+            rng.random_range(-0.6..0.6),
+            rng.random_range(-0.4..0.4),
+            gaussian(&mut rng, 0.001),
+        );
+        if !inside(&p, &lo, &hi, 0.0) {
+            points.push(p);
+        }
+    }
+    let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
+    while points.len() < 10_000_000 {
+        points.extend(
+            object
+                .iter()
+                .map(|p| p + Vector3::new(gaussian(&mut rng, 1e-4), 0.0, 0.0)),
+        );
+    }
     let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
-    assert!(
-        out.stages[1].count <= 8_000_000 / 125 + 1,
-        "{:?}",
-        out.stages
-    );
+    // 5 mm voxels of a 1.2 × 0.8 m table: at most ~240 × 160 × 3 of them.
+    assert!(out.stages[1].count < 120_000, "{:?}", out.stages);
+    assert!(out.plane.is_some());
+    assert!(!out.object.is_empty() && out.object.iter().all(|p| inside(p, &lo, &hi, 0.005)));
 }
 
 proptest! {
@@ -414,7 +425,9 @@ mod real {
         let carton = load("milk");
         let (lo, hi) = voxel::bounding_box(carton.iter()).expect("milk.pcd has points");
         let carton_voxels = voxel_grid(&carton, &VoxelGridParams::default());
-        let centroid = carton_voxels.iter().fold(Vector3::zeros(), |s, p| s + p.coords)
+        let centroid = carton_voxels
+            .iter()
+            .fold(Vector3::zeros(), |s, p| s + p.coords)
             / carton_voxels.len() as f64;
         assert!(
             (c.centroid.coords - centroid).norm() < 0.005,
@@ -448,7 +461,11 @@ mod real {
             let c = &out.clusters[out.chosen_cluster.expect("an object")];
             // A mug: about 12 × 9 × 10 cm with its handle.
             let size = c.max - c.min;
-            assert!(size.norm() < 0.25 && c.len() > 200, "{name}: {size:?} n={}", c.len());
+            assert!(
+                size.norm() < 0.25 && c.len() > 200,
+                "{name}: {size:?} n={}",
+                c.len()
+            );
         }
     }
 }
