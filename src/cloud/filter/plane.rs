@@ -1,8 +1,8 @@
 //! Paper step 1, third stage: RANSAC removal of the table plane ("Random
 //! Sample Consensus (RANSAC) method is employed to remove the table plane").
 
+use rand::SeedableRng;
 use rand::seq::index;
-use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::geom::{Matrix3, Point3, Vector3};
@@ -198,7 +198,8 @@ pub fn fit_dominant_plane(
 /// three-point sample, inlier ratio `w` and confidence `p`; `None` when it is
 /// undefined (w = 0 or p outside (0, 1)).
 fn adaptive_iterations(w: f64, confidence: f64) -> Option<usize> {
-    if !(confidence > 0.0 && confidence < 1.0) || !(w > 0.0) {
+    let defined = confidence > 0.0 && confidence < 1.0 && w > 0.0; // false for NaN
+    if !defined {
         return None;
     }
     let all_inliers = w.powi(3);
@@ -217,7 +218,8 @@ fn plane_through(a: &Point3, b: &Point3, c: &Point3) -> Option<Plane> {
     let cross = u.cross(&v);
     let norm = cross.norm();
     // Collinear (or coincident) to within 1e-9 rad of the smaller angle.
-    if !(norm > 1e-9 * u.norm() * v.norm()) || !(norm > 0.0) {
+    let spread = norm > 1e-9 * u.norm() * v.norm() && norm > 0.0; // false for NaN
+    if !spread {
         return None;
     }
     let normal = cross / norm;
@@ -261,7 +263,8 @@ fn refit(points: &[Point3], plane: &Plane, threshold: f64) -> Option<Plane> {
     sorted.sort_by(f64::total_cmp);
     // Collinear inliers: the two smallest eigenvalues vanish together and the
     // normal is undetermined; keep the RANSAC plane.
-    if !(sorted[1] > 1e-12 * sorted[2]) {
+    let planar = sorted[1] > 1e-12 * sorted[2]; // false for NaN
+    if !planar {
         return None;
     }
     let normal = eigen.eigenvectors.column(smallest).normalize();
@@ -328,6 +331,7 @@ pub fn remove_plane(points: &[Point3], plane: &Plane, margin_m: f64) -> Vec<Poin
 mod tests {
     use super::*;
     use crate::cloud::filter::test_support::gaussian;
+    use rand::Rng;
 
     fn angle_deg(a: &Vector3, b: &Vector3) -> f64 {
         a.normalize()

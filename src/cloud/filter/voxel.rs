@@ -78,7 +78,7 @@ pub fn voxel_grid(points: &[Point3], params: &VoxelGridParams) -> Vec<Point3> {
     // The same expression as in `split` below, so the box maximum gets the
     // largest index and the bit widths hold every index (both monotonic).
     let extent = (max - min) * inverse;
-    if extent.iter().any(|e| !(*e < MAX_AXIS_VOXELS)) {
+    if !extent.iter().all(|e| *e < MAX_AXIS_VOXELS) {
         let mut out: Vec<Point3> = points.iter().filter(finite).copied().collect();
         out.sort_unstable_by(|a, b| {
             a.x.total_cmp(&b.x)
