@@ -18,6 +18,26 @@
 //! so we add stage 5, and we only remove the plane when it passes the support
 //! test, so that an object-only cloud keeps its largest face.
 //!
+//! ```
+//! use pcagrasp::cloud::filter::{FilterParams, filter_scene};
+//! use pcagrasp::geom::{Point3, Vector3};
+//!
+//! // A 40 × 40 cm table top (z = 0) with a 6 cm cube on it, sampled every 4 mm.
+//! let mut points = Vec::new();
+//! for i in 0..100 {
+//!     for j in 0..100 {
+//!         let (x, y) = (-0.2 + i as f64 * 0.004, -0.2 + j as f64 * 0.004);
+//!         let on_cube = x.abs() <= 0.03 && y.abs() <= 0.03;
+//!         points.push(Point3::new(x, y, if on_cube { 0.06 } else { 0.0 }));
+//!     }
+//! }
+//! let camera = Point3::new(0.0, -0.5, 0.5);
+//! let view_axis = Point3::origin() - camera;
+//! let out = filter_scene(&points, &camera, &view_axis, &FilterParams::default());
+//! assert!(out.plane.is_some_and(|fit| fit.plane.normal.z > 0.99));
+//! assert!(!out.object.is_empty() && out.object.iter().all(|p| p.z > 0.05));
+//! ```
+//!
 //! With the voxel grid on, the output depends only on the set of input
 //! points, not on their order (the voxel grid is order-invariant bit for bit
 //! and everything after it is deterministic).
