@@ -48,17 +48,24 @@ pub fn distance_filter(
     camera_in_world: &Point3,
     params: &DistanceFilterParams,
 ) -> Vec<Point3> {
+    let keep = in_range(camera_in_world, params);
+    let mut out = Vec::with_capacity(points.len());
+    out.extend(points.iter().filter(|p| keep(p)).copied());
+    out
+}
+
+/// The test of [`distance_filter`] for one point (false for non-finite ones).
+pub(crate) fn in_range(
+    camera_in_world: &Point3,
+    params: &DistanceFilterParams,
+) -> impl Fn(&Point3) -> bool + Copy {
     let min_sq = params.min_range_m.max(0.0).powi(2);
     let max_sq = params.max_range_m.powi(2);
     let c = camera_in_world.coords;
-    points
-        .iter()
-        .filter(|p| {
-            let d_sq = (p.coords - c).norm_squared();
-            p.coords.iter().all(|v| v.is_finite()) && d_sq >= min_sq && d_sq <= max_sq
-        })
-        .copied()
-        .collect()
+    move |p: &Point3| {
+        let d_sq = (p.coords - c).norm_squared();
+        d_sq >= min_sq && d_sq <= max_sq && p.coords.iter().all(|v| v.is_finite())
+    }
 }
 
 #[cfg(test)]

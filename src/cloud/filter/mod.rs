@@ -120,15 +120,26 @@ pub fn filter_scene(
         });
     };
 
+    // Stages 1 and 2 fused: one pass gates the points and takes their box,
+    // the voxel grid then reads the kept points in place (no copy).
     let started = Instant::now();
-    let near = distance_filter(points_in_world, camera_in_world, &params.distance);
+    let keep = distance::in_range(camera_in_world, &params.distance);
+    let mut num_near = 0usize;
+    let mut bounds: Option<(Point3, Point3)> = None;
+    for p in points_in_world.iter().filter(|p| keep(p)) {
+        num_near += 1;
+        bounds = Some(match bounds {
+            Some((lo, hi)) => (lo.inf(p), hi.sup(p)),
+            None => (*p, *p),
+        });
+    }
     report(
         "distance_filter",
         started,
-        near.len(),
+        num_near,
         format!(
             "kept {} of {} within {:.3}..{:.3} m",
-            near.len(),
+            num_near,
             points_in_world.len(),
             params.distance.min_range_m,
             params.distance.max_range_m
@@ -136,8 +147,7 @@ pub fn filter_scene(
     );
 
     let started = Instant::now();
-    let voxels = voxel_grid(&near, &params.voxel);
-    drop(near);
+    let voxels = voxel::voxel_grid_where(points_in_world, keep, bounds, num_near, &params.voxel);
     report(
         "voxel_grid",
         started,

@@ -211,6 +211,34 @@ fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
 }
 
 #[test]
+fn the_fused_range_gate_and_voxel_grid_match_the_separate_stages() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let camera = Point3::new(0.0, -0.7, 0.6);
+    let points: Vec<Point3> = (0..20_000)
+        .map(|_| {
+            Point3::new(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-0.5..1.5),
+            )
+        })
+        .collect();
+    let params = FilterParams {
+        plane: PlaneParams {
+            enabled: false,
+            ..Default::default()
+        },
+        voxel: VoxelGridParams { voxel_size_m: 0.05 },
+        ..Default::default()
+    };
+    let out = filter_scene(&points, &camera, &Vector3::z(), &params);
+    let near = distance_filter(&points, &camera, &params.distance);
+    assert!(near.len() > 1000 && near.len() < points.len());
+    assert_eq!(out.stages[0].count, near.len());
+    assert_eq!(out.remaining, voxel_grid(&near, &params.voxel));
+}
+
+#[test]
 fn shuffled_input_gives_the_same_output() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let (lo, hi) = (

@@ -66,20 +66,41 @@ struct Record<K> {
 /// Non-finite points are dropped. A non-positive or non-finite voxel size
 /// disables the stage (input order kept).
 pub fn voxel_grid(points: &[Point3], params: &VoxelGridParams) -> Vec<Point3> {
-    let finite = |p: &&Point3| p.coords.iter().all(|v| v.is_finite());
+    let finite = |p: &Point3| p.coords.iter().all(|v| v.is_finite());
+    let bounds = bounding_box(points.iter().filter(|p| finite(p)));
+    let count = points.iter().filter(|p| finite(p)).count();
+    voxel_grid_where(points, finite, bounds, count, params)
+}
+
+/// [`voxel_grid`] of the points for which `keep` holds, without copying them
+/// first (the pipeline fuses the distance filter in). `keep` must reject
+/// non-finite points; `bounds` and `count` are the box and number of the kept
+/// points (`None` and 0 when there are none).
+pub(crate) fn voxel_grid_where(
+    points: &[Point3],
+    keep: impl Fn(&Point3) -> bool + Copy,
+    bounds: Option<(Point3, Point3)>,
+    count: usize,
+    params: &VoxelGridParams,
+) -> Vec<Point3> {
+    let kept = || points.iter().filter(move |p| keep(p));
     let size = params.voxel_size_m;
-    if !(size > 0.0 && size.is_finite()) {
-        return points.iter().filter(finite).copied().collect();
-    }
-    let Some((min, max)) = bounding_box(points.iter().filter(finite)) else {
+    let enabled = size > 0.0 && size.is_finite(); // false for NaN
+    let Some((min, max)) = bounds else {
         return Vec::new();
     };
+    if !enabled {
+        let mut out = Vec::with_capacity(count);
+        out.extend(kept().copied());
+        return out;
+    }
     let inverse = 1.0 / size;
     // The same expression as in `split` below, so the box maximum gets the
     // largest index and the bit widths hold every index (both monotonic).
     let extent = (max - min) * inverse;
     if !extent.iter().all(|e| *e < MAX_AXIS_VOXELS) {
-        let mut out: Vec<Point3> = points.iter().filter(finite).copied().collect();
+        let mut out = Vec::with_capacity(count);
+        out.extend(kept().copied());
         out.sort_unstable_by(|a, b| {
             a.x.total_cmp(&b.x)
                 .then(a.y.total_cmp(&b.y))
@@ -95,42 +116,42 @@ pub fn voxel_grid(points: &[Point3], params: &VoxelGridParams) -> Vec<Point3> {
         let mut fraction = [0u32; 3];
         for a in 0..3 {
             let q = (p[a] - min[a]) * inverse;
-            let i = q.floor();
-            index[a] = i as u64; // q ≥ 0 and < 2^62: exact
-            fraction[a] = ((q - i) * FRACTION_SCALE) as u32; // saturating cast
+            // q ≥ 0 and < 2^62: truncation is the floor, exact (and, unlike
+            // `f64::floor` on baseline x86-64, no libm call).
+            let i = q as u64;
+            index[a] = i;
+            fraction[a] = ((q - i as f64) * FRACTION_SCALE) as u32; // saturating cast
         }
         (index, fraction)
     };
 
-    let mut out = Vec::new();
+    let mut out = Vec::with_capacity(count / 2 + 1);
     let bbox = (min, max);
     if total_bits <= 64 {
         let shift_y = bits[2];
-        let shift_x = bits[1] + bits[2];
-        let mut records: Vec<Record<u64>> = points
-            .iter()
-            .filter(finite)
-            .map(|p| {
-                let (i, fraction) = split(p);
-                let key = (i[0] << shift_x) | (i[1] << shift_y) | i[2];
-                Record { key, fraction }
-            })
-            .collect();
+        let shift_x = bits[1] + bits[2]; // 64 only when bits[0] = 0
+        let mut records: Vec<Record<u64>> = Vec::with_capacity(count);
+        records.extend(kept().map(|p| {
+            let (i, fraction) = split(p);
+            let key = i[0].checked_shl(shift_x).unwrap_or(0) | (i[1] << shift_y) | i[2];
+            Record { key, fraction }
+        }));
         radix_sort(&mut records, total_bits);
         let mask_z = (1u64 << bits[2]) - 1;
         let mask_y = (1u64 << bits[1]) - 1;
         accumulate(&records, size, bbox, &mut out, |key| {
-            [key >> shift_x, (key >> shift_y) & mask_y, key & mask_z]
+            [
+                key.checked_shr(shift_x).unwrap_or(0),
+                (key >> shift_y) & mask_y,
+                key & mask_z,
+            ]
         });
     } else {
-        let mut records: Vec<Record<[u64; 3]>> = points
-            .iter()
-            .filter(finite)
-            .map(|p| {
-                let (key, fraction) = split(p);
-                Record { key, fraction }
-            })
-            .collect();
+        let mut records: Vec<Record<[u64; 3]>> = Vec::with_capacity(count);
+        records.extend(kept().map(|p| {
+            let (key, fraction) = split(p);
+            Record { key, fraction }
+        }));
         records.sort_unstable_by_key(|r| r.key);
         accumulate(&records, size, bbox, &mut out, |key| key);
     }
@@ -296,6 +317,18 @@ mod tests {
         let skipped = voxel_grid(&points, &params(1e-300));
         assert_eq!(skipped.len(), 4);
         assert_eq!(skipped[0], Point3::new(-1e9, 1e9, -1e9));
+    }
+
+    #[test]
+    fn a_full_64_bit_key_with_an_empty_axis_does_not_overflow_its_shift() {
+        // x is constant (0 bits), y and z span 3e9 voxels (32 bits each).
+        let points = [
+            Point3::new(0.5, 0.0, 3e9),
+            Point3::new(0.5, 3e9, 0.0),
+            Point3::new(0.5, 0.0, 0.0),
+        ];
+        let out = voxel_grid(&points, &params(1.0));
+        assert_eq!(out, vec![points[2], points[0], points[1]]);
     }
 
     #[test]
