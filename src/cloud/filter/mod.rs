@@ -47,7 +47,7 @@ mod distance;
 mod plane;
 mod voxel;
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 pub use cluster::{Cluster, ClusterParams, ClusterSelection, euclidean_clusters, select_object};
 pub use distance::{DistanceFilterParams, distance_filter};
@@ -81,8 +81,13 @@ pub struct FilterOutput {
     /// The object's points: the chosen cluster of `remaining`, in order.
     /// Empty when no cluster has `min_points` points.
     pub object: Vec<Point3>,
-    /// The plane that was removed as the table, if any.
+    /// The object's support (the table): of the removed planes, the one
+    /// nearest the chosen cluster's centroid (the first removed when no
+    /// cluster was chosen); `None` when no plane was removed.
     pub plane: Option<PlaneFit>,
+    /// Every plane removed, in order (at most `PlaneParams::max_planes`):
+    /// usually just the table; a wall behind it can come first.
+    pub removed_planes: Vec<PlaneFit>,
     /// The dominant plane found but kept because it failed the support test
     /// ([`is_support_plane`]: most off-plane points lie behind it, so it is a
     /// face of the object), if any.
@@ -111,10 +116,10 @@ pub fn filter_scene(
     params: &FilterParams,
 ) -> FilterOutput {
     let mut stages = Vec::with_capacity(5);
-    let mut report = |name: &str, started: Instant, count: usize, detail: String| {
+    let mut report = |name: &str, took: Duration, count: usize, detail: String| {
         stages.push(StageReport {
             name: name.to_owned(),
-            millis: started.elapsed().as_secs_f64() * 1e3,
+            millis: took.as_secs_f64() * 1e3,
             count,
             detail,
         });
@@ -135,7 +140,7 @@ pub fn filter_scene(
     }
     report(
         "distance_filter",
-        started,
+        started.elapsed(),
         num_near,
         format!(
             "kept {} of {} within {:.3}..{:.3} m",
@@ -150,43 +155,70 @@ pub fn filter_scene(
     let voxels = voxel::voxel_grid_where(points_in_world, keep, bounds, num_near, &params.voxel);
     report(
         "voxel_grid",
-        started,
+        started.elapsed(),
         voxels.len(),
         format!("voxel {:.4} m", params.voxel.voxel_size_m),
     );
 
-    let started = Instant::now();
-    let fit = if params.plane.enabled {
-        fit_dominant_plane(&voxels, camera_in_world, &params.plane)
+    // Stages 3–4, repeated: remove up to `max_planes` supports (a wall
+    // behind the table can be the dominant plane; the table comes next).
+    let total = voxels.len();
+    let mut remaining = voxels;
+    let mut removed_planes: Vec<PlaneFit> = Vec::new();
+    let mut rejected_plane = None;
+    let (mut fit_time, mut removal_time) = (Duration::ZERO, Duration::ZERO);
+    let mut fit_details = Vec::new();
+    let max_planes = if params.plane.enabled {
+        params.plane.max_planes
     } else {
-        None
+        0
     };
-    let (plane, rejected_plane) = match fit {
-        Some(fit) if is_support_plane(&voxels, &fit, &params.plane) => (Some(fit), None),
-        Some(fit) => (None, Some(fit)),
-        None => (None, None),
+    for _ in 0..max_planes {
+        let started = Instant::now();
+        // Every removed plane must hold `min_inlier_fraction` of all points,
+        // not only of those left: a face of an object never qualifies.
+        let adjusted = PlaneParams {
+            min_inlier_fraction: params.plane.min_inlier_fraction * total as f64
+                / remaining.len().max(1) as f64,
+            ..params.plane.clone()
+        };
+        let fit = fit_dominant_plane(&remaining, camera_in_world, &adjusted);
+        let support = fit.filter(|fit| is_support_plane(&remaining, fit, &params.plane));
+        fit_time += started.elapsed();
+        let Some(fit) = fit else { break };
+        let Some(support) = support else {
+            fit_details.push(describe_plane(
+                &fit,
+                total,
+                "kept: most off-plane points behind it",
+            ));
+            rejected_plane = Some(fit);
+            break;
+        };
+        fit_details.push(describe_plane(&support, total, "removed"));
+        let started = Instant::now();
+        remaining = remove_plane(&remaining, &support.plane, params.plane.removal_margin_m);
+        removal_time += started.elapsed();
+        removed_planes.push(support);
+    }
+    let detail = if !params.plane.enabled {
+        "disabled".to_owned()
+    } else if fit_details.is_empty() {
+        "no plane with enough inliers".to_owned()
+    } else {
+        fit_details.join("; ")
     };
-    let detail = match (&plane, &rejected_plane) {
-        (Some(fit), _) => describe_plane(fit, voxels.len(), "table"),
-        (None, Some(fit)) => {
-            describe_plane(fit, voxels.len(), "kept: most off-plane points behind it")
-        }
-        (None, None) if !params.plane.enabled => "disabled".to_owned(),
-        (None, None) => "no plane with enough inliers".to_owned(),
-    };
-    let inliers = plane.map_or(0, |f| f.num_inliers);
-    report("ransac_plane", started, inliers, detail);
-
-    let started = Instant::now();
-    let remaining = match &plane {
-        Some(fit) => remove_plane(&voxels, &fit.plane, params.plane.removal_margin_m),
-        None => voxels,
-    };
+    let inliers = removed_planes.iter().map(|f| f.num_inliers).sum();
+    report("ransac_plane", fit_time, inliers, detail);
     report(
         "plane_removal",
-        started,
+        removal_time,
         remaining.len(),
-        format!("margin {:.4} m", params.plane.removal_margin_m),
+        format!(
+            "{} plane(s) removed, margin {:.4} m",
+            removed_planes.len(),
+            params.plane.removal_margin_m
+        ),
     );
 
     let started = Instant::now();
@@ -214,11 +246,24 @@ pub fn filter_scene(
         }
         None => format!("clusters={} chosen=none", clusters.len()),
     };
-    report("clustering", started, object.len(), detail);
+    report("clustering", started.elapsed(), object.len(), detail);
 
+    // The object's support: the removed plane nearest its centroid.
+    let plane = match chosen_cluster {
+        Some(c) => removed_planes
+            .iter()
+            .min_by(|a, b| {
+                let da = a.plane.signed_distance(&clusters[c].centroid).abs();
+                let db = b.plane.signed_distance(&clusters[c].centroid).abs();
+                da.total_cmp(&db)
+            })
+            .copied(),
+        None => removed_planes.first().copied(),
+    };
     FilterOutput {
         object,
         plane,
+        removed_planes,
         rejected_plane,
         remaining,
         clusters,

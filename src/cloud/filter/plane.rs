@@ -64,8 +64,15 @@ pub struct PlaneParams {
     /// their centroid and smallest covariance eigenvector.
     pub refit_iterations: usize,
     /// Smallest share of the points the plane's inliers must have to be a
-    /// support candidate, unitless 0–1 (default 0.2).
+    /// support candidate, unitless 0–1 (default 0.15). In
+    /// [`super::filter_scene`] the share is of all the down-sampled points,
+    /// also for the second and later planes, so that a face of an object
+    /// (a few % of a scene) is never taken for a support.
     pub min_inlier_fraction: f64,
+    /// Most planes [`super::filter_scene`] removes, one after the other,
+    /// while each passes the inlier share and the support test (default 3:
+    /// e.g. a wall, then the table).
+    pub max_planes: usize,
     /// Support test: of the points farther than `removal_margin_m` from the
     /// plane, at most this share may lie on the far side (away from the
     /// camera) for the plane to be removed as the table, unitless 0–1
@@ -87,7 +94,8 @@ impl Default for PlaneParams {
             confidence: 0.999,
             max_sample_points: 2000,
             refit_iterations: 2,
-            min_inlier_fraction: 0.2,
+            min_inlier_fraction: 0.15,
+            max_planes: 3,
             max_far_side_fraction: 0.5,
             removal_margin_m: 0.005,
             seed: 0,

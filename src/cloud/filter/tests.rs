@@ -190,24 +190,34 @@ fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
     // A wall 1 m wide, 0.6 m high at the back edge of the table.
     let wall = (Point3::new(-0.5, 0.4, 0.0), Point3::new(0.5, 0.41, 0.6));
     points.extend(visible_box(&mut rng, wall.0, wall.1, &camera, 0.001));
+    // Default: the table and then the wall are removed as planes; the
+    // table is reported as the object's support.
     let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
-    assert!(out.clusters.len() >= 3, "{:?}", out.stages);
+    assert_eq!(out.removed_planes.len(), 2, "{:?}", out.stages);
+    let support = out.plane.expect("a support").plane;
+    assert!(
+        support.normal.z > 0.999 && support.offset_m.abs() < 0.001,
+        "{support:?}"
+    );
+    assert_eq!(out.clusters.len(), 2, "{:?}", out.stages);
     let chosen = &out.clusters[out.chosen_cluster.expect("a cluster")];
     assert!(
         chosen.centroid.x.abs() < 0.01 && chosen.centroid.y < 0.0,
-        "{chosen:?}"
+        "{:?}",
+        chosen.centroid
     );
     assert!(out.object.iter().all(|p| inside(p, &a.0, &a.1, 0.005)));
-    // The wall is the largest cluster: `Largest` would take it.
-    let largest = FilterParams {
-        cluster: ClusterParams {
-            selection: ClusterSelection::Largest,
-            ..Default::default()
-        },
-        ..Default::default()
-    };
-    let out = filter_scene(&points, &camera, &axis, &largest);
-    assert!(out.object.iter().all(|p| p.y > 0.39));
+
+    // One plane only: the wall stays, as its own cluster, not merged with
+    // the boxes; the view axis still picks box `a`, `Largest` the wall.
+    let mut one_plane = FilterParams::default();
+    one_plane.plane.max_planes = 1;
+    let out = filter_scene(&points, &camera, &axis, &one_plane);
+    assert_eq!(out.clusters.len(), 3, "{:?}", out.stages);
+    assert!(out.object.iter().all(|p| inside(p, &a.0, &a.1, 0.005)));
+    one_plane.cluster.selection = ClusterSelection::Largest;
+    let out = filter_scene(&points, &camera, &axis, &one_plane);
+    assert!(out.object.iter().all(|p| p.y > 0.395), "{:?}", out.stages);
 }
 
 #[test]
@@ -408,13 +418,12 @@ mod real {
 
     /// Camera-frame clouds: the camera at the origin looking along +Z.
     fn run(name: &str) -> FilterOutput {
+        run_with(name, &FilterParams::default())
+    }
+
+    fn run_with(name: &str, params: &FilterParams) -> FilterOutput {
         let points = load(name);
-        let out = filter_scene(
-            &points,
-            &Point3::origin(),
-            &Vector3::z(),
-            &FilterParams::default(),
-        );
+        let out = filter_scene(&points, &Point3::origin(), &Vector3::z(), params);
         for s in &out.stages {
             eprintln!(
                 "{name}: {} {:.2} ms {} {}",
@@ -495,6 +504,29 @@ mod real {
                 c.len()
             );
         }
+    }
+
+    #[test]
+    #[ignore = "needs the PCD reader (XYZ dumps in $PCAGRASP_XYZ_DIR for now)"]
+    fn mug_scene_with_the_wall_in_range_still_isolates_the_mug() {
+        // 3.5 m keeps the bookshelf/wall behind the table (z up to 2.6 m).
+        let mut params = FilterParams::default();
+        params.distance.max_range_m = 3.5;
+        let out = run_with("table_scene_mug_stereo_textured", &params);
+        let plane = out.plane.expect("the table is removed");
+        assert!(plane.plane.normal.y < -0.7, "{plane:?}");
+        let c = &out.clusters[out.chosen_cluster.expect("an object")];
+        let size = c.max - c.min;
+        assert!(
+            size.norm() < 0.25 && c.len() > 200,
+            "{size:?} n={}",
+            c.len()
+        );
+        assert!(
+            (c.centroid - Point3::new(0.063, 0.066, 0.757)).norm() < 0.01,
+            "{:?}",
+            c.centroid
+        );
     }
 }
 
