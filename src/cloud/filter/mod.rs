@@ -85,13 +85,13 @@ pub struct FilterOutput {
     /// nearest the chosen cluster's centroid (the first removed when no
     /// cluster was chosen); `None` when no plane was removed.
     pub plane: Option<PlaneFit>,
-    /// Every plane removed, in order (at most `PlaneParams::max_planes`):
-    /// usually just the table; a wall behind it can come first.
+    /// Every plane removed, in order (of at most `PlaneParams::max_planes`
+    /// tried): usually just the table; a wall behind it can come first.
     pub removed_planes: Vec<PlaneFit>,
-    /// The dominant plane found but kept because it failed the support test
-    /// ([`is_support_plane`]: most off-plane points lie behind it, so it is a
-    /// face of the object), if any.
-    pub rejected_plane: Option<PlaneFit>,
+    /// Dominant planes found but kept because they failed the support test
+    /// ([`is_support_plane`]: points lie right behind them, so they are a
+    /// face of an object), in order.
+    pub rejected_planes: Vec<PlaneFit>,
     /// The down-sampled points left after the plane removal; `clusters`
     /// index into it.
     pub remaining: Vec<Point3>,
@@ -160,12 +160,16 @@ pub fn filter_scene(
         format!("voxel {:.4} m", params.voxel.voxel_size_m),
     );
 
-    // Stages 3–4, repeated: remove up to `max_planes` supports (a wall
-    // behind the table can be the dominant plane; the table comes next).
+    // Stages 3–4, repeated: up to `max_planes` dominant planes are tried in
+    // turn. A support is removed (a wall behind the table can come first);
+    // a plane that fails the support test (an object's face, a bookshelf
+    // front) stays in the cloud but its inliers are left out of the next
+    // fits, so that the table can still be found after it.
     let total = voxels.len();
     let mut remaining = voxels;
+    let mut candidates: Option<Vec<Point3>> = None; // None: all of `remaining`
     let mut removed_planes: Vec<PlaneFit> = Vec::new();
-    let mut rejected_plane = None;
+    let mut rejected_planes: Vec<PlaneFit> = Vec::new();
     let (mut fit_time, mut removal_time) = (Duration::ZERO, Duration::ZERO);
     let mut fit_details = Vec::new();
     let max_planes = if params.plane.enabled {
@@ -173,33 +177,45 @@ pub fn filter_scene(
     } else {
         0
     };
+    // Every plane must hold `min_inlier_fraction` of all points, not only of
+    // those left: a face of an object never qualifies.
+    let min_inliers = params.plane.min_inlier_fraction * total as f64;
     for _ in 0..max_planes {
         let started = Instant::now();
-        // Every removed plane must hold `min_inlier_fraction` of all points,
-        // not only of those left: a face of an object never qualifies.
+        let pool = candidates.as_deref().unwrap_or(&remaining);
+        if (pool.len() as f64) < min_inliers || pool.len() < 3 {
+            break;
+        }
         let adjusted = PlaneParams {
-            min_inlier_fraction: params.plane.min_inlier_fraction * total as f64
-                / remaining.len().max(1) as f64,
+            min_inlier_fraction: min_inliers / pool.len() as f64,
             ..params.plane.clone()
         };
-        let fit = fit_dominant_plane(&remaining, camera_in_world, &adjusted);
-        let support = fit.filter(|fit| is_support_plane(&remaining, fit, &params.plane));
-        fit_time += started.elapsed();
-        let Some(fit) = fit else { break };
-        let Some(support) = support else {
-            fit_details.push(describe_plane(
-                &fit,
-                total,
-                "kept: most off-plane points behind it",
-            ));
-            rejected_plane = Some(fit);
+        let fit = fit_dominant_plane(pool, camera_in_world, &adjusted);
+        let Some(fit) = fit else {
+            fit_time += started.elapsed();
             break;
         };
-        fit_details.push(describe_plane(&support, total, "removed"));
+        if !is_support_plane(&remaining, &fit, &params.plane) {
+            let threshold = params.plane.distance_threshold_m;
+            let rest: Vec<Point3> = pool
+                .iter()
+                .filter(|p| fit.plane.signed_distance(p).abs() > threshold)
+                .copied()
+                .collect();
+            candidates = Some(rest);
+            fit_details.push(describe_plane(&fit, total, "kept: points right behind it"));
+            rejected_planes.push(fit);
+            fit_time += started.elapsed();
+            continue;
+        }
+        fit_time += started.elapsed();
+        fit_details.push(describe_plane(&fit, total, "removed"));
         let started = Instant::now();
-        remaining = remove_plane(&remaining, &support.plane, params.plane.removal_margin_m);
+        let margin = params.plane.removal_margin_m;
+        remaining = remove_plane(&remaining, &fit.plane, margin);
+        candidates = candidates.map(|c| remove_plane(&c, &fit.plane, margin));
         removal_time += started.elapsed();
-        removed_planes.push(support);
+        removed_planes.push(fit);
     }
     let detail = if !params.plane.enabled {
         "disabled".to_owned()
@@ -264,7 +280,7 @@ pub fn filter_scene(
         object,
         plane,
         removed_planes,
-        rejected_plane,
+        rejected_planes,
         remaining,
         clusters,
         chosen_cluster,

@@ -69,15 +69,19 @@ pub struct PlaneParams {
     /// also for the second and later planes, so that a face of an object
     /// (a few % of a scene) is never taken for a support.
     pub min_inlier_fraction: f64,
-    /// Most planes [`super::filter_scene`] removes, one after the other,
-    /// while each passes the inlier share and the support test (default 3:
-    /// e.g. a wall, then the table).
+    /// Most dominant planes [`super::filter_scene`] tries, one after the
+    /// other, while each holds the inlier share (default 3: e.g. a
+    /// bookshelf front, kept, then the table, removed). Supports are
+    /// removed; the others stay but are left out of the next fits.
     pub max_planes: usize,
-    /// Support test: of the points farther than `removal_margin_m` from the
-    /// plane, at most this share may lie on the far side (away from the
-    /// camera) for the plane to be removed as the table, unitless 0–1
-    /// (default 0.5). See [`is_support_plane`].
+    /// Support test: of the points between `removal_margin_m` and
+    /// `support_band_m` from the plane, at most this share may lie on the far
+    /// side (away from the camera) for the plane to be removed as the table,
+    /// unitless 0–1 (default 0.5). See [`is_support_plane`].
     pub max_far_side_fraction: f64,
+    /// Support test: only points at most this far from the plane count,
+    /// metres (default 0.05). See [`is_support_plane`].
+    pub support_band_m: f64,
     /// Points at most this far above the refined plane (and all below it)
     /// are removed, metres (default 0.005).
     pub removal_margin_m: f64,
@@ -97,6 +101,7 @@ impl Default for PlaneParams {
             min_inlier_fraction: 0.15,
             max_planes: 3,
             max_far_side_fraction: 0.5,
+            support_band_m: 0.05,
             removal_margin_m: 0.005,
             seed: 0,
         }
@@ -117,10 +122,12 @@ pub struct PlaneFit {
 pub struct SideCounts {
     /// Points within the margin of the plane (or not finite).
     pub on_plane: usize,
-    /// Points farther than the margin on the camera's side.
+    /// Points beyond the margin but within the band on the camera's side.
     pub camera_side: usize,
-    /// Points farther than the margin on the other side.
+    /// Points beyond the margin but within the band on the other side.
     pub far_side: usize,
+    /// Points farther than the band, either side.
+    pub beyond_band: usize,
 }
 
 /// Fits the dominant plane of `points` (world frame, metres) by RANSAC and a
@@ -286,13 +293,15 @@ fn refit(points: &[Point3], plane: &Plane, threshold: f64) -> Option<Plane> {
     })
 }
 
-/// Counts the points on, above (camera side) and below `plane` with a band
-/// of `margin_m` metres.
-pub fn side_counts(points: &[Point3], plane: &Plane, margin_m: f64) -> SideCounts {
+/// Counts the points on `plane` (|distance| ≤ `margin_m`), on the camera's
+/// side and on the far side within `band_m`, and beyond the band; metres.
+pub fn side_counts(points: &[Point3], plane: &Plane, margin_m: f64, band_m: f64) -> SideCounts {
     let mut counts = SideCounts::default();
     for p in points {
         let s = plane.signed_distance(p);
-        if s > margin_m {
+        if s.abs() > band_m {
+            counts.beyond_band += 1;
+        } else if s > margin_m {
             counts.camera_side += 1;
         } else if s < -margin_m {
             counts.far_side += 1;
@@ -306,20 +315,29 @@ pub fn side_counts(points: &[Point3], plane: &Plane, margin_m: f64) -> SideCount
 /// The support test: is `fit` the table (or floor) the objects stand on,
 /// rather than a face of the object itself?
 ///
-/// Rule: a support has the objects on the camera's side, a visible face of a
-/// (convex) object has the rest of the object behind it. So the plane is the
-/// support when, of the points farther than `removal_margin_m` from it, at
-/// most `max_far_side_fraction` lie on the far side. An object-only cloud
-/// (`milk.pcd`: a carton whose largest face is its dominant plane) has its
-/// other faces behind that face and fails the test; a table scene has its
-/// objects above the table and passes; a plane with nothing off it passes
-/// (the cloud is only a table: nothing is left, which is the honest answer).
-/// [`fit_dominant_plane`] has already required `min_inlier_fraction`.
+/// Rule: a support has the objects standing on it, on the camera's side and
+/// starting right at its surface; a visible face of a (convex) object has
+/// the rest of the object right behind it. So the plane is the support when,
+/// of the points between `removal_margin_m` and `support_band_m` (5 cm) from
+/// it, at most `max_far_side_fraction` lie on the far side. The band keeps
+/// what lies well under a table (the floor, chairs, a wall below its edge,
+/// 20–70 cm down in `table_scene_mug_stereo_textured.pcd`) out of the vote.
+/// Measured: the mug scene's table has 2 points behind and 347 in front
+/// within the band; `milk.pcd`'s largest face (a carton alone, 50 % of its
+/// points) has 869 behind and 10 in front, so it is kept. A plane with
+/// nothing near it passes (the cloud is only a table: nothing is left, which
+/// is the honest answer). [`fit_dominant_plane`] has already required
+/// `min_inlier_fraction`.
 ///
 /// Deviation from paper: the paper removes the RANSAC plane unconditionally;
 /// it assumes a table is always in view.
 pub fn is_support_plane(points: &[Point3], fit: &PlaneFit, params: &PlaneParams) -> bool {
-    let counts = side_counts(points, &fit.plane, params.removal_margin_m);
+    let counts = side_counts(
+        points,
+        &fit.plane,
+        params.removal_margin_m,
+        params.support_band_m,
+    );
     let off = counts.camera_side + counts.far_side;
     counts.far_side as f64 <= params.max_far_side_fraction * off as f64
 }
@@ -445,13 +463,14 @@ mod tests {
             remove_plane(&points, &plane, 0.005),
             vec![points[1], points[3]]
         );
-        let counts = side_counts(&points, &plane, 0.005);
+        let counts = side_counts(&points, &plane, 0.005, 0.1);
         assert_eq!(
             counts,
             SideCounts {
                 on_plane: 1,
-                camera_side: 2,
-                far_side: 1
+                camera_side: 1,
+                far_side: 0,
+                beyond_band: 2,
             }
         );
     }

@@ -130,7 +130,7 @@ fn a_box_alone_seen_obliquely_keeps_all_its_faces() {
     let axis = Point3::new(0.0, 0.0, 0.12) - camera;
     let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
     let out = filter_scene(&object, &camera, &axis, &FilterParams::default());
-    let face = out.rejected_plane.expect("a face is found but kept");
+    let face = out.rejected_planes[0];
     assert!(face.num_inliers as f64 > 0.2 * out.remaining.len() as f64);
     assert!(out.plane.is_none());
     let voxels = voxel_grid(&object, &VoxelGridParams::default()).len();
@@ -286,7 +286,7 @@ fn degenerate_inputs_never_panic() {
         .map(|i| Point3::new(-0.25 + i as f64 * 0.001, 0.0, 1.0))
         .collect();
     let out = run(&line);
-    assert!(out.plane.is_none() && out.rejected_plane.is_none());
+    assert!(out.plane.is_none() && out.rejected_planes.is_empty());
     assert_eq!(out.object.len(), voxel_grid(&line, &params.voxel).len());
     // Only a plane: it is the table, nothing is left.
     let mut rng = ChaCha8Rng::seed_from_u64(6);
