@@ -32,6 +32,21 @@ impl Default for VoxelGridParams {
 /// more than 2^62 voxels, e.g. 1e-300 m voxels) the stage is skipped.
 const MAX_AXIS_VOXELS: f64 = (1u64 << 62) as f64;
 
+/// Scratch buffers larger than this many records (24 MB each) are freed
+/// after the call instead of being kept for the next one.
+const MAX_RETAINED_RECORDS: usize = 1 << 20;
+
+/// The radix sort's per-thread scratch (see [`voxel_grid`]).
+#[derive(Default)]
+struct Scratch {
+    records: Vec<Record<u64>>,
+    buffer: Vec<Record<u64>>,
+}
+
+thread_local! {
+    static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
+}
+
 /// 2^32: fixed-point scale of the in-voxel offsets.
 const FRACTION_SCALE: f64 = 4_294_967_296.0;
 
@@ -130,22 +145,33 @@ pub(crate) fn voxel_grid_where(
     if total_bits <= 64 {
         let shift_y = bits[2];
         let shift_x = bits[1] + bits[2]; // 64 only when bits[0] = 0
-        let mut records: Vec<Record<u64>> = Vec::with_capacity(count);
+        // Scratch buffers kept per thread between calls: the sort's 2 × 24 B
+        // per point would otherwise be fresh pages (page faults) every call.
+        let mut scratch = SCRATCH.take();
+        let Scratch { records, buffer } = &mut scratch;
+        records.clear();
         records.extend(kept().map(|p| {
             let (i, fraction) = split(p);
             let key = i[0].checked_shl(shift_x).unwrap_or(0) | (i[1] << shift_y) | i[2];
             Record { key, fraction }
         }));
-        radix_sort(&mut records, total_bits);
+        let n = records.len();
+        if buffer.len() < n {
+            buffer.resize(n, Record::default());
+        }
+        let sorted = radix_sort(&mut records[..], &mut buffer[..n], total_bits);
         let mask_z = (1u64 << bits[2]) - 1;
         let mask_y = (1u64 << bits[1]) - 1;
-        accumulate(&records, size, bbox, &mut out, |key| {
+        accumulate(sorted, size, bbox, &mut out, |key| {
             [
                 key.checked_shr(shift_x).unwrap_or(0),
                 (key >> shift_y) & mask_y,
                 key & mask_z,
             ]
         });
+        if records.capacity() <= MAX_RETAINED_RECORDS {
+            SCRATCH.set(scratch);
+        }
     } else {
         let mut records: Vec<Record<[u64; 3]>> = Vec::with_capacity(count);
         records.extend(kept().map(|p| {
@@ -204,12 +230,16 @@ fn accumulate<K: Copy + PartialEq>(
 /// Written by hand: the voxel grid is on the 10 ms hot path and a linear
 /// two-pass sort of 200 000 keys takes a fraction of the time of a comparison
 /// sort or a hash map; no dependency of ours offers one.
-fn radix_sort(records: &mut Vec<Record<u64>>, bits: u32) {
+fn radix_sort<'a>(
+    records: &'a mut [Record<u64>],
+    buffer: &'a mut [Record<u64>],
+    bits: u32,
+) -> &'a [Record<u64>] {
     const DIGIT: u32 = 11;
     const BUCKETS: usize = 1 << DIGIT;
     let passes = bits.div_ceil(DIGIT) as usize;
     if passes == 0 || records.len() < 2 {
-        return;
+        return records;
     }
     // All digit histograms in one read of the records.
     let mut offsets = vec![[0usize; BUCKETS]; passes];
@@ -226,16 +256,17 @@ fn radix_sort(records: &mut Vec<Record<u64>>, bits: u32) {
             running += count;
         }
     }
-    let mut buffer = vec![Record::default(); records.len()];
+    let (mut source, mut target) = (records, buffer);
     for (pass, histogram) in offsets.iter_mut().enumerate() {
         let shift = pass as u32 * DIGIT;
-        for r in records.iter() {
+        for r in source.iter() {
             let d = ((r.key >> shift) as usize) & (BUCKETS - 1);
-            buffer[histogram[d]] = *r;
+            target[histogram[d]] = *r;
             histogram[d] += 1;
         }
-        std::mem::swap(records, &mut buffer);
+        std::mem::swap(&mut source, &mut target);
     }
+    source
 }
 
 #[cfg(test)]
