@@ -32,7 +32,7 @@ impl Default for VoxelGridParams {
 /// more than 2^62 voxels, e.g. 1e-300 m voxels) the stage is skipped.
 const MAX_AXIS_VOXELS: f64 = (1u64 << 62) as f64;
 
-/// Scratch buffers larger than this many records (24 MB each) are freed
+/// Scratch buffers larger than this many records (16 MB each) are freed
 /// after the call instead of being kept for the next one.
 const MAX_RETAINED_RECORDS: usize = 1 << 20;
 
@@ -47,15 +47,16 @@ thread_local! {
     static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
 }
 
-/// 2^32: fixed-point scale of the in-voxel offsets.
-const FRACTION_SCALE: f64 = 4_294_967_296.0;
+/// 2^16: fixed-point scale of the in-voxel offsets (76 nm at 5 mm, four
+/// orders below the sensor noise; 16-byte records keep the sort fast).
+const FRACTION_SCALE: f64 = 65_536.0;
 
 /// One input point, by voxel key and its offset inside the voxel in 32-bit
-/// fixed point (units of `voxel / 2^32`).
+/// fixed point (units of `voxel / 2^16`).
 #[derive(Clone, Copy, Default)]
 struct Record<K> {
     key: K,
-    fraction: [u32; 3],
+    fraction: [u16; 3],
 }
 
 /// Down-samples `points` to the centroid of each occupied voxel (paper step 1).
@@ -66,7 +67,7 @@ struct Record<K> {
 ///
 /// Output order: ascending voxel key `(i, j, k)` (lexicographic), and each
 /// centroid is accumulated in integer fixed point (offset inside the voxel,
-/// 2^-32 voxel resolution, i.e. ~1e-12 m at 5 mm), so the output is bit-for-bit
+/// 2^-16 voxel resolution, i.e. 76 nm at 5 mm), so the output is bit-for-bit
 /// the same whatever the order of the input points. Centroids are clamped to
 /// the input's bounding box.
 ///
@@ -126,16 +127,16 @@ pub(crate) fn voxel_grid_where(
     let bits: [u32; 3] = std::array::from_fn(|a| 64 - (extent[a] as u64).leading_zeros());
     let total_bits: u32 = bits.iter().sum();
 
-    let split = |p: &Point3| -> ([u64; 3], [u32; 3]) {
+    let split = |p: &Point3| -> ([u64; 3], [u16; 3]) {
         let mut index = [0u64; 3];
-        let mut fraction = [0u32; 3];
+        let mut fraction = [0u16; 3];
         for a in 0..3 {
             let q = (p[a] - min[a]) * inverse;
             // q ≥ 0 and < 2^62: truncation is the floor, exact (and, unlike
             // `f64::floor` on baseline x86-64, no libm call).
             let i = q as u64;
             index[a] = i;
-            fraction[a] = ((q - i as f64) * FRACTION_SCALE) as u32; // saturating cast
+            fraction[a] = ((q - i as f64) * FRACTION_SCALE) as u16; // saturating cast
         }
         (index, fraction)
     };
@@ -145,7 +146,7 @@ pub(crate) fn voxel_grid_where(
     if total_bits <= 64 {
         let shift_y = bits[2];
         let shift_x = bits[1] + bits[2]; // 64 only when bits[0] = 0
-        // Scratch buffers kept per thread between calls: the sort's 2 × 24 B
+        // Scratch buffers kept per thread between calls: the sort's 2 × 16 B
         // per point would otherwise be fresh pages (page faults) every call.
         let mut scratch = SCRATCH.take();
         let Scratch { records, buffer } = &mut scratch;
@@ -205,7 +206,7 @@ fn accumulate<K: Copy + PartialEq>(
     while start < records.len() {
         let key = records[start].key;
         let mut end = start;
-        // Bound: a voxel holds < 2^32 points, so the u64 sums cannot overflow.
+        // Bound: a voxel holds < 2^48 points, so the u64 sums cannot overflow.
         let mut sum = [0u64; 3];
         while end < records.len() && records[end].key == key {
             for (s, f) in sum.iter_mut().zip(records[end].fraction) {
@@ -294,9 +295,10 @@ mod tests {
         let out = voxel_grid(&points, &params(1.0));
         assert_eq!(out.len(), 3);
         // Key order: (0,0,0) < (0,1,2) < (1,0,0).
-        assert_near(&out[0], &Point3::new(0.25, 0.25, 0.25), 1e-9);
-        assert_near(&out[1], &Point3::new(0.2, 1.2, 2.0), 1e-9);
-        assert_near(&out[2], &Point3::new(1.7, 0.3, 0.1), 1e-9);
+        // Fixed-point offsets: 2^-16 voxel = 1.5e-5 m here.
+        assert_near(&out[0], &Point3::new(0.25, 0.25, 0.25), 3e-5);
+        assert_near(&out[1], &Point3::new(0.2, 1.2, 2.0), 3e-5);
+        assert_near(&out[2], &Point3::new(1.7, 0.3, 0.1), 3e-5);
     }
 
     #[test]
@@ -381,7 +383,7 @@ mod tests {
         let wide = voxel_grid(&wide_input, &params(size));
         assert_eq!(wide.len(), narrow.len() + 2);
         for (a, b) in wide[1..wide.len() - 1].iter().zip(&narrow) {
-            assert_near(a, b, 1e-6);
+            assert_near(a, b, 3e-6);
         }
     }
 }
