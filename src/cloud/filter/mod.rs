@@ -152,7 +152,13 @@ pub fn filter_scene(
     );
 
     let started = Instant::now();
-    let voxels = voxel::voxel_grid_where(points_in_world, keep, bounds, num_near, &params.voxel);
+    let voxels = if num_near == points_in_world.len() {
+        // All kept (and so all finite): skip the second range test.
+        let all = |_: &Point3| true;
+        voxel::voxel_grid_where(points_in_world, all, bounds, num_near, &params.voxel)
+    } else {
+        voxel::voxel_grid_where(points_in_world, keep, bounds, num_near, &params.voxel)
+    };
     report(
         "voxel_grid",
         started.elapsed(),
