@@ -11,6 +11,8 @@
 //! 3. [`fit_dominant_plane`]: seeded RANSAC + least-squares refit, and the
 //!    [`is_support_plane`] test (is it the table, or a face of the object?);
 //! 4. [`remove_plane`]: drops the table (within a few mm) and all below it;
+//!    stages 3–4 repeat for up to `max_planes` planes that each hold
+//!    `min_inlier_fraction` of all points (a wall can outnumber the table);
 //! 5. [`euclidean_clusters`] + [`select_object`]: keeps one object.
 //!
 //! Deviation from paper: the paper's scenes hold one object on a table, so it
