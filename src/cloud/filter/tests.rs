@@ -336,7 +336,7 @@ fn degenerate_inputs_never_panic() {
 }
 
 #[test]
-#[ignore = "10 million points: ~1 GB peak (about 100 bytes per input point) and ~5 s in the test profile; run with --ignored"]
+#[ignore = "10 million points: ~0.55 GB peak (input 240 MB + ~32 B per point) and ~2 s in the test profile; run with --ignored"]
 fn ten_million_points_filter_without_trouble() {
     // A dense scan of the box-on-table scene: 9.5 M table points, 0.5 M box.
     let mut rng = ChaCha8Rng::seed_from_u64(8);
