@@ -1,0 +1,331 @@
+//! Paper step 1: from the raw single-view cloud to the object's points.
+//!
+//! "Distance filtering is initially applied on the raw point cloud to remove
+//! those points that are out of the reach of the robot arm [...]. Then down
+//! sampling is used to reduce the density of the points. After that, Random
+//! Sample Consensus (RANSAC) method is employed to remove the table plane."
+//!
+//! [`filter_scene`] runs, in the world frame:
+//! 1. [`distance_filter`]: a range gate around the camera centre;
+//! 2. [`voxel_grid`]: one centroid per occupied voxel, in key order;
+//! 3. [`fit_dominant_plane`]: seeded RANSAC + least-squares refit, and the
+//!    [`is_support_plane`] test (is it the table, or a face of the object?);
+//! 4. [`remove_plane`]: drops the table (within a few mm) and all below it;
+//!    stages 3–4 repeat for up to `max_planes` planes that each hold
+//!    `min_inlier_fraction` of all points (a wall can outnumber the table);
+//! 5. [`euclidean_clusters`] + [`select_object`]: keeps one object.
+//!
+//! Deviation from paper: the paper's scenes hold one object on a table, so it
+//! stops after the plane removal. Real scans hold several objects and walls,
+//! so we add stage 5, and we only remove the plane when it passes the support
+//! test, so that an object-only cloud keeps its largest face.
+//!
+//! ```
+//! use pcagrasp::cloud::filter::{FilterParams, filter_scene};
+//! use pcagrasp::geom::{Point3, Vector3};
+//!
+//! // A 40 × 40 cm table top (z = 0) with a 6 cm cube on it, sampled every 4 mm.
+//! let mut points = Vec::new();
+//! for i in 0..100 {
+//!     for j in 0..100 {
+//!         let (x, y) = (-0.2 + i as f64 * 0.004, -0.2 + j as f64 * 0.004);
+//!         let on_cube = x.abs() <= 0.03 && y.abs() <= 0.03;
+//!         points.push(Point3::new(x, y, if on_cube { 0.06 } else { 0.0 }));
+//!     }
+//! }
+//! let camera = Point3::new(0.0, -0.5, 0.5);
+//! let view_axis = Point3::origin() - camera;
+//! let out = filter_scene(&points, &camera, &view_axis, &FilterParams::default());
+//! assert!(out.plane.is_some_and(|fit| fit.plane.normal.z > 0.99));
+//! assert!(!out.object.is_empty() && out.object.iter().all(|p| p.z > 0.05));
+//! ```
+//!
+//! With the voxel grid on, the output depends only on the set of input
+//! points, not on their order (the voxel grid is order-invariant bit for bit
+//! and everything after it is deterministic).
+
+mod cluster;
+mod distance;
+mod plane;
+mod voxel;
+
+use std::time::{Duration, Instant};
+
+pub use cluster::{Cluster, ClusterParams, ClusterSelection, euclidean_clusters, select_object};
+pub use distance::{DistanceFilterParams, distance_filter};
+pub use plane::{
+    Plane, PlaneFit, PlaneParams, SideCounts, fit_dominant_plane, is_support_plane, remove_plane,
+    side_counts,
+};
+pub use voxel::{VoxelGridParams, voxel_grid};
+
+use crate::geom::{Point3, Vector3};
+use crate::planner::grasp::StageReport;
+
+/// Parameters of all step 1 stages; in config files, nested tables
+/// `[distance]`, `[voxel]`, `[plane]`, `[cluster]`.
+#[derive(Debug, Clone, PartialEq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FilterParams {
+    /// Range gate around the camera (stage 1).
+    pub distance: DistanceFilterParams,
+    /// Voxel-grid down-sampling (stage 2).
+    pub voxel: VoxelGridParams,
+    /// RANSAC table fit, support test and removal (stages 3–4).
+    pub plane: PlaneParams,
+    /// Euclidean clustering and choice of the object (stage 5).
+    pub cluster: ClusterParams,
+}
+
+/// What [`filter_scene`] found. All points in the world frame, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilterOutput {
+    /// The object's points: the chosen cluster of `remaining`, in order.
+    /// Empty when no cluster has `min_points` points.
+    pub object: Vec<Point3>,
+    /// The object's support (the table): of the removed planes, the one
+    /// nearest the chosen cluster's centroid (the first removed when no
+    /// cluster was chosen); `None` when no plane was removed.
+    pub plane: Option<PlaneFit>,
+    /// Every plane removed, in order (of at most `PlaneParams::max_planes`
+    /// tried): usually just the table; a wall behind it can come first.
+    pub removed_planes: Vec<PlaneFit>,
+    /// Dominant planes found but kept because they failed the support test
+    /// ([`is_support_plane`]: points lie right behind them, so they are a
+    /// face of an object), in order.
+    pub rejected_planes: Vec<PlaneFit>,
+    /// The down-sampled points left after the plane removal; `clusters`
+    /// index into it.
+    pub remaining: Vec<Point3>,
+    /// Clusters of `remaining`, largest first.
+    pub clusters: Vec<Cluster>,
+    /// Index into `clusters` of the object.
+    pub chosen_cluster: Option<usize>,
+    /// One report per stage: `distance_filter`, `voxel_grid`,
+    /// `ransac_plane`, `plane_removal`, `clustering`.
+    pub stages: Vec<StageReport>,
+}
+
+/// Paper step 1: isolates the object in a world-frame scene cloud.
+///
+/// `camera_in_world` is the sensor's optical centre and `view_axis_in_world`
+/// its optical axis (camera +Z, any length), both in the points' frame
+/// (world), metres. Never panics; degenerate input gives an empty object.
+pub fn filter_scene(
+    points_in_world: &[Point3],
+    camera_in_world: &Point3,
+    view_axis_in_world: &Vector3,
+    params: &FilterParams,
+) -> FilterOutput {
+    let mut stages = Vec::with_capacity(5);
+    let mut report = |name: &str, took: Duration, count: usize, detail: String| {
+        stages.push(StageReport {
+            name: name.to_owned(),
+            millis: took.as_secs_f64() * 1e3,
+            count,
+            detail,
+        });
+    };
+
+    // Stages 1 and 2 fused: one pass gates the points and takes their box,
+    // the voxel grid then reads the kept points in place (no copy).
+    let started = Instant::now();
+    let keep = distance::in_range(camera_in_world, &params.distance);
+    let mut num_near = 0usize;
+    let mut bounds: Option<(Point3, Point3)> = None;
+    for p in points_in_world.iter().filter(|p| keep(p)) {
+        num_near += 1;
+        bounds = Some(match bounds {
+            Some((lo, hi)) => (lo.inf(p), hi.sup(p)),
+            None => (*p, *p),
+        });
+    }
+    report(
+        "distance_filter",
+        started.elapsed(),
+        num_near,
+        format!(
+            "kept {} of {} within {:.3}..{:.3} m",
+            num_near,
+            points_in_world.len(),
+            params.distance.min_range_m,
+            params.distance.max_range_m
+        ),
+    );
+
+    let started = Instant::now();
+    let voxels = if num_near == points_in_world.len() {
+        // All kept (and so all finite): skip the second range test.
+        let all = |_: &Point3| true;
+        voxel::voxel_grid_where(points_in_world, all, bounds, num_near, &params.voxel)
+    } else {
+        voxel::voxel_grid_where(points_in_world, keep, bounds, num_near, &params.voxel)
+    };
+    report(
+        "voxel_grid",
+        started.elapsed(),
+        voxels.len(),
+        format!("voxel {:.4} m", params.voxel.voxel_size_m),
+    );
+
+    // Stages 3–4, repeated: up to `max_planes` dominant planes are tried in
+    // turn. A support is removed (a wall behind the table can come first);
+    // a plane that fails the support test (an object's face, a bookshelf
+    // front) stays in the cloud but its inliers are left out of the next
+    // fits, so that the table can still be found after it.
+    let total = voxels.len();
+    let mut remaining = voxels;
+    let mut candidates: Option<Vec<Point3>> = None; // None: all of `remaining`
+    let mut removed_planes: Vec<PlaneFit> = Vec::new();
+    let mut rejected_planes: Vec<PlaneFit> = Vec::new();
+    let (mut fit_time, mut removal_time) = (Duration::ZERO, Duration::ZERO);
+    let mut fit_details = Vec::new();
+    let max_planes = if params.plane.enabled {
+        params.plane.max_planes
+    } else {
+        0
+    };
+    // Every plane must hold `min_inlier_fraction` of all points, not only of
+    // those left: a face of an object never qualifies.
+    let min_inliers = params.plane.min_inlier_fraction * total as f64;
+    for _ in 0..max_planes {
+        let started = Instant::now();
+        let pool = candidates.as_deref().unwrap_or(&remaining);
+        if (pool.len() as f64) < min_inliers || pool.len() < 3 {
+            break;
+        }
+        let adjusted = PlaneParams {
+            min_inlier_fraction: min_inliers / pool.len() as f64,
+            ..params.plane.clone()
+        };
+        let fit = fit_dominant_plane(pool, camera_in_world, &adjusted);
+        let Some(fit) = fit else {
+            fit_time += started.elapsed();
+            break;
+        };
+        if !is_support_plane(&remaining, &fit, &params.plane) {
+            let threshold = params.plane.distance_threshold_m;
+            let rest: Vec<Point3> = pool
+                .iter()
+                .filter(|p| fit.plane.signed_distance(p).abs() > threshold)
+                .copied()
+                .collect();
+            candidates = Some(rest);
+            fit_details.push(describe_plane(&fit, total, "kept: points right behind it"));
+            rejected_planes.push(fit);
+            fit_time += started.elapsed();
+            continue;
+        }
+        fit_time += started.elapsed();
+        fit_details.push(describe_plane(&fit, total, "removed"));
+        let started = Instant::now();
+        let margin = params.plane.removal_margin_m;
+        remaining = remove_plane(&remaining, &fit.plane, margin);
+        candidates = candidates.map(|c| remove_plane(&c, &fit.plane, margin));
+        removal_time += started.elapsed();
+        removed_planes.push(fit);
+    }
+    let detail = if !params.plane.enabled {
+        "disabled".to_owned()
+    } else if fit_details.is_empty() {
+        "no plane with enough inliers".to_owned()
+    } else {
+        fit_details.join("; ")
+    };
+    let inliers = removed_planes.iter().map(|f| f.num_inliers).sum();
+    report("ransac_plane", fit_time, inliers, detail);
+    report(
+        "plane_removal",
+        removal_time,
+        remaining.len(),
+        format!(
+            "{} plane(s) removed, margin {:.4} m",
+            removed_planes.len(),
+            params.plane.removal_margin_m
+        ),
+    );
+
+    let started = Instant::now();
+    let clusters = euclidean_clusters(&remaining, &params.cluster);
+    let chosen_cluster = select_object(
+        &clusters,
+        camera_in_world,
+        view_axis_in_world,
+        params.cluster.selection,
+    );
+    let object: Vec<Point3> = chosen_cluster
+        .map(|c| clusters[c].indices.iter().map(|&i| remaining[i]).collect())
+        .unwrap_or_default();
+    let detail = match chosen_cluster {
+        Some(c) => {
+            let p = clusters[c].centroid;
+            format!(
+                "clusters={} chosen=#{c} n={} centroid=({:.3},{:.3},{:.3})",
+                clusters.len(),
+                clusters[c].len(),
+                p.x,
+                p.y,
+                p.z
+            )
+        }
+        None => format!("clusters={} chosen=none", clusters.len()),
+    };
+    report("clustering", started.elapsed(), object.len(), detail);
+
+    // The object's support: the removed plane nearest its centroid.
+    let plane = match chosen_cluster {
+        Some(c) => removed_planes
+            .iter()
+            .min_by(|a, b| {
+                let da = a.plane.signed_distance(&clusters[c].centroid).abs();
+                let db = b.plane.signed_distance(&clusters[c].centroid).abs();
+                da.total_cmp(&db)
+            })
+            .copied(),
+        None => removed_planes.first().copied(),
+    };
+    FilterOutput {
+        object,
+        plane,
+        removed_planes,
+        rejected_planes,
+        remaining,
+        clusters,
+        chosen_cluster,
+        stages,
+    }
+}
+
+fn describe_plane(fit: &PlaneFit, num_points: usize, verdict: &str) -> String {
+    let n = fit.plane.normal;
+    let share = 100.0 * fit.num_inliers as f64 / num_points.max(1) as f64;
+    format!(
+        "plane n=({:.3},{:.3},{:.3}) d={:.3} inliers={share:.0}% ({verdict})",
+        n.x, n.y, n.z, fit.plane.offset_m
+    )
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    use crate::geom::Point3;
+    use rand::Rng;
+
+    /// Asserts `|a − b| ≤ tolerance` (metres).
+    #[track_caller]
+    pub fn assert_near(a: &Point3, b: &Point3, tolerance: f64) {
+        assert!(
+            (a - b).norm() <= tolerance,
+            "{a:?} vs {b:?} (tolerance {tolerance})"
+        );
+    }
+
+    /// A normal sample (Box–Muller), metres when `sigma` is.
+    pub fn gaussian(rng: &mut impl Rng, sigma: f64) -> f64 {
+        let u1: f64 = rng.random::<f64>().max(1e-300);
+        let u2: f64 = rng.random();
+        sigma * (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+#[cfg(test)]
+mod tests;
