@@ -1,1 +1,0 @@
-//! Point-cloud files: PLY, PCD, XYZ (filled by the cloud-IO work).
