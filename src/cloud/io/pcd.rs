@@ -118,7 +118,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
         line_no += 1;
         let line = std::str::from_utf8(raw).map_err(|_| {
             format!(
-                "line {line_no} (byte offset {pos}): header line is not text: {:?}",
+                "line {line_no} (byte offset {pos}): header line is not text (is the DATA line missing?): {:?}",
                 show_line(raw)
             )
         })?;
@@ -618,7 +618,7 @@ pub(crate) fn encode_pcd(cloud: &Cloud, encoding: PcdEncoding, scalar: Scalar) -
 /// An LZF stream of literal runs only, for data that `lzf::compress` will not
 /// shrink (it refuses rather than expand): each run is a control byte
 /// `len − 1` (< 32) followed by `len` bytes.
-fn lzf_literal_stream(raw: &[u8]) -> Vec<u8> {
+pub(crate) fn lzf_literal_stream(raw: &[u8]) -> Vec<u8> {
     let mut out = Vec::with_capacity(raw.len() + raw.len() / 32 + 1);
     for chunk in raw.chunks(32) {
         out.push((chunk.len() - 1) as u8);

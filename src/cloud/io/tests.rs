@@ -1,1 +1,652 @@
+//! Unit tests of the cloud readers and writers: hand-built files for each
+//! format, encoding and type, each malformed case, and round trips.
 
+use std::path::Path;
+
+use super::pcd::encode_pcd;
+use super::ply::encode_ply;
+use super::*;
+use crate::cloud::{Cloud, CloudError, CloudFrame};
+use crate::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
+
+const PCD: &str = "bad/scan.pcd";
+const PLY: &str = "bad/mesh.ply";
+const XYZ: &str = "bad/points.xyz";
+
+/// The message of a `Malformed` error, after checking it names the file.
+fn malformed_message<T: std::fmt::Debug>(r: Result<T, CloudError>, file: &str) -> String {
+    match r {
+        Err(e @ CloudError::Malformed { .. }) => {
+            let shown = e.to_string();
+            assert!(shown.contains(file), "error {shown:?} does not name {file}");
+            let CloudError::Malformed { message, .. } = e else {
+                unreachable!()
+            };
+            message
+        }
+        other => panic!("expected Malformed, got {other:?}"),
+    }
+}
+
+fn assert_malformed_pcd(bytes: &[u8], needle: &str) {
+    let m = malformed_message(parse_pcd(bytes, Path::new(PCD)), PCD);
+    assert!(m.contains(needle), "message {m:?} lacks {needle:?}");
+}
+
+fn assert_malformed_ply(bytes: &[u8], needle: &str) {
+    let m = malformed_message(parse_ply(bytes, Path::new(PLY)), PLY);
+    assert!(m.contains(needle), "message {m:?} lacks {needle:?}");
+}
+
+fn pcd_bytes(header: &str, body: &[u8]) -> Vec<u8> {
+    let mut b = header.as_bytes().to_vec();
+    b.extend_from_slice(body);
+    b
+}
+
+fn xyz_header(points: usize, data: &str) -> String {
+    format!(
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH {points}\n\
+         HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {points}\nDATA {data}\n"
+    )
+}
+
+fn f32_body(points: &[[f32; 3]]) -> Vec<u8> {
+    points
+        .iter()
+        .flat_map(|p| p.iter().flat_map(|c| c.to_le_bytes()))
+        .collect()
+}
+
+fn sample_cloud() -> Cloud {
+    let points = (0..50)
+        .map(|i| {
+            let t = i as f64 * 0.137;
+            Point3::new(t.sin() * 0.3, t.cos() * 0.1 - 0.05, 0.7 + t * 0.01)
+        })
+        .collect();
+    Cloud::in_camera(points, None)
+}
+
+fn pose() -> Isometry3 {
+    Isometry3::from_parts(
+        Vector3::new(0.4, -0.2, 1.1).into(),
+        UnitQuaternion::from_euler_angles(0.3, -1.2, 2.0),
+    )
+}
+
+// ---------------------------------------------------------------- PCD
+
+#[test]
+fn pcd_binary_reads_points_and_drops_nan() {
+    let body = f32_body(&[[1.0, 2.0, 3.0], [f32::NAN, 0.0, 0.0], [-0.5, 0.25, 4.0]]);
+    let (cloud, report) =
+        parse_pcd(&pcd_bytes(&xyz_header(3, "binary"), &body), Path::new(PCD)).expect("valid file");
+    assert_eq!(
+        cloud.points,
+        vec![Point3::new(1.0, 2.0, 3.0), Point3::new(-0.5, 0.25, 4.0)]
+    );
+    assert_eq!(report.num_points_in_file, 3);
+    assert_eq!(report.num_non_finite, 1);
+    assert_eq!(report.organized, None);
+    assert_eq!(report.format, CloudFormat::Pcd(PcdEncoding::Binary));
+    assert_eq!(cloud.frame, CloudFrame::Camera);
+    assert_eq!(
+        cloud.world_from_camera, None,
+        "identity viewpoint = unknown"
+    );
+}
+
+#[test]
+fn pcd_ascii_reads_nan_and_inf_as_non_finite() {
+    let text = "0.1 0.2 0.3\nnan nan nan\n1 inf 2\n\n4 5 6\n";
+    let (cloud, report) = parse_pcd(
+        &pcd_bytes(&xyz_header(4, "ascii"), text.as_bytes()),
+        Path::new(PCD),
+    )
+    .expect("valid file");
+    assert_eq!(cloud.len(), 2);
+    assert_eq!(
+        cloud.points[0],
+        Point3::new(0.1f32 as f64, 0.2f32 as f64, 0.3f32 as f64)
+    );
+    assert_eq!(report.num_non_finite, 2);
+    assert_eq!(report.num_points_in_file, 4);
+}
+
+#[test]
+fn pcd_mixed_types_and_counts() {
+    // x F8, padding U1 ×3, y I2, rgba U4, z U4 (integers as coordinates).
+    let header = "FIELDS x _ y rgba z\nSIZE 8 1 2 4 4\nTYPE F U I U U\nCOUNT 1 3 1 1 1\n\
+                  WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA binary\n";
+    let mut body = Vec::new();
+    for (x, y, z) in [(0.123456789012345f64, -7i16, 9u32), (1e300, 300, 0)] {
+        body.extend_from_slice(&x.to_le_bytes());
+        body.extend_from_slice(&[1, 2, 3]);
+        body.extend_from_slice(&y.to_le_bytes());
+        body.extend_from_slice(&0xff00ff00u32.to_le_bytes());
+        body.extend_from_slice(&z.to_le_bytes());
+    }
+    let (cloud, _) = parse_pcd(&pcd_bytes(header, &body), Path::new(PCD)).expect("valid");
+    assert_eq!(
+        cloud.points,
+        vec![
+            Point3::new(0.123456789012345, -7.0, 9.0),
+            Point3::new(1e300, 300.0, 0.0)
+        ]
+    );
+}
+
+#[test]
+fn pcd_compressed_with_rgba_and_organized() {
+    // 2 × 2 organized, fields x y z rgba stored field after field.
+    let pts = [
+        [0.0f32, 0.0, 1.0],
+        [f32::NAN; 3],
+        [0.5, -0.5, 1.5],
+        [1.0, 1.0, 2.0],
+    ];
+    let mut raw = Vec::new();
+    for axis in 0..3 {
+        for p in &pts {
+            raw.extend_from_slice(&p[axis].to_le_bytes());
+        }
+    }
+    for i in 0..4u32 {
+        raw.extend_from_slice(&(i * 1000).to_le_bytes());
+    }
+    let stream = lzf::compress(&raw).unwrap_or_else(|_| super::pcd::lzf_literal_stream(&raw));
+    let header = "FIELDS x y z rgba\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\n\
+                  HEIGHT 2\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA binary_compressed\n";
+    let mut body = (stream.len() as u32).to_le_bytes().to_vec();
+    body.extend_from_slice(&(raw.len() as u32).to_le_bytes());
+    body.extend_from_slice(&stream);
+    let (cloud, report) = parse_pcd(&pcd_bytes(header, &body), Path::new(PCD)).expect("valid");
+    assert_eq!(cloud.len(), 3);
+    assert_eq!(cloud.points[1], Point3::new(0.5, -0.5, 1.5));
+    assert_eq!(report.organized, Some((2, 2)));
+    assert_eq!(report.num_non_finite, 1);
+    assert_eq!(
+        report.format,
+        CloudFormat::Pcd(PcdEncoding::BinaryCompressed)
+    );
+}
+
+#[test]
+fn pcd_viewpoint_is_world_from_camera() {
+    let h = xyz_header(1, "ascii").replace("VIEWPOINT 0 0 0 1 0 0 0", "VIEWPOINT 1 2 3 0 1 0 0");
+    let (cloud, _) = parse_pcd(&pcd_bytes(&h, b"0 0 1\n"), Path::new(PCD)).expect("valid");
+    let pose = cloud.world_from_camera.expect("non-identity viewpoint");
+    // 180° about x: camera +Z (forward) is world −Z, +Y is −Y.
+    let p = pose * Point3::new(0.0, 1.0, 1.0);
+    assert!((p - Point3::new(1.0, 1.0, 2.0)).norm() < 1e-12, "{p}");
+    assert_eq!(cloud.camera_in_world(), Point3::new(1.0, 2.0, 3.0));
+}
+
+#[test]
+fn pcd_viewpoint_quaternion_normalised_or_rejected() {
+    let near =
+        xyz_header(1, "ascii").replace("VIEWPOINT 0 0 0 1 0 0 0", "VIEWPOINT 0 0 0 0 1.0005 0 0");
+    let (cloud, _) = parse_pcd(&pcd_bytes(&near, b"0 0 1\n"), Path::new(PCD)).expect("normalised");
+    let q = cloud.world_from_camera.expect("rotation").rotation;
+    approx::assert_abs_diff_eq!(q.quaternion().norm(), 1.0, epsilon = 1e-12);
+    approx::assert_abs_diff_eq!(q.angle(), std::f64::consts::PI, epsilon = 1e-9);
+    let far = xyz_header(1, "ascii").replace("VIEWPOINT 0 0 0 1 0 0 0", "VIEWPOINT 0 0 0 0 2 0 0");
+    assert_malformed_pcd(&pcd_bytes(&far, b"0 0 1\n"), "norm 2");
+}
+
+#[test]
+fn pcd_malformed_cases() {
+    let body3 = f32_body(&[[1.0, 2.0, 3.0]; 3]);
+    assert_malformed_pcd(b"", "empty file");
+    // Truncated binary body: 3 points declared, 2.5 given.
+    assert_malformed_pcd(
+        &pcd_bytes(&xyz_header(3, "binary"), &body3[..30]),
+        "truncated body",
+    );
+    // Truncated ascii body.
+    assert_malformed_pcd(
+        &pcd_bytes(&xyz_header(3, "ascii"), b"1 2 3\n4 5 6\n"),
+        "only 2 data lines",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&xyz_header(1, "ascii"), b"1 2 3\n4 5 6\n"),
+        "more data lines",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&xyz_header(1, "ascii"), b"1 2\n"),
+        "line 11: 2 values, expected 3",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&xyz_header(1, "ascii"), b"1 abc 3\n"),
+        "field \"y\"",
+    );
+    // Header/field mismatches.
+    let h = xyz_header(3, "binary");
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("SIZE 4 4 4", "SIZE 4 4"), &body3),
+        "SIZE has 2 entries but FIELDS has 3",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("TYPE F F F", "TYPE F F"), &body3),
+        "TYPE has 2 entries",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("COUNT 1 1 1", "COUNT 1 1 1 1"), &body3),
+        "COUNT has 4 entries",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("WIDTH 3", "WIDTH 2"), &body3),
+        "WIDTH × HEIGHT = 2 × 1 = 2 but POINTS = 3",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("TYPE F F F", "TYPE F Q F"), &body3),
+        "unknown TYPE \"Q\"",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("SIZE 4 4 4", "SIZE 4 2 4"), &body3),
+        "TYPE F with SIZE 2",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("DATA binary", "DATA lzma"), &body3),
+        "unknown DATA \"lzma\"",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("FIELDS x y z", "FIELDS x y w"), &body3),
+        "no field \"z\"",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("COUNT 1 1 1", "COUNT 3 1 1"), &body3),
+        "field \"x\" has COUNT 3",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("DATA binary\n", ""), &body3),
+        "is the DATA line missing?",
+    );
+    assert_malformed_pcd(
+        h.replace("DATA binary\n", "").as_bytes(),
+        "without a DATA line",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("VERSION", "VERSON"), &body3),
+        "line 1: unknown header keyword",
+    );
+    assert_malformed_pcd(
+        &pcd_bytes(&h.replace("POINTS 3", "POINTS three"), &body3),
+        "line 9: POINTS \"three\"",
+    );
+}
+
+#[test]
+fn pcd_absurd_counts_fail_without_allocating() {
+    // 10^15 points of 12 bytes in a 36-byte body: refused from the file length.
+    let n = 1_000_000_000_000_000usize;
+    let body = f32_body(&[[1.0, 2.0, 3.0]; 3]);
+    assert_malformed_pcd(
+        &pcd_bytes(&xyz_header(n, "binary"), &body),
+        "truncated body",
+    );
+    // Overflow of POINTS × point size.
+    assert_malformed_pcd(
+        &pcd_bytes(&xyz_header(usize::MAX, "binary"), &body),
+        "overflows",
+    );
+    // Ascii: a huge POINTS with three lines is a truncated body, not a huge buffer.
+    assert_malformed_pcd(
+        &pcd_bytes(&xyz_header(n, "ascii"), b"1 2 3\n"),
+        "truncated body",
+    );
+    // Compressed: sizes that cannot come from the stream.
+    let h = xyz_header(100_000_000, "binary_compressed");
+    let mut b = 1200u32.to_le_bytes().to_vec();
+    b.extend_from_slice(&1_200_000_000u32.to_le_bytes());
+    b.extend_from_slice(&[0u8; 1200]);
+    assert_malformed_pcd(&pcd_bytes(&h, &b), "cannot expand");
+}
+
+#[test]
+fn pcd_compressed_malformed_cases() {
+    let h = xyz_header(2, "binary_compressed");
+    let raw = f32_body(&[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
+    let stream = super::pcd::lzf_literal_stream(&raw);
+    let with = |c: u32, u: u32, s: &[u8]| {
+        let mut b = c.to_le_bytes().to_vec();
+        b.extend_from_slice(&u.to_le_bytes());
+        b.extend_from_slice(s);
+        pcd_bytes(&h, &b)
+    };
+    let ok = with(stream.len() as u32, 24, &stream);
+    assert_eq!(parse_pcd(&ok, Path::new(PCD)).expect("valid").0.len(), 2);
+    assert_malformed_pcd(&pcd_bytes(&h, &[1, 0, 0]), "needs 8 bytes of sizes");
+    assert_malformed_pcd(
+        &with(1000, 24, &stream),
+        "compressed size 1000 bytes is larger than the rest of the file",
+    );
+    assert_malformed_pcd(
+        &with(stream.len() as u32, 28, &stream),
+        "does not match POINTS × point size",
+    );
+    // A back reference before the start of the output.
+    assert_malformed_pcd(&with(3, 24, &[0xe0, 0x10, 0xff]), "LZF stream corrupt");
+    // A stream that ends early.
+    assert_malformed_pcd(&with(9, 24, &stream[..9]), "LZF stream corrupt");
+}
+
+#[test]
+fn pcd_frame_world_comment_is_honoured() {
+    let h = format!("# pcagrasp frame world\n{}", xyz_header(1, "ascii"));
+    let (cloud, _) = parse_pcd(&pcd_bytes(&h, b"0 0 0\n"), Path::new(PCD)).expect("valid");
+    assert_eq!(cloud.frame, CloudFrame::World);
+    assert_eq!(cloud.world_from_camera, Some(Isometry3::identity()));
+}
+
+// ---------------------------------------------------------------- PLY
+
+fn ply_be_by_hand() -> Vec<u8> {
+    // A face element before the vertices (skipped) and doubles for x.
+    let mut b = b"ply\nformat binary_big_endian 1.0\ncomment by hand\n\
+        element face 2\nproperty list uchar int vertex_indices\n\
+        element vertex 3\nproperty double x\nproperty float y\nproperty uchar red\nproperty float z\n\
+        end_header\n"
+        .to_vec();
+    for face in [[0i32, 1, 2], [2, 1, 0]] {
+        b.push(3);
+        for i in face {
+            b.extend_from_slice(&i.to_be_bytes());
+        }
+    }
+    for (x, y, z) in [
+        (0.1f64, 0.2f32, 0.3f32),
+        (f64::NAN, 1.0, 1.0),
+        (-1.5, 2.5, 3.5),
+    ] {
+        b.extend_from_slice(&x.to_be_bytes());
+        b.extend_from_slice(&y.to_be_bytes());
+        b.push(200);
+        b.extend_from_slice(&z.to_be_bytes());
+    }
+    b
+}
+
+#[test]
+fn ply_big_endian_by_hand() {
+    let (cloud, report) = parse_ply(&ply_be_by_hand(), Path::new(PLY)).expect("valid");
+    assert_eq!(
+        cloud.points,
+        vec![
+            Point3::new(0.1, 0.2f32 as f64, 0.3f32 as f64),
+            Point3::new(-1.5, 2.5, 3.5)
+        ]
+    );
+    assert_eq!(report.num_non_finite, 1);
+    assert_eq!(report.num_points_in_file, 3);
+    assert_eq!(
+        report.format,
+        CloudFormat::Ply(PlyEncoding::BinaryBigEndian)
+    );
+    assert_eq!(cloud.world_from_camera, None);
+}
+
+#[test]
+fn ply_ascii_with_faces_after() {
+    let text = "ply\r\nformat ascii 1.0\r\nelement vertex 2\r\nproperty float x\r\nproperty float y\r\n\
+                property float z\r\nproperty uchar red\r\nelement face 1\r\n\
+                property list uchar int vertex_indices\r\nend_header\r\n1 2 3 255\r\n4 5 6 0\r\n3 0 1 1\r\n";
+    let (cloud, report) = parse_ply(text.as_bytes(), Path::new(PLY)).expect("valid");
+    assert_eq!(
+        cloud.points,
+        vec![Point3::new(1.0, 2.0, 3.0), Point3::new(4.0, 5.0, 6.0)]
+    );
+    assert_eq!(report.format, CloudFormat::Ply(PlyEncoding::Ascii));
+}
+
+#[test]
+fn ply_malformed_cases() {
+    let head = |props: &str, n: usize, fmt: &str| {
+        format!("ply\nformat {fmt} 1.0\nelement vertex {n}\n{props}end_header\n")
+    };
+    let xyz = "property float x\nproperty float y\nproperty float z\n";
+    assert_malformed_ply(b"", "empty file");
+    assert_malformed_ply(b"PCD\n", "not a PLY file");
+    assert_malformed_ply(
+        head(xyz, 1, "ascii")
+            .replace("format ascii 1.0\n", "")
+            .as_bytes(),
+        "no format line",
+    );
+    assert_malformed_ply(
+        head(xyz, 1, "binary_middle_endian").as_bytes(),
+        "unknown format",
+    );
+    assert_malformed_ply(
+        head("property float x\nproperty float y\n", 1, "ascii").as_bytes(),
+        "vertex element has no property \"z\"",
+    );
+    assert_malformed_ply(
+        head(&format!("{xyz}property list uchar float n\n"), 1, "ascii").as_bytes(),
+        "list property \"n\" in the vertex element",
+    );
+    assert_malformed_ply(
+        head("property quad x\n", 1, "ascii").as_bytes(),
+        "unknown property type \"quad\"",
+    );
+    assert_malformed_ply(
+        b"ply\nformat ascii 1.0\nelement face 1\nend_header\n",
+        "no vertex element",
+    );
+    assert_malformed_ply(
+        b"ply\nformat ascii 1.0\nelement vertex 1\n",
+        "without end_header",
+    );
+    let mut trunc = head(xyz, 3, "binary_little_endian").into_bytes();
+    trunc.extend_from_slice(&[0u8; 30]);
+    assert_malformed_ply(&trunc, "truncated body: 3 vertices × 12 bytes");
+    let mut huge = head(xyz, usize::MAX / 4, "binary_little_endian").into_bytes();
+    huge.extend_from_slice(&[0u8; 30]);
+    assert_malformed_ply(&huge, "truncated body");
+    let mut s = head(xyz, 2, "ascii");
+    s.push_str("1 2 3\n");
+    assert_malformed_ply(
+        s.as_bytes(),
+        "2 vertices declared but the file ends after 1",
+    );
+    let mut s = head(xyz, 1, "ascii");
+    s.push_str("1 2\n");
+    assert_malformed_ply(s.as_bytes(), "line 8: vertex 0 has 2 values, expected 3");
+    // A face list running past the end of the file.
+    let mut f = b"ply\nformat binary_little_endian 1.0\nelement face 1\n\
+        property list uchar int idx\nelement vertex 0\nproperty float x\nproperty float y\n\
+        property float z\nend_header\n"
+        .to_vec();
+    f.extend_from_slice(&[200, 0, 0]);
+    assert_malformed_ply(&f, "truncated body: element \"face\" item 0");
+    let bad_vp = format!(
+        "ply\nformat ascii 1.0\ncomment pcagrasp viewpoint 0 0 0 3 0 0 0\n{}",
+        &head(xyz, 0, "ascii")["ply\nformat ascii 1.0\n".len()..]
+    );
+    assert_malformed_ply(bad_vp.as_bytes(), "line 3: viewpoint quaternion");
+}
+
+// ---------------------------------------------------------------- XYZ
+
+#[test]
+fn xyz_whitespace_commas_comments() {
+    let text = "# header comment\n1 2 3\n4,5,6 # trailing\n  7 ,\t8, 9, 255\n\nnan 1 1\n";
+    let (cloud, report) = parse_xyz(text.as_bytes(), Path::new(XYZ)).expect("valid");
+    assert_eq!(
+        cloud.points,
+        vec![
+            Point3::new(1.0, 2.0, 3.0),
+            Point3::new(4.0, 5.0, 6.0),
+            Point3::new(7.0, 8.0, 9.0)
+        ]
+    );
+    assert_eq!(report.num_points_in_file, 4);
+    assert_eq!(report.num_non_finite, 1);
+    assert_eq!(report.format, CloudFormat::Xyz);
+}
+
+#[test]
+fn xyz_malformed_cases() {
+    let m = |t: &[u8]| malformed_message(parse_xyz(t, Path::new(XYZ)), XYZ);
+    assert!(m(b"").contains("empty file"));
+    assert!(m(b"1 2 3\n1 2\n").contains("line 2: 2 values"));
+    assert!(m(b"1 2 3\n1 x 3\n").contains("line 2: column y \"x\""));
+    assert!(m(b"1 2 3\n\xff\xfe 1 2\n").contains("line 2 (byte offset 6): not text"));
+}
+
+// ---------------------------------------------------------------- round trips
+
+fn assert_same_points_f32(a: &Cloud, b: &Cloud) {
+    assert_eq!(a.len(), b.len());
+    for (p, q) in a.points.iter().zip(&b.points) {
+        for k in 0..3 {
+            assert_eq!((p[k] as f32).to_bits(), (q[k] as f32).to_bits());
+            assert_eq!(q[k], p[k] as f32 as f64, "read value is the written f32");
+        }
+    }
+}
+
+#[test]
+fn round_trip_every_encoding_in_memory() {
+    let clouds = [
+        sample_cloud(),
+        Cloud::in_world(sample_cloud().points, pose()),
+        Cloud::in_camera(sample_cloud().points, Some(pose())),
+        Cloud::in_camera(vec![], Some(pose())),
+    ];
+    for cloud in &clouds {
+        for enc in [
+            PcdEncoding::Ascii,
+            PcdEncoding::Binary,
+            PcdEncoding::BinaryCompressed,
+        ] {
+            for scalar in [Scalar::F32, Scalar::F64] {
+                let bytes = encode_pcd(cloud, enc, scalar);
+                let (back, report) = parse_pcd(&bytes, Path::new(PCD)).expect("own output reads");
+                assert_eq!(report.format, CloudFormat::Pcd(enc));
+                check_round_trip(cloud, &back, scalar);
+            }
+        }
+        for enc in [
+            PlyEncoding::Ascii,
+            PlyEncoding::BinaryLittleEndian,
+            PlyEncoding::BinaryBigEndian,
+        ] {
+            for scalar in [Scalar::F32, Scalar::F64] {
+                let bytes = encode_ply(cloud, enc, scalar);
+                let (back, report) = parse_ply(&bytes, Path::new(PLY)).expect("own output reads");
+                assert_eq!(report.format, CloudFormat::Ply(enc));
+                check_round_trip(cloud, &back, scalar);
+            }
+        }
+    }
+}
+
+fn check_round_trip(cloud: &Cloud, back: &Cloud, scalar: Scalar) {
+    match scalar {
+        Scalar::F32 => assert_same_points_f32(cloud, back),
+        Scalar::F64 => assert_eq!(cloud.points, back.points),
+    }
+    assert_eq!(back.frame, cloud.frame);
+    match (cloud.world_from_camera, back.world_from_camera) {
+        (Some(a), Some(b)) => {
+            assert_eq!(a.translation.vector, b.translation.vector);
+            approx::assert_abs_diff_eq!(a.rotation.angle_to(&b.rotation), 0.0, epsilon = 1e-7);
+        }
+        (a, b) => assert_eq!(a, b),
+    }
+}
+
+#[test]
+fn lzf_literal_fallback_decodes() {
+    // Random-looking bytes that lzf::compress refuses to shrink.
+    let raw: Vec<u8> = (0..1000u32)
+        .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
+        .collect();
+    let stream = super::pcd::lzf_literal_stream(&raw);
+    assert_eq!(
+        lzf::decompress(&stream, raw.len()).expect("valid stream"),
+        raw
+    );
+}
+
+mod fuzz_like {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn parse_all(bytes: &[u8]) {
+        let _ = parse_pcd(bytes, Path::new(PCD));
+        let _ = parse_ply(bytes, Path::new(PLY));
+        let _ = parse_xyz(bytes, Path::new(XYZ));
+    }
+
+    fn seeds() -> Vec<Vec<u8>> {
+        let c = Cloud::in_world(sample_cloud().points, pose());
+        let mut v = vec![ply_be_by_hand()];
+        for enc in [
+            PcdEncoding::Ascii,
+            PcdEncoding::Binary,
+            PcdEncoding::BinaryCompressed,
+        ] {
+            v.push(encode_pcd(&c, enc, Scalar::F32));
+        }
+        for enc in [PlyEncoding::Ascii, PlyEncoding::BinaryLittleEndian] {
+            v.push(encode_ply(&c, enc, Scalar::F64));
+        }
+        v
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..512)) {
+            parse_all(&bytes);
+        }
+
+        #[test]
+        fn random_header_lines_never_panic(
+            lines in proptest::collection::vec(
+                prop_oneof![
+                    Just("ply".to_string()),
+                    Just("format binary_little_endian 1.0".to_string()),
+                    Just("element vertex 4".to_string()),
+                    Just("property float x".to_string()),
+                    Just("property list uchar int x".to_string()),
+                    Just("end_header".to_string()),
+                    Just("FIELDS x y z".to_string()),
+                    Just("SIZE 4 4 4".to_string()),
+                    Just("TYPE F F F".to_string()),
+                    Just("DATA binary_compressed".to_string()),
+                    "[A-Z]{3,6} [0-9 .]{0,12}",
+                    "[0-9 ,#.e-]{0,20}",
+                ],
+                0..14),
+            tail in proptest::collection::vec(any::<u8>(), 0..64),
+        ) {
+            let mut bytes = lines.join("\n").into_bytes();
+            bytes.push(b'\n');
+            bytes.extend_from_slice(&tail);
+            parse_all(&bytes);
+        }
+
+        #[test]
+        fn mutated_real_files_never_panic(
+            which in 0usize..6,
+            edits in proptest::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
+            cut in any::<prop::sample::Index>(),
+            truncate in any::<bool>(),
+        ) {
+            let mut bytes = seeds()[which].clone();
+            for (at, value) in edits {
+                let i = at.index(bytes.len());
+                bytes[i] = value;
+            }
+            if truncate {
+                bytes.truncate(cut.index(bytes.len()));
+            }
+            parse_all(&bytes);
+        }
+    }
+}
