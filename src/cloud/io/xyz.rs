@@ -77,14 +77,14 @@ pub fn parse_xyz(bytes: &[u8], path: &Path) -> Result<(Cloud, ReadReport), Cloud
     Ok((make_cloud(sink.points, CloudFrame::Camera, None), report))
 }
 
-/// Writes `cloud` as XYZ text, `x y z` per line as `f32` (the shortest text
-/// that parses back to the same `f32`). XYZ carries no frame or pose: those
+/// Writes `cloud` as XYZ text, `x y z` per line, each the shortest text that
+/// parses back to the same `f64` (so XYZ round-trips every bit). XYZ carries no frame or pose: those
 /// are lost. Written to a temporary file in the same folder, then renamed.
 pub fn write_xyz(path: &Path, cloud: &Cloud) -> Result<(), CloudError> {
     use std::fmt::Write as _;
     let mut text = String::with_capacity(cloud.points.len() * 30);
     for p in &cloud.points {
-        let _ = writeln!(text, "{} {} {}", p.x as f32, p.y as f32, p.z as f32);
+        let _ = writeln!(text, "{} {} {}", p.x, p.y, p.z);
     }
     write_atomically(path, text.as_bytes())
 }
