@@ -310,7 +310,10 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
             .and_then(|b| point_size.checked_add(b))
             .ok_or_else(|| format!("field {:?}: SIZE × COUNT overflows", f.name))?;
     }
-    let width = width.ok_or("header has no WIDTH line")?;
+    // v0.5 files may lack WIDTH/HEIGHT: an unorganized cloud of POINTS.
+    let width = width
+        .or(points)
+        .ok_or("header has neither WIDTH nor POINTS")?;
     let height = height.unwrap_or(1);
     let num_pixels = width
         .checked_mul(height)
@@ -462,7 +465,8 @@ fn read_ascii(bytes: &[u8], h: &Header) -> Result<PointSink, String> {
     let nums = h.xyz.map(|i| h.fields[i].num);
     let remaining = bytes.len() - h.data_start;
     // Each value takes at least two bytes (a digit and a separator).
-    let mut sink = PointSink::with_capacity(h.points.min(remaining / (2 * num_values) + 1));
+    let mut sink =
+        PointSink::with_capacity(h.points.min(remaining / num_values.saturating_mul(2) + 1));
     let mut pos = h.data_start;
     let mut line_no = h.data_line;
     let mut num_read = 0;

@@ -333,6 +333,18 @@ fn pcd_compressed_malformed_cases() {
 }
 
 #[test]
+fn pcd_legacy_header_without_count_and_width_crlf() {
+    let text = "# v0.5-style\r\nFIELDS x y z\r\nSIZE 4 4 4\r\nTYPE F F F\r\nPOINTS 2\r\n\
+                DATA ascii\r\n1 2 3\r\n4 5 6\r\n";
+    let (cloud, report) = parse_pcd(text.as_bytes(), Path::new(PCD)).expect("valid");
+    assert_eq!(
+        cloud.points,
+        vec![Point3::new(1.0, 2.0, 3.0), Point3::new(4.0, 5.0, 6.0)]
+    );
+    assert_eq!(report.organized, None);
+}
+
+#[test]
 fn pcd_frame_world_comment_is_honoured() {
     let h = format!("# pcagrasp frame world\n{}", xyz_header(1, "ascii"));
     let (cloud, _) = parse_pcd(&pcd_bytes(&h, b"0 0 0\n"), Path::new(PCD)).expect("valid");
