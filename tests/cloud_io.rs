@@ -404,3 +404,46 @@ fn absurd_header_counts_are_rejected_before_allocating() {
     assert!(err.to_string().contains("absurd.pcd"), "{err}");
     assert!(err.to_string().contains("truncated body"), "{err}");
 }
+
+mod mutated_real_scans {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+        /// Byte edits in the header (and the LZF sizes just after it) of a
+        /// real binary_compressed scan and of the ascii scan's first lines,
+        /// then an optional truncation: a cloud or a `Malformed` error naming
+        /// the file, never a panic.
+        #[test]
+        fn mutated_real_headers_never_panic(
+            ascii in any::<bool>(),
+            edits in proptest::collection::vec((0usize..240, any::<u8>()), 1..6),
+            cut in any::<prop::sample::Index>(),
+            truncate in any::<bool>(),
+        ) {
+            let name = if ascii { "table_mug.pcd" } else { "milk.pcd" };
+            let full = std::fs::read(cloud_path(name)).expect("shared cloud");
+            // Keep the ascii scan short: its header and 200 lines.
+            let mut bytes = if ascii { full[..8_000].to_vec() } else { full };
+            for (at, value) in edits {
+                bytes[at] = value;
+            }
+            if truncate {
+                bytes.truncate(cut.index(bytes.len()));
+            }
+            let path = Path::new("mutated.pcd");
+            match parse_pcd(&bytes, path) {
+                Ok((cloud, report)) => {
+                    prop_assert_eq!(cloud.len() + report.num_non_finite, report.num_points_in_file);
+                }
+                Err(CloudError::Malformed { path: p, message }) => {
+                    prop_assert_eq!(p.as_path(), path);
+                    prop_assert!(!message.is_empty());
+                }
+                Err(other) => prop_assert!(false, "unexpected error {other:?}"),
+            }
+        }
+    }
+}
