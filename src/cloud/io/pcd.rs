@@ -543,6 +543,22 @@ pub fn write_pcd_with(
     encoding: PcdEncoding,
     scalar: Scalar,
 ) -> Result<(), CloudError> {
+    let value_bytes = match scalar {
+        Scalar::F32 => 4,
+        Scalar::F64 => 8,
+    };
+    if encoding == PcdEncoding::BinaryCompressed
+        && cloud.points.len().saturating_mul(3 * value_bytes) > u32::MAX as usize
+    {
+        // The format stores its sizes as u32.
+        return Err(CloudError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(format!(
+                "{} points are too many for PCD binary_compressed (4 GiB limit); use binary",
+                cloud.points.len()
+            )),
+        });
+    }
     let bytes = encode_pcd(cloud, encoding, scalar);
     write_atomically(path, &bytes)
 }
