@@ -1,0 +1,177 @@
+//! Paper steps 6 and 7: force balance of a grasp candidate on the XOY plane
+//! (eq. 5, the angle between the two fitted side lines) and on the XOZ plane
+//! (eq. 9–10, the mean-Z difference ΔZ of the left and right contact regions).
+
+use crate::geom::Point3;
+
+use super::graspable_zone::GraspableZone;
+
+/// A side line x = k·y + b in the object frame's XOY plane (metres).
+///
+/// Deviation from paper: eq. (5) fits y = kx + b. The two sides of a grasp
+/// run along the principal axis Y, i.e. nearly vertical in XOY, where y = kx
+/// + b has a near-zero denominator (Σx² − (Σx)²/n → 0) and k → ∞. We fit x as
+/// a function of y with the same least-squares formulas, roles swapped, which
+/// is well conditioned exactly there: k is the line's tilt away from Y.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SideLine {
+    /// dx/dy, unitless.
+    pub k: f64,
+    /// x at y = 0, metres.
+    pub b: f64,
+}
+
+impl SideLine {
+    /// x on the line at height y, metres.
+    pub fn x_at(&self, y: f64) -> f64 {
+        self.k * y + self.b
+    }
+}
+
+/// Eq. (5) with x and y swapped: least-squares x = k·y + b through
+/// (y_i, x_i). `None` with fewer than two distinct y (no line).
+pub fn fit_x_of_y(ys: &[f64], xs: &[f64]) -> Option<SideLine> {
+    let n = ys.len().min(xs.len());
+    if n < 2 {
+        return None;
+    }
+    let nf = n as f64;
+    let my = ys[..n].iter().sum::<f64>() / nf;
+    let mx = xs[..n].iter().sum::<f64>() / nf;
+    // Centred sums: Σ(x−x̄)(y−ȳ) = Σxy − ΣxΣy/n, Σ(y−ȳ)² = Σy² − (Σy)²/n.
+    let (mut sxy, mut syy) = (0.0, 0.0);
+    for i in 0..n {
+        let (dy, dx) = (ys[i] - my, xs[i] - mx);
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    if !(syy > 0.0) {
+        return None;
+    }
+    let k = sxy / syy; // eq. (5), k
+    let b = mx - k * my; // eq. (5), b
+    Some(SideLine { k, b })
+}
+
+/// Step 6: the XOY force-balance figure, the angle between two side lines,
+/// |atan k_left − atan k_right|, radians in [0, π).
+pub fn xoy_angle(left: &SideLine, right: &SideLine) -> f64 {
+    (left.k.atan() - right.k.atan()).abs()
+}
+
+/// Eq. (10): ΔZ = |mean z_left − mean z_right|, metres.
+pub fn delta_z(mean_z_left: f64, mean_z_right: f64) -> f64 {
+    (mean_z_left - mean_z_right).abs()
+}
+
+/// Per-scanline sums of the contact regions (eq. 9): for every scanline slot
+/// of `zone`, the count and Σz of the object-frame points whose nearest
+/// scanline is that one and whose x lies within `band_m` of its leftmost
+/// (resp. rightmost) crossing.
+///
+/// Deviation from paper: eq. (9) takes the points whose x lies between two
+/// adjacent red (side) points; our contour crossings are exact, so we take a
+/// band of ± `band_m` around each crossing instead, which is the strip the
+/// finger pad touches.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ContactSums {
+    /// Left contact points per slot.
+    pub num_left: Vec<usize>,
+    /// Σz of the left contact points per slot, metres.
+    pub sum_z_left: Vec<f64>,
+    /// Right contact points per slot.
+    pub num_right: Vec<usize>,
+    /// Σz of the right contact points per slot, metres.
+    pub sum_z_right: Vec<f64>,
+}
+
+impl ContactSums {
+    /// Accumulate the contact regions of every graspable scanline.
+    pub fn new(zone: &GraspableZone, points_in_object: &[Point3], band_m: f64) -> ContactSums {
+        let m = zone.scanlines.len();
+        let mut s = ContactSums {
+            num_left: vec![0; m],
+            sum_z_left: vec![0.0; m],
+            num_right: vec![0; m],
+            sum_z_right: vec![0.0; m],
+        };
+        for p in points_in_object {
+            let Some(slot) = zone.slot_of_y(p.y) else {
+                continue;
+            };
+            let line = &zone.scanlines[slot];
+            if !line.graspable {
+                continue;
+            }
+            if (p.x - line.left).abs() <= band_m {
+                s.num_left[slot] += 1;
+                s.sum_z_left[slot] += p.z;
+            }
+            if (p.x - line.right).abs() <= band_m {
+                s.num_right[slot] += 1;
+                s.sum_z_right[slot] += p.z;
+            }
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::graspable_zone::Scanline;
+
+    #[test]
+    fn exact_lines_give_their_exact_angle() {
+        let ys: Vec<f64> = (0..5).map(|i| i as f64 * 0.005).collect();
+        // Vertical parallel sides: k = 0 both, angle 0 (y = kx + b would divide by 0).
+        let l = fit_x_of_y(&ys, &[0.0; 5]).expect("line");
+        let r = fit_x_of_y(&ys, &[0.05; 5]).expect("line");
+        assert_eq!((l.k, l.b, r.b), (0.0, 0.0, 0.05));
+        assert_eq!(xoy_angle(&l, &r), 0.0);
+        // Tilted parallel sides: angle 0 again.
+        let xl: Vec<f64> = ys.iter().map(|y| 0.3 * y - 0.01).collect();
+        let xr: Vec<f64> = ys.iter().map(|y| 0.3 * y + 0.04).collect();
+        let (l, r) = (fit_x_of_y(&ys, &xl).unwrap(), fit_x_of_y(&ys, &xr).unwrap());
+        assert!((l.k - 0.3).abs() < 1e-12 && (l.b + 0.01).abs() < 1e-12);
+        assert!(xoy_angle(&l, &r) < 1e-12);
+        // Sides tilted ±10° from Y (a cone): angle exactly 20°.
+        let t = 10f64.to_radians().tan();
+        let xl: Vec<f64> = ys.iter().map(|y| t * y).collect();
+        let xr: Vec<f64> = ys.iter().map(|y| 0.05 - t * y).collect();
+        let (l, r) = (fit_x_of_y(&ys, &xl).unwrap(), fit_x_of_y(&ys, &xr).unwrap());
+        assert!((xoy_angle(&l, &r) - 20f64.to_radians()).abs() < 1e-12);
+        // No line through one height.
+        assert_eq!(fit_x_of_y(&[0.1, 0.1], &[0.0, 1.0]), None);
+    }
+
+    #[test]
+    fn delta_z_on_a_constructed_case() {
+        // One scanline, left side at x = 0, right side at x = 0.05; left
+        // contact points at depths 0.010 and 0.012, right at 0.020; a point in
+        // the middle (x = 0.025) is in neither region.
+        let zone = GraspableZone {
+            y_min: 0.0,
+            y_max: 0.0,
+            step: 0.005,
+            scanlines: vec![Scanline {
+                n: 0,
+                y: 0.0,
+                crossings: vec![0.0, 0.05],
+                left: 0.0,
+                right: 0.05,
+                graspable: true,
+            }],
+        };
+        let pts = [
+            Point3::new(0.001, 0.001, 0.010),
+            Point3::new(-0.002, -0.002, 0.012),
+            Point3::new(0.025, 0.0, 0.5),
+            Point3::new(0.049, 0.002, 0.020),
+        ];
+        let s = ContactSums::new(&zone, &pts, 0.004);
+        assert_eq!((s.num_left[0], s.num_right[0]), (2, 1));
+        let dz = delta_z(s.sum_z_left[0] / 2.0, s.sum_z_right[0]);
+        assert!((dz - 0.009).abs() < 1e-15);
+    }
+}
