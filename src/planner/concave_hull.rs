@@ -54,7 +54,8 @@ impl std::fmt::Display for HullFailure {
 
 /// Thin a projection on a square grid of `cell_m` (0 = no thinning): each
 /// occupied cell keeps the one point nearest its centre (ties: smaller x, then
-/// y), so the result does not depend on the input order. The grid is only
+/// y), and each row of cells its leftmost and rightmost points, so the result
+/// does not depend on the input order. The grid is only
 /// used when it has at most 4·n + 4096 cells (a sparser cloud gains nothing),
 /// which also bounds its memory. The contour moves inward by at most one
 /// cell, which is why the default cell is well below the point spacing that
@@ -100,10 +101,37 @@ pub fn thin_projection(points: &[Xy], cell_m: f64) -> Vec<Xy> {
             best_d2[c] = d2;
         }
     }
-    best.iter()
-        .filter(|&&j| j != u32::MAX)
-        .map(|&j| points[j as usize])
-        .collect()
+    // Each row of cells also keeps its leftmost and rightmost point (ties:
+    // smaller y), so the silhouette in x, which sets the grasp width, is kept
+    // exactly; only the contour's y extent can move inward, by under a cell.
+    let mut row_min: Vec<u32> = vec![u32::MAX; ny];
+    let mut row_max: Vec<u32> = vec![u32::MAX; ny];
+    for (i, p) in points.iter().enumerate() {
+        let iy = ((((p[1] - min[1]) / cell_m).floor()) as usize).min(ny - 1);
+        let key = |q: &Xy| (q[0], q[1]);
+        if row_min[iy] == u32::MAX || key(p) < key(&points[row_min[iy] as usize]) {
+            row_min[iy] = i as u32;
+        }
+        let kmax = |q: &Xy| (q[0], -q[1]);
+        if row_max[iy] == u32::MAX || kmax(p) > kmax(&points[row_max[iy] as usize]) {
+            row_max[iy] = i as u32;
+        }
+    }
+    let mut keep = vec![false; points.len()];
+    for &j in best.iter().chain(&row_min).chain(&row_max) {
+        if j != u32::MAX {
+            keep[j as usize] = true;
+        }
+    }
+    // Output in grid order (rows, then x), independent of the input order.
+    let mut out: Vec<Xy> = keep
+        .iter()
+        .zip(points)
+        .filter(|(k, _)| **k)
+        .map(|(_, p)| *p)
+        .collect();
+    out.sort_unstable_by(|a, b| a[1].total_cmp(&b[1]).then(a[0].total_cmp(&b[0])));
+    out
 }
 
 /// Circumradius of a triangle, metres (∞ for a degenerate one).
@@ -276,7 +304,10 @@ mod tests {
         rev.reverse();
         let b = thin_projection(&rev, 0.005);
         assert_eq!(a, b);
-        assert!(a.len() <= 21 * 11);
+        assert!(a.len() <= 21 * 11 + 2 * 11);
+        // The x extremes survive.
+        let xmax = pts.iter().map(|p| p[0]).fold(f64::MIN, f64::max);
+        assert!(a.iter().any(|p| p[0] == xmax));
         assert!(a.len() < pts.len());
     }
 }

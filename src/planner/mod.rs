@@ -53,8 +53,10 @@ pub struct PlannerParams {
     /// gap under a mug's handle, stay open).
     pub hull_alpha_m: f64,
     /// Grid cell for thinning the XOY projection before the triangulation
-    /// (step 4), metres; 0 disables (default 0.002). Only clouds denser than
-    /// one point per 2 mm are thinned; the contour moves by at most one cell.
+    /// (step 4), metres; 0 disables (default 0.003). Only clouds denser than
+    /// the grid are thinned (a 3–5 mm voxel-filtered cloud hardly is); each
+    /// row of cells keeps its leftmost and rightmost point, so the widths stay
+    /// exact and the contour moves by under one cell elsewhere.
     /// Deviation from paper: the paper triangulates every point; thinning
     /// keeps step 4 within the speed target for 20 000-point objects.
     pub hull_grid_m: f64,
@@ -93,7 +95,7 @@ impl Default for PlannerParams {
             finger_pad_height_m: 0.02,
             scan_step_m: 0.005,
             hull_alpha_m: 0.01,
-            hull_grid_m: 0.002,
+            hull_grid_m: 0.003,
             max_xoy_angle_rad: 2.0 * 0.2f64.atan(),
             max_xoz_dz_m: 0.005,
             contact_band_m: 0.005,

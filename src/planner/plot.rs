@@ -55,7 +55,7 @@ fn header(svg: &mut String, title: &str, w: f64, h: f64) {
         svg,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">
 <rect width="100%" height="100%" fill="white"/>
-<text x="{}" y="20" text-anchor="middle" font-size="14">{}</text>
+<text x="{}" y="20" text-anchor="middle" font-size="13">{}</text>
 "#,
         w / 2.0,
         escape(title)
@@ -208,7 +208,7 @@ pub fn write_svgs(dir: &Path, trace: &PlanTrace) -> io::Result<Vec<PathBuf>> {
     let mut svg = String::new();
     let title = match trace.chosen.and_then(|i| trace.candidates.get(i)) {
         Some(c) => format!(
-            "(i) grasp: candidate {}, angle {:.4} rad, dZ {:.2} mm, width {:.1} mm",
+            "(i) grasp #{}: angle {:.4} rad, ΔZ {:.2} mm, width {:.1} mm",
             c.index,
             c.xoy_angle,
             c.xoz_dz * 1e3,
