@@ -24,7 +24,10 @@ fn exactly(n: usize, make: impl Fn(f64) -> Vec<Point3>) -> Vec<Point3> {
 }
 
 fn bench(c: &mut Criterion) {
+    // The revolved objects are seen from the side and above; the boxes nearly
+    // face-on (a box seen across a corner is honestly `unbalanced_xoz`).
     let camera = Point3::new(0.6, 0.1, 0.35);
+    let front = Point3::new(0.03, -0.6, 0.3);
     let vase = [
         (0.0, 0.04),
         (0.08, 0.055),
@@ -32,38 +35,43 @@ fn bench(c: &mut Criterion) {
         (0.26, 0.03),
         (0.30, 0.038),
     ];
-    let objects: [(&str, usize, Box<dyn Fn(f64) -> Vec<Point3>>); 5] = [
+    let objects: [(&str, usize, Point3, Box<dyn Fn(f64) -> Vec<Point3>>); 5] = [
         (
             "table_tennis_bat_1358",
             1358,
-            Box::new(move |s| box_view([0.15, 0.02, 0.26], &camera, s, 0.0005, 1)),
+            front,
+            Box::new(move |s| box_view([0.15, 0.02, 0.26], &front, s, 0.0005, 1)),
         ),
         (
             "shampoo_bottle_7059",
             7059,
-            Box::new(move |s| box_view([0.07, 0.04, 0.20], &camera, s, 0.0005, 2)),
+            front,
+            Box::new(move |s| box_view([0.07, 0.04, 0.20], &front, s, 0.0005, 2)),
         ),
         (
             "spray_bottle_9801",
             9801,
+            camera,
             Box::new(move |s| revolved_view(&bottle_profile(), &camera, s, 0.0005, 3)),
         ),
         (
             "oatmeal_box_11214",
             11214,
-            Box::new(move |s| box_view([0.08, 0.05, 0.19], &camera, s, 0.0005, 4)),
+            front,
+            Box::new(move |s| box_view([0.08, 0.05, 0.19], &front, s, 0.0005, 4)),
         ),
         (
             "vase_19583",
             19583,
+            camera,
             Box::new(move |s| revolved_view(&vase, &camera, s, 0.0005, 5)),
         ),
     ];
     let params = PlannerParams::default();
     let mut group = c.benchmark_group("plan_object");
-    for (name, n, make) in &objects {
+    for (name, n, camera, make) in &objects {
         let pts = exactly(*n, make);
-        let out = plan_object(&pts, &camera, &Vector3::z(), &params).expect("finite");
+        let out = plan_object(&pts, camera, &Vector3::z(), &params).expect("finite");
         eprintln!(
             "{name}: {} points, status {:?} {:?}",
             pts.len(),
@@ -71,9 +79,7 @@ fn bench(c: &mut Criterion) {
             out.grasp.failure
         );
         group.bench_function(*name, |b| {
-            b.iter(|| {
-                plan_object(black_box(&pts), &camera, &Vector3::z(), &params).expect("finite")
-            })
+            b.iter(|| plan_object(black_box(&pts), camera, &Vector3::z(), &params).expect("finite"))
         });
     }
     group.finish();

@@ -95,9 +95,37 @@ impl ContactSums {
             num_right: vec![0; m],
             sum_z_right: vec![0.0; m],
         };
+        // Dense n → slot table (scanlines are nearly always contiguous in n);
+        // its size is bounded by the number of scanlines, else fall back to
+        // a binary search.
+        let (n0, n1) = match (zone.scanlines.first(), zone.scanlines.last()) {
+            (Some(a), Some(b)) => (a.n, b.n),
+            _ => return s,
+        };
+        let dense: Option<Vec<u32>> = (n1 - n0 < 4 * m as i64 + 1024).then(|| {
+            let mut table = vec![u32::MAX; (n1 - n0 + 1) as usize];
+            for (slot, line) in zone.scanlines.iter().enumerate() {
+                table[(line.n - n0) as usize] = slot as u32;
+            }
+            table
+        });
         for p in points_in_object {
-            let Some(slot) = zone.slot_of_y(p.y) else {
-                continue;
+            let slot = match &dense {
+                Some(table) => {
+                    let n = ((p.y - zone.y_min) / zone.step).round();
+                    let i = n - n0 as f64;
+                    if !(i >= 0.0 && i < table.len() as f64) {
+                        continue;
+                    }
+                    match table[i as usize] {
+                        u32::MAX => continue,
+                        slot => slot as usize,
+                    }
+                }
+                None => match zone.slot_of_y(p.y) {
+                    Some(slot) => slot,
+                    None => continue,
+                },
             };
             let line = &zone.scanlines[slot];
             if !line.graspable {

@@ -53,8 +53,10 @@ pub struct PlannerParams {
     /// gap under a mug's handle, stay open).
     pub hull_alpha_m: f64,
     /// Grid cell for thinning the XOY projection before the triangulation
-    /// (step 4), metres; 0 disables (default 0.003). Only clouds denser than
-    /// the grid are thinned (a 3–5 mm voxel-filtered cloud hardly is); each
+    /// (step 4), metres; 0 disables (default 0.004, the middle of the 3–5 mm
+    /// spacing the step 1 voxel grid leaves; the triangulation is the
+    /// planner's costliest step, ~1 µs per point). Only clouds denser than
+    /// the grid are thinned (a voxel-filtered cloud hardly is); each
     /// row of cells keeps its leftmost and rightmost point, so the widths stay
     /// exact and the contour moves by under one cell elsewhere.
     /// Deviation from paper: the paper triangulates every point; thinning
@@ -95,7 +97,7 @@ impl Default for PlannerParams {
             finger_pad_height_m: 0.02,
             scan_step_m: 0.005,
             hull_alpha_m: 0.01,
-            hull_grid_m: 0.003,
+            hull_grid_m: 0.004,
             max_xoy_angle_rad: 2.0 * 0.2f64.atan(),
             max_xoz_dz_m: 0.005,
             contact_band_m: 0.005,
@@ -308,6 +310,19 @@ fn stage(name: &str, t: Instant, count: usize, detail: String) -> StageReport {
 /// −Y for a camera-frame cloud). Returns `Err` only for non-finite input or
 /// bad parameters; every planning failure is a `no_grasp` [`Grasp`].
 /// `millis` is the wall time of this call (the caller adds filtering).
+///
+/// ```
+/// use pcagrasp::cloud::synthetic::{bottle_profile, revolved_view};
+/// use pcagrasp::geom::{Point3, Vector3};
+/// use pcagrasp::planner::{GraspStatus, PlannerParams, plan_object};
+///
+/// let camera = Point3::new(0.6, 0.1, 0.35);
+/// let points = revolved_view(&bottle_profile(), &camera, 0.004, 0.0005, 1);
+/// let out = plan_object(&points, &camera, &Vector3::z(), &PlannerParams::default())?;
+/// assert_eq!(out.grasp.status, GraspStatus::Ok);
+/// assert!(out.grasp.width.unwrap() <= 0.085);
+/// # Ok::<(), pcagrasp::planner::PlanError>(())
+/// ```
 pub fn plan_object(
     points_in_world: &[Point3],
     camera_in_world: &Point3,
