@@ -40,7 +40,7 @@ fn bench(c: &mut Criterion) {
             "table_tennis_bat_1358",
             1358,
             front,
-            Box::new(move |s| box_view([0.15, 0.02, 0.26], &front, s, 0.0005, 1)),
+            Box::new(move |s| box_view([0.02, 0.15, 0.26], &front, s, 0.0005, 1)),
         ),
         (
             "shampoo_bottle_7059",

@@ -80,11 +80,17 @@ pub fn thin_projection(points: &[Xy], cell_m: f64) -> Vec<Xy> {
     let (nx, ny) = (nx as usize, ny as usize);
     let mut best: Vec<u32> = vec![u32::MAX; nx * ny];
     let mut best_d2: Vec<f64> = vec![f64::INFINITY; nx * ny];
+    // Each row of cells also keeps its leftmost and rightmost point (ties:
+    // smaller y), so the silhouette in x, which sets the grasp width, is kept
+    // exactly; only the contour's y extent can move inward, by under a cell.
+    let mut row_min: Vec<u32> = vec![u32::MAX; ny];
+    let mut row_max: Vec<u32> = vec![u32::MAX; ny];
+    let inv = 1.0 / cell_m;
     for (i, p) in points.iter().enumerate() {
-        let fx = (p[0] - min[0]) / cell_m;
-        let fy = (p[1] - min[1]) / cell_m;
-        let ix = (fx.floor() as usize).min(nx - 1);
-        let iy = (fy.floor() as usize).min(ny - 1);
+        let fx = (p[0] - min[0]) * inv;
+        let fy = (p[1] - min[1]) * inv;
+        let ix = (fx as usize).min(nx - 1); // fx ≥ 0: truncation is floor
+        let iy = (fy as usize).min(ny - 1);
         let c = iy * nx + ix;
         let dx = fx - ix as f64 - 0.5;
         let dy = fy - iy as f64 - 0.5;
@@ -100,20 +106,12 @@ pub fn thin_projection(points: &[Xy], cell_m: f64) -> Vec<Xy> {
             best[c] = i as u32;
             best_d2[c] = d2;
         }
-    }
-    // Each row of cells also keeps its leftmost and rightmost point (ties:
-    // smaller y), so the silhouette in x, which sets the grasp width, is kept
-    // exactly; only the contour's y extent can move inward, by under a cell.
-    let mut row_min: Vec<u32> = vec![u32::MAX; ny];
-    let mut row_max: Vec<u32> = vec![u32::MAX; ny];
-    for (i, p) in points.iter().enumerate() {
-        let iy = ((((p[1] - min[1]) / cell_m).floor()) as usize).min(ny - 1);
-        let key = |q: &Xy| (q[0], q[1]);
-        if row_min[iy] == u32::MAX || key(p) < key(&points[row_min[iy] as usize]) {
+        let lo = row_min[iy];
+        if lo == u32::MAX || (p[0], p[1]) < (points[lo as usize][0], points[lo as usize][1]) {
             row_min[iy] = i as u32;
         }
-        let kmax = |q: &Xy| (q[0], -q[1]);
-        if row_max[iy] == u32::MAX || kmax(p) > kmax(&points[row_max[iy] as usize]) {
+        let hi = row_max[iy];
+        if hi == u32::MAX || (p[0], -p[1]) > (points[hi as usize][0], -points[hi as usize][1]) {
             row_max[iy] = i as u32;
         }
     }
