@@ -23,6 +23,9 @@ fn exactly(n: usize, make: impl Fn(f64) -> Vec<Point3>) -> Vec<Point3> {
     pts
 }
 
+/// (name, points, camera, view maker taking the sample spacing in metres).
+type Object = (&'static str, usize, Point3, Box<dyn Fn(f64) -> Vec<Point3>>);
+
 fn bench(c: &mut Criterion) {
     // The revolved objects are seen from the side and above; the boxes nearly
     // face-on (a box seen across a corner is honestly `unbalanced_xoz`).
@@ -35,7 +38,7 @@ fn bench(c: &mut Criterion) {
         (0.26, 0.03),
         (0.30, 0.038),
     ];
-    let objects: [(&str, usize, Point3, Box<dyn Fn(f64) -> Vec<Point3>>); 5] = [
+    let objects: [Object; 5] = [
         (
             "table_tennis_bat_1358",
             1358,

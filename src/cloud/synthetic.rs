@@ -6,6 +6,8 @@
 //! the camera (self-occlusion is ignored, which is exact for convex shapes),
 //! and noise is Gaussian along the viewing ray, like a depth sensor's.
 //! For ray-cast views use the `sensor` module.
+// `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

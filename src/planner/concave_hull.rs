@@ -11,6 +11,8 @@
 //! filled, wider concavities and holes show. Several loops (two objects, a
 //! mug's handle hole) come out as several closed chains of edges; every edge
 //! is used by the scanline step, so nothing assumes a single loop.
+// `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 

@@ -1,6 +1,8 @@
 //! Paper steps 6 and 7: force balance of a grasp candidate on the XOY plane
 //! (eq. 5, the angle between the two fitted side lines) and on the XOZ plane
 //! (eq. 9–10, the mean-Z difference ΔZ of the left and right contact regions).
+// `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::geom::Point3;
 
@@ -9,8 +11,8 @@ use super::graspable_zone::GraspableZone;
 /// A side line x = k·y + b in the object frame's XOY plane (metres).
 ///
 /// Deviation from paper: eq. (5) fits y = kx + b. The two sides of a grasp
-/// run along the principal axis Y, i.e. nearly vertical in XOY, where y = kx
-/// + b has a near-zero denominator (Σx² − (Σx)²/n → 0) and k → ∞. We fit x as
+/// run along the principal axis Y, i.e. nearly vertical in XOY, where
+/// y = kx + b has a near-zero denominator (Σx² − (Σx)²/n → 0) and k → ∞. We fit x as
 /// a function of y with the same least-squares formulas, roles swapped, which
 /// is well conditioned exactly there: k is the line's tilt away from Y.
 #[derive(Debug, Clone, Copy, PartialEq)]

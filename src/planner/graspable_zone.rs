@@ -8,6 +8,8 @@
 //! circumcircle), so the work and memory are bounded by the number of edges
 //! times (2·alpha/Δy + 1), whatever the object's extent; a guard refuses
 //! the scan when that bound is exceeded anyway (user-chosen huge alpha).
+// `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::concave_hull::Xy;
 

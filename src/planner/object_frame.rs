@@ -1,5 +1,7 @@
 //! Paper step 3, eq. (3): the object frame from the centroid, the principal
 //! axis and the camera position (conventions of `shared/contracts/scene.md`).
+// `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::geom::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
 

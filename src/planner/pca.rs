@@ -1,5 +1,7 @@
 //! Paper step 1 (end) / step 3 input: centroid and principal axis of the
 //! object's points by principal component analysis, eq. (1)–(2).
+// `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use crate::geom::{Matrix3, Point3, Vector3};
 

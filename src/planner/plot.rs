@@ -73,8 +73,7 @@ fn scale_bar(svg: &mut String, f: &Frame) {
     let len = 0.01 * f.scale;
     let _ = write!(
         svg,
-        r#"<line x1="{M}" y1="{y}" x2="{x2}" y2="{y}" stroke="black" stroke-width="2"/><text x="{M}" y="{ty}">1 cm  (object frame: x right, y = principal axis up)</text>
-"#,
+        r#"<line x1="{M}" y1="{y}" x2="{x2}" y2="{y}" stroke="black" stroke-width="2"/><text x="{M}" y="{ty}">1 cm  (object frame: x right, y = principal axis up)</text>"#,
         y = H - 12.0,
         x2 = M + len,
         ty = H - 18.0
@@ -306,8 +305,7 @@ fn balance_chart(trace: &PlanTrace) -> String {
     let ly = py(limit);
     let _ = write!(
         svg,
-        r##"<line x1="{m}" y1="{ly:.1}" x2="{r}" y2="{ly:.1}" stroke="#d62728" stroke-dasharray="6 4"/><text x="{r}" y="{t:.1}" text-anchor="end" fill="#d62728">limit {limit:.3} rad</text>
-"##,
+        r##"<line x1="{m}" y1="{ly:.1}" x2="{r}" y2="{ly:.1}" stroke="#d62728" stroke-dasharray="6 4"/><text x="{r}" y="{t:.1}" text-anchor="end" fill="#d62728">limit {limit:.3} rad</text>"##,
         r = w - m,
         t = ly - 4.0
     );
