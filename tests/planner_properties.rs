@@ -189,6 +189,20 @@ fn empty_few_and_degenerate_inputs_are_typed_no_grasps() {
 }
 
 #[test]
+fn coordinates_of_1e9_plan_like_the_origin() {
+    // Far from the origin, the two-pass covariance and centred object frame
+    // keep the grasp within a millimetre of the same grasp near the origin.
+    let offset = Vector3::new(1e9, -1e9, 0.0);
+    let points = bottle_points(0.004);
+    let far: Vec<Point3> = points.iter().map(|p| p + offset).collect();
+    let g0 = plan(&points, &bottle_camera(), &Vector3::z());
+    let g1 = plan(&far, &(bottle_camera() + offset), &Vector3::z());
+    assert_eq!(g1.status, GraspStatus::Ok);
+    let d = v(g1.position.unwrap()) - offset - v(g0.position.unwrap());
+    assert!(d.norm() < 1e-3, "moved by {}", d.norm());
+}
+
+#[test]
 fn non_finite_input_is_an_error() {
     let mut pts = bottle_points(0.01);
     pts[7] = Point3::new(0.0, f64::NAN, 0.0);
