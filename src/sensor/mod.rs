@@ -16,6 +16,35 @@
 //!   camera) with [`DualRig::scan`] giving each camera's cloud and the fused "big" cloud.
 //! - [`viewpoint_on_sphere`] and [`random_viewpoints`] place cameras for experiments.
 //!
+//! ```
+//! use pcagrasp::geom::{Isometry3, Point3, Vector3};
+//! use pcagrasp::objects::{ObjectModel, SurfacePart};
+//! use pcagrasp::sensor::{DepthCamera, Intrinsics, NoiseModel, RayScene, Scene};
+//!
+//! let can = ObjectModel {
+//!     name: "can".into(),
+//!     surface: vec![SurfacePart::Cylinder {
+//!         body_from_part: Isometry3::translation(0.0, 0.0, 0.06),
+//!         radius: 0.033,
+//!         half_height: 0.06,
+//!     }],
+//!     convex_parts: vec![],
+//!     mass_kg: 0.35,
+//!     friction: 0.6,
+//! };
+//! let scene = RayScene::new(&Scene::table_and_object(can))?;
+//! let camera = DepthCamera::look_at(
+//!     Point3::new(0.5, 0.0, 0.4),
+//!     Point3::new(0.0, 0.0, 0.06),
+//!     Intrinsics::default(),
+//! )?;
+//! let image = scene.render_depth(&camera, &NoiseModel::kinect(), 42)?;
+//! let cloud = image.to_cloud(&camera)?; // camera frame, carries world_from_camera
+//! assert_eq!(cloud.len(), image.num_valid());
+//! assert!(cloud.points_in_world().iter().all(|p| p.z > -0.01));
+//! # Ok::<(), pcagrasp::sensor::SensorError>(())
+//! ```
+//!
 //! parry3d's glam `f32` types stay inside this module; its public API uses
 //! [`crate::geom`] (`f64` nalgebra) types.
 

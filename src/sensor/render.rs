@@ -40,8 +40,12 @@ impl RayScene {
         let origin = camera.eye_in_world();
         let rot = camera.world_from_camera.rotation.to_rotation_matrix();
         let dir = |u: f64, v: f64| -> Vector3 { rot * k.pixel_direction(u, v) };
-        // Rays are cast a little past the range so that noise can bring a depth back in.
-        let max_toi = camera.max_depth_m * 1.1 + 0.05;
+        // With noise, rays are cast a little past the range so that noise can bring a depth
+        // back in.
+        let max_toi = match noise {
+            NoiseModel::None => camera.max_depth_m,
+            NoiseModel::Default(_) => camera.max_depth_m * 1.1 + 0.05,
+        };
         let (min_d, max_d) = (camera.min_depth_m, camera.max_depth_m);
         let mut depth_m = vec![f32::NAN; w * h];
         depth_m

@@ -1,0 +1,113 @@
+//! Depth rendering speed: one 640 × 480 frame of a ~16k-triangle mesh bottle on the table,
+//! camera 0.6 m away (issue 3, part 7: target ≥ 25 Mrays/s on the 2-core machine).
+
+use std::f64::consts::TAU;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use pcagrasp::geom::Point3;
+use pcagrasp::objects::{ObjectModel, SurfacePart};
+use pcagrasp::sensor::{DepthCamera, Intrinsics, NoiseModel, RayScene, Scene, viewpoint_on_sphere};
+
+/// Radius of a 500 ml water bottle (about 6.5 cm across, 21 cm tall) at height `z`, metres.
+fn bottle_radius(z: f64) -> f64 {
+    let (body_r, neck_r) = (0.0325, 0.0135);
+    if z < 0.14 {
+        body_r
+    } else if z < 0.185 {
+        // Shoulder: a smooth step from body to neck.
+        let s = (z - 0.14) / 0.045;
+        let s = s * s * (3.0 - 2.0 * s);
+        body_r + (neck_r - body_r) * s
+    } else {
+        neck_r
+    }
+}
+
+/// A closed mesh of revolution: `rings` rings of `segments` vertices from z = 0 to 0.21 m,
+/// plus the two cap centres. 2 · segments · rings triangles.
+fn bottle_mesh(segments: usize, rings: usize) -> ObjectModel {
+    let height = 0.21;
+    let mut vertices = Vec::new();
+    for j in 0..rings {
+        let z = height * j as f64 / (rings - 1) as f64;
+        let r = bottle_radius(z);
+        for i in 0..segments {
+            let a = TAU * i as f64 / segments as f64;
+            vertices.push(Point3::new(r * a.cos(), r * a.sin(), z));
+        }
+    }
+    let bottom = vertices.len() as u32;
+    vertices.push(Point3::new(0.0, 0.0, 0.0));
+    let top = vertices.len() as u32;
+    vertices.push(Point3::new(0.0, 0.0, height));
+    let idx = |i: usize, j: usize| (j * segments + i % segments) as u32;
+    let mut triangles = Vec::new();
+    for j in 0..rings - 1 {
+        for i in 0..segments {
+            let (a, b, c, d) = (idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
+            triangles.push([a, b, c]);
+            triangles.push([a, c, d]);
+        }
+    }
+    for i in 0..segments {
+        triangles.push([bottom, idx(i + 1, 0), idx(i, 0)]);
+        triangles.push([top, idx(i, rings - 1), idx(i + 1, rings - 1)]);
+    }
+    ObjectModel {
+        name: "bottle".into(),
+        surface: vec![SurfacePart::Mesh {
+            vertices,
+            triangles,
+        }],
+        convex_parts: vec![],
+        mass_kg: 0.52,
+        friction: 0.6,
+    }
+}
+
+fn bench_render(c: &mut Criterion) {
+    let bottle = bottle_mesh(128, 63);
+    let scene = Scene::table_and_object(bottle);
+    let target = Point3::new(0.0, 0.0, 0.105);
+    let eye = viewpoint_on_sphere(target, 0.6, 0.0, 0.5);
+    let cam = DepthCamera::look_at(eye, target, Intrinsics::default()).expect("valid view");
+    let ray_scene = RayScene::new(&scene).expect("valid scene");
+    let img = ray_scene
+        .render_depth(&cam, &NoiseModel::None, 0)
+        .expect("valid camera");
+    eprintln!(
+        "bench scene: {} triangles, {} primitives, {} of {} pixels hit, {} threads",
+        ray_scene.num_triangles(),
+        ray_scene.num_primitives(),
+        img.num_valid(),
+        img.depth_m.len(),
+        rayon::current_num_threads()
+    );
+
+    let mut group = c.benchmark_group("render");
+    group.throughput(Throughput::Elements(cam.intrinsics.num_pixels() as u64));
+    group.bench_function("bottle_16k_640x480_noiseless", |b| {
+        b.iter(|| {
+            ray_scene
+                .render_depth(&cam, &NoiseModel::None, 0)
+                .expect("render")
+        })
+    });
+    group.bench_function("bottle_16k_640x480_kinect_noise", |b| {
+        b.iter(|| {
+            ray_scene
+                .render_depth(&cam, &NoiseModel::kinect(), 0)
+                .expect("render")
+        })
+    });
+    group.finish();
+
+    let mut group = c.benchmark_group("build");
+    group.bench_function("bvh_bottle_16k", |b| {
+        b.iter(|| RayScene::new(&scene).expect("valid scene"))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_render);
+criterion_main!(benches);
