@@ -84,6 +84,21 @@ fn bench_render(c: &mut Criterion) {
         rayon::current_num_threads()
     );
 
+    // Contention-independent figure: process CPU time per frame (the machine is shared).
+    let frames = 20;
+    let (cpu0, wall0) = (process_cpu_s(), std::time::Instant::now());
+    for _ in 0..frames {
+        std::hint::black_box(ray_scene.render_depth(&cam, &NoiseModel::None, 0).expect("render"));
+    }
+    let (cpu, wall) = (process_cpu_s() - cpu0, wall0.elapsed().as_secs_f64());
+    let rays = (frames * cam.intrinsics.num_pixels()) as f64;
+    eprintln!(
+        "noiseless: {:.1} ms wall/frame, {:.1} ms CPU/frame, {:.1} Mrays per CPU-second",
+        1e3 * wall / frames as f64,
+        1e3 * cpu / frames as f64,
+        rays / cpu / 1e6
+    );
+
     let mut group = c.benchmark_group("render");
     group.throughput(Throughput::Elements(cam.intrinsics.num_pixels() as u64));
     group.bench_function("bottle_16k_640x480_noiseless", |b| {
@@ -107,6 +122,20 @@ fn bench_render(c: &mut Criterion) {
         b.iter(|| RayScene::new(&scene).expect("valid scene"))
     });
     group.finish();
+}
+
+/// User + system CPU time of this process (all threads), seconds, from /proc/self/stat
+/// (NaN where unavailable).
+fn process_cpu_s() -> f64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit(')').next().unwrap_or("");
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    // Clock ticks are 100 Hz on Linux (USER_HZ).
+    (ticks(11) + ticks(12)) / 100.0
 }
 
 criterion_group!(benches, bench_render);

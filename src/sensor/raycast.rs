@@ -1,12 +1,14 @@
 //! The ray-casting scene: one parry3d BVH over every triangle and primitive, first hit.
 
+use std::cell::Cell;
+
 use parry3d::bounding_volume::Aabb;
 use parry3d::math::Vector as V3;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy};
 use parry3d::query::Ray;
 
 use super::SensorError;
-use crate::geom::{Isometry3, Point3, Vector3};
+use crate::geom::{Isometry3, Matrix3, Point3, Vector3};
 use crate::objects::{ObjectModel, SurfacePart};
 
 /// Thickness of the simulated table top, metres: the table is a box whose top face is the
@@ -75,6 +77,9 @@ pub struct RayHit {
     pub surface: SurfaceId,
 }
 
+/// Up to this many primitives are tested one by one instead of through their BVH.
+const BRUTE_FORCE_MAX_PRIMS: usize = 8;
+
 /// A triangle in the world frame, stored for Möller–Trumbore.
 #[derive(Debug, Clone, Copy)]
 struct Tri {
@@ -83,36 +88,71 @@ struct Tri {
     e2: V3,
 }
 
+/// A rigid frame stored for fast ray transforms: `p_world = rot * p_local + centre`.
+#[derive(Debug, Clone, Copy)]
+struct LocalFrame {
+    centre: Vector3,
+    /// Columns: the local axes in the world frame.
+    rot: Matrix3,
+}
+
+impl LocalFrame {
+    fn new(world_from_local: Isometry3) -> Self {
+        LocalFrame {
+            centre: world_from_local.translation.vector,
+            rot: world_from_local.rotation.to_rotation_matrix().into_inner(),
+        }
+    }
+
+    fn point_to_world(&self, p: &Point3) -> Point3 {
+        Point3::from(self.rot * p.coords + self.centre)
+    }
+
+    fn point_to_local(&self, p: &Point3) -> Point3 {
+        Point3::from(self.rot.tr_mul(&(p.coords - self.centre)))
+    }
+
+    fn vector_to_local(&self, v: &Vector3) -> Vector3 {
+        self.rot.tr_mul(v)
+    }
+}
+
 /// An analytic primitive, world frame.
 #[derive(Debug, Clone, Copy)]
 enum Prim {
     /// A box: `local_from_world`, half extents (local axes).
     Cuboid {
-        world_from_local: Isometry3,
+        world_from_local: LocalFrame,
         half_extents: Vector3,
     },
     /// A cylinder with axis local Z.
     Cylinder {
-        world_from_local: Isometry3,
+        world_from_local: LocalFrame,
         radius: f64,
         half_height: f64,
     },
 }
 
-/// A [`Scene`] prepared for ray casting: every mesh triangle (transformed to the world, `f32`),
-/// every box and cylinder part and the table box are leaves of one parry3d [`Bvh`] built with
-/// [`BvhBuildStrategy::Binned`].
+/// A [`Scene`] prepared for ray casting: every mesh triangle (transformed to the world, `f32`)
+/// is a leaf of one parry3d [`Bvh`], every box and cylinder part and the table box a leaf of a
+/// second one (both built with [`BvhBuildStrategy::Binned`]). A ray is cast on the primitives
+/// first, then on the triangles up to the primitives' first hit.
 ///
-/// One flat BVH over all triangles was chosen over one `TriMesh` (with its own BVH) per mesh
-/// part under a top-level BVH: the flat tree avoids a second traversal and a per-part ray
-/// transform. Triangles are tested with Möller–Trumbore in `f32` (no back-face culling, so open
+/// Measured (benches/render.rs): putting the table box in the same tree as the triangles made
+/// every node on its path as large as the table, and rays hitting the table walked deep into
+/// the mesh: 3.3× slower than two trees. One flat tree over all triangles avoids the second
+/// traversal and per-part ray transforms of one parry `TriMesh` per mesh part. Triangles are tested with Möller–Trumbore in `f32` (no back-face culling, so open
 /// meshes are seen from both sides); boxes (slab test) and cylinders (quadratic plus caps) are
 /// tested exactly in `f64`, written by hand because parry's cylinder ray cast (GJK) is wrong
 /// near the cap rim (`../shared/notes/rapier-0.36.md`, pitfall 5). Primitives are solids seen
 /// from outside: a ray starting inside a box or cylinder does not hit it.
 #[derive(Debug, Clone)]
 pub struct RayScene {
-    bvh: Bvh,
+    /// BVH over `tris`.
+    tri_bvh: Bvh,
+    /// BVH over `prims` (kept apart so that the huge table box does not enlarge every node
+    /// of the triangle tree).
+    prim_bvh: Bvh,
     tris: Vec<Tri>,
     /// Surface of each triangle.
     tri_ids: Vec<SurfaceId>,
@@ -147,15 +187,15 @@ impl Prim {
                 half_extents: h,
             } => aabb_of_points((0..8).map(|i| {
                 let s = |bit: u32| if i & (1 << bit) == 0 { -1.0 } else { 1.0 };
-                world_from_local * Point3::new(s(0) * h.x, s(1) * h.y, s(2) * h.z)
+                world_from_local.point_to_world(&Point3::new(s(0) * h.x, s(1) * h.y, s(2) * h.z))
             })),
             Prim::Cylinder {
                 world_from_local,
                 radius,
                 half_height,
             } => {
-                let c = world_from_local.translation.vector;
-                let axis = world_from_local.rotation * Vector3::z();
+                let c = world_from_local.centre;
+                let axis = world_from_local.rot.column(2).into_owned();
                 // Tight box of a cylinder: extent along world axis i is
                 // |a_i| h + r sqrt(1 − a_i²).
                 let ext = Vector3::from_fn(|i, _| {
@@ -174,20 +214,20 @@ impl Prim {
                 world_from_local,
                 half_extents,
             } => {
-                let lo = world_from_local.inverse_transform_point(o);
-                let ld = world_from_local.inverse_transform_vector(d);
+                let lo = world_from_local.point_to_local(o);
+                let ld = world_from_local.vector_to_local(d);
                 let (t, n) = cast_box(&lo, &ld, &half_extents)?;
-                (t < max_toi).then(|| (t, world_from_local.rotation * n))
+                (t < max_toi).then(|| (t, world_from_local.rot * n))
             }
             Prim::Cylinder {
                 world_from_local,
                 radius,
                 half_height,
             } => {
-                let lo = world_from_local.inverse_transform_point(o);
-                let ld = world_from_local.inverse_transform_vector(d);
+                let lo = world_from_local.point_to_local(o);
+                let ld = world_from_local.vector_to_local(d);
                 let (t, n) = cast_cylinder(&lo, &ld, radius, half_height)?;
-                (t < max_toi).then(|| (t, world_from_local.rotation * n))
+                (t < max_toi).then(|| (t, world_from_local.rot * n))
             }
         }
     }
@@ -320,7 +360,11 @@ impl RayScene {
             }
             prims.push((
                 Prim::Cuboid {
-                    world_from_local: Isometry3::translation(0.0, 0.0, -TABLE_THICKNESS_M / 2.0),
+                    world_from_local: LocalFrame::new(Isometry3::translation(
+                        0.0,
+                        0.0,
+                        -TABLE_THICKNESS_M / 2.0,
+                    )),
                     half_extents: Vector3::new(sx / 2.0, sy / 2.0, TABLE_THICKNESS_M / 2.0),
                 },
                 SurfaceId::Table,
@@ -396,7 +440,7 @@ impl RayScene {
                         }
                         prims.push((
                             Prim::Cuboid {
-                                world_from_local: world_from_body * body_from_part,
+                                world_from_local: LocalFrame::new(world_from_body * body_from_part),
                                 half_extents: *half_extents,
                             },
                             id,
@@ -417,7 +461,7 @@ impl RayScene {
                         }
                         prims.push((
                             Prim::Cylinder {
-                                world_from_local: world_from_body * body_from_part,
+                                world_from_local: LocalFrame::new(world_from_body * body_from_part),
                                 radius: *radius,
                                 half_height: *half_height,
                             },
@@ -427,17 +471,18 @@ impl RayScene {
                 }
             }
         }
-        let leaves = tris
-            .iter()
-            .map(|t| {
-                let (a, b, c) = (t.a, t.a + t.e1, t.a + t.e2);
-                aabb_of_points([a, b, c].map(|p| Point3::from(vec64(p))))
-            })
-            .chain(prims.iter().map(|(p, _)| p.aabb()))
-            .enumerate();
-        let bvh = Bvh::from_iter(BvhBuildStrategy::Binned, leaves);
+        let tri_leaves = tris.iter().map(|t| {
+            let (a, b, c) = (t.a, t.a + t.e1, t.a + t.e2);
+            aabb_of_points([a, b, c].map(|p| Point3::from(vec64(p))))
+        });
+        let tri_bvh = Bvh::from_iter(BvhBuildStrategy::Binned, tri_leaves.enumerate());
+        let prim_bvh = Bvh::from_iter(
+            BvhBuildStrategy::Binned,
+            prims.iter().map(|(p, _)| p.aabb()).enumerate(),
+        );
         Ok(RayScene {
-            bvh,
+            tri_bvh,
+            prim_bvh,
             tris,
             tri_ids,
             prims,
@@ -460,29 +505,56 @@ impl RayScene {
         let o = v3(&origin.coords);
         let d = v3(direction);
         let ray = Ray::new(o, d);
-        let ntri = self.tris.len() as u32;
-        let (leaf, toi) = self.bvh.cast_ray(&ray, max_toi as f32, |i, best| {
-            if i < ntri {
-                cast_tri(&self.tris[i as usize], o, d, best)
-            } else {
-                let (prim, _) = &self.prims[(i - ntri) as usize];
-                prim.cast(origin, direction, f64::from(best))
-                    .map(|(t, _)| t as f32)
+        // Primitives first (few, exact, f64): their first hit bounds the triangle search.
+        // The last primitive hit found during traversal (leaf, f64 toi, normal) is the winner
+        // (the BVH keeps only strictly better hits, and we return one only when better).
+        let last_prim: Cell<Option<(u32, f64, Vector3)>> = Cell::new(None);
+        let cast_prim = |i: u32, best: f32| {
+            let (t, n) = self.prims[i as usize]
+                .0
+                .cast(origin, direction, f64::from(best))?;
+            let t32 = t as f32;
+            (t32 < best).then(|| {
+                last_prim.set(Some((i, t, n)));
+                t32
+            })
+        };
+        let prim_hit = if self.prims.len() <= BRUTE_FORCE_MAX_PRIMS {
+            // A few primitives: testing each is cheaper than walking a tree.
+            let mut best = None;
+            for i in 0..self.prims.len() as u32 {
+                let bound = best.map_or(max_toi as f32, |(_, t)| t);
+                if let Some(t) = cast_prim(i, bound) {
+                    best = Some((i, t));
+                }
             }
-        })?;
-        let (toi, normal, surface) = if leaf < ntri {
-            let tri = &self.tris[leaf as usize];
-            let n = vec64(tri.e1.cross(tri.e2)).normalize();
-            // Recompute t in f64 for the returned point (the f32 t is within rounding).
-            let a = vec64(tri.a);
-            let t = n.dot(&(a - origin.coords)) / n.dot(direction);
-            let t = if t.is_finite() { t } else { f64::from(toi) };
-            (t, n, self.tri_ids[leaf as usize])
+            best
         } else {
-            let (prim, id) = &self.prims[(leaf - ntri) as usize];
-            // Recompute in f64 (the BVH only kept an f32 toi).
-            let (t, n) = prim.cast(origin, direction, f64::INFINITY)?;
-            (t, n, *id)
+            self.prim_bvh.cast_ray(&ray, max_toi as f32, cast_prim)
+        };
+        let bound = prim_hit.map_or(max_toi as f32, |(_, t)| t);
+        let tri_hit = self.tri_bvh.cast_ray(&ray, bound, |i, best| {
+            cast_tri(&self.tris[i as usize], o, d, best)
+        });
+        let (toi, normal, surface) = match (tri_hit, prim_hit) {
+            (Some((leaf, toi)), _) => {
+                let tri = &self.tris[leaf as usize];
+                let n = vec64(tri.e1.cross(tri.e2)).normalize();
+                // Recompute t in f64 for the returned point (the f32 t is within rounding).
+                let a = vec64(tri.a);
+                let t = n.dot(&(a - origin.coords)) / n.dot(direction);
+                let t = if t.is_finite() { t } else { f64::from(toi) };
+                (t, n, self.tri_ids[leaf as usize])
+            }
+            (None, Some((leaf, _))) => {
+                let (prim, id) = &self.prims[leaf as usize];
+                let (t, n) = match last_prim.get() {
+                    Some((i, t, n)) if i == leaf => (t, n),
+                    _ => prim.cast(origin, direction, f64::INFINITY)?,
+                };
+                (t, n, *id)
+            }
+            (None, None) => return None,
         };
         Some(RayHit {
             toi,
