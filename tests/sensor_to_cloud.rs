@@ -650,3 +650,48 @@ fn grazing_dropout_and_depth_range() -> Result<(), Box<dyn std::error::Error>> {
     assert_eq!(count(&wall_at(0.0, 3.4), &NoiseModel::None)?, 400);
     Ok(())
 }
+
+mod moved_objects {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+        /// Ray hits on a box and a cylinder placed at a random pose lie on their moved
+        /// surfaces (within 1 µm), with normals facing the ray origin.
+        #[test]
+        fn hits_lie_on_moved_surfaces(
+            tx in -0.3..0.3f64, ty in -0.3..0.3f64, tz in 0.0..0.3f64,
+            rx in -3.0..3.0f64, ry in -3.0..3.0f64, rz in -3.0..3.0f64,
+            az in 0.0..6.28f64, el in -1.2..1.2f64,
+        ) {
+            let world_from_body = Isometry3::new(Vector3::new(tx, ty, tz), Vector3::new(rx, ry, rz));
+            let scene = Scene {
+                table: None,
+                objects: vec![(world_from_body, box_model()), (world_from_body, cylinder_model())],
+            };
+            let rs = RayScene::new(&scene).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let target = world_from_body * Point3::new(0.0, 0.0, 0.1);
+            let eye = viewpoint_on_sphere(target, 0.7, az, el);
+            let cam = DepthCamera::look_at(eye, target, Intrinsics { width: 64, height: 48, fx: 57.0, fy: 57.0, cx: 31.5, cy: 23.5 })
+                .map_err(|e| TestCaseError::fail(e.to_string()))?;
+            let k = cam.intrinsics;
+            let mut hits = 0;
+            for v in 0..k.height {
+                for u in 0..k.width {
+                    let d = cam.world_from_camera.rotation * k.pixel_direction(f64::from(u), f64::from(v));
+                    let Some(hit) = rs.cast(&eye, &d, 10.0) else { continue };
+                    hits += 1;
+                    let p_body = world_from_body.inverse() * hit.point_in_world;
+                    let dist = match hit.surface {
+                        SurfaceId::Object { object: 0, .. } => box_surface(&box_local(&p_body), &Vector3::from(BOX_HALF)).0,
+                        _ => cylinder_surface(&(p_body.coords - Vector3::new(0.0, 0.0, CYL_HH)), CYL_R, CYL_HH).0,
+                    };
+                    prop_assert!(dist < 1e-6, "{hit:?}: {dist} m off the surface");
+                    prop_assert!(hit.normal_in_world.dot(&(eye - hit.point_in_world)) > 0.0);
+                }
+            }
+            prop_assert!(hits > 0);
+        }
+    }
+}

@@ -60,7 +60,7 @@ pub use raycast::{RayHit, RayScene, Scene, SurfaceId, TABLE_THICKNESS_M, Table};
 pub use render::render_depth;
 pub use rig::{
     DEFAULT_EE_FROM_HAND_CAMERA, DualRig, DualScan, HeadCameraParams, SingleRig, ViewpointParams,
-    random_viewpoints, scan_dual, viewpoint_on_sphere,
+    default_ee_from_hand_camera, random_viewpoints, scan_dual, viewpoint_on_sphere,
 };
 
 /// Errors building a ray-casting scene, a camera or a rig.

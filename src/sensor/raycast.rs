@@ -94,13 +94,17 @@ struct LocalFrame {
     centre: Vector3,
     /// Columns: the local axes in the world frame.
     rot: Matrix3,
+    /// `rot` is the identity (the table, unrotated parts): skip the products.
+    identity_rot: bool,
 }
 
 impl LocalFrame {
     fn new(world_from_local: Isometry3) -> Self {
+        let rot = world_from_local.rotation.to_rotation_matrix().into_inner();
         LocalFrame {
             centre: world_from_local.translation.vector,
-            rot: world_from_local.rotation.to_rotation_matrix().into_inner(),
+            rot,
+            identity_rot: rot == Matrix3::identity(),
         }
     }
 
@@ -109,11 +113,23 @@ impl LocalFrame {
     }
 
     fn point_to_local(&self, p: &Point3) -> Point3 {
-        Point3::from(self.rot.tr_mul(&(p.coords - self.centre)))
+        if self.identity_rot {
+            Point3::from(p.coords - self.centre)
+        } else {
+            Point3::from(self.rot.tr_mul(&(p.coords - self.centre)))
+        }
     }
 
     fn vector_to_local(&self, v: &Vector3) -> Vector3 {
-        self.rot.tr_mul(v)
+        if self.identity_rot {
+            *v
+        } else {
+            self.rot.tr_mul(v)
+        }
+    }
+
+    fn vector_to_world(&self, v: &Vector3) -> Vector3 {
+        if self.identity_rot { *v } else { self.rot * v }
     }
 }
 
@@ -217,7 +233,7 @@ impl Prim {
                 let lo = world_from_local.point_to_local(o);
                 let ld = world_from_local.vector_to_local(d);
                 let (t, n) = cast_box(&lo, &ld, &half_extents)?;
-                (t < max_toi).then(|| (t, world_from_local.rot * n))
+                (t < max_toi).then(|| (t, world_from_local.vector_to_world(&n)))
             }
             Prim::Cylinder {
                 world_from_local,
@@ -227,7 +243,7 @@ impl Prim {
                 let lo = world_from_local.point_to_local(o);
                 let ld = world_from_local.vector_to_local(d);
                 let (t, n) = cast_cylinder(&lo, &ld, radius, half_height)?;
-                (t < max_toi).then(|| (t, world_from_local.rot * n))
+                (t < max_toi).then(|| (t, world_from_local.vector_to_world(&n)))
             }
         }
     }

@@ -15,7 +15,7 @@ use crate::geom::{Isometry3, Point3, Vector3};
 pub const DEFAULT_EE_FROM_HAND_CAMERA: [f64; 3] = [0.04, 0.0, 0.0];
 
 /// `ee_from_hand_camera` of [`DEFAULT_EE_FROM_HAND_CAMERA`] as an isometry.
-fn default_ee_from_hand_camera() -> Isometry3 {
+pub fn default_ee_from_hand_camera() -> Isometry3 {
     let [x, y, z] = DEFAULT_EE_FROM_HAND_CAMERA;
     Isometry3::translation(x, y, z)
 }
@@ -128,8 +128,8 @@ impl DualRig {
     }
 
     /// A head camera from `head` and a hand camera at `hand_eye_in_world` looking at
-    /// `hand_target_in_world`; the end-effector pose that puts the hand camera there with the
-    /// default mount [`DEFAULT_EE_FROM_HAND_CAMERA`] is [`DualRig::world_from_ee`].
+    /// `hand_target_in_world`; the end-effector pose that puts the hand camera there is
+    /// [`DualRig::world_from_ee`].
     pub fn looking_at(
         head: &HeadCameraParams,
         hand_eye_in_world: Point3,
@@ -142,10 +142,11 @@ impl DualRig {
         })
     }
 
-    /// The end-effector pose with the default hand-camera mount:
-    /// `world_from_ee = world_from_hand_camera * ee_from_hand_camera⁻¹` (eq. 7 inverted).
-    pub fn world_from_ee(&self) -> Isometry3 {
-        self.hand.world_from_camera * default_ee_from_hand_camera().inverse()
+    /// The end-effector pose for the hand camera mounted at `ee_from_hand_camera` (e.g.
+    /// [`default_ee_from_hand_camera`]): `world_from_ee = world_from_hand_camera *
+    /// ee_from_hand_camera⁻¹` (eq. 7 solved for the arm pose).
+    pub fn world_from_ee(&self, ee_from_hand_camera: &Isometry3) -> Isometry3 {
+        self.hand.world_from_camera * ee_from_hand_camera.inverse()
     }
 
     /// Renders both cameras and fuses their clouds in the world frame (paper Sec. V-A).
@@ -351,5 +352,10 @@ mod tests {
         )
         .unwrap();
         assert_eq!(dual.hand.world_from_camera, rig.camera.world_from_camera);
+        crate::sensor::assert_near!(
+            dual.world_from_ee(&ee_from_cam).translation.vector,
+            world_from_ee.translation.vector,
+            epsilon = 1e-12
+        );
     }
 }
