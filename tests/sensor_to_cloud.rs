@@ -663,7 +663,7 @@ mod moved_objects {
         fn hits_lie_on_moved_surfaces(
             tx in -0.3..0.3f64, ty in -0.3..0.3f64, tz in 0.0..0.3f64,
             rx in -3.0..3.0f64, ry in -3.0..3.0f64, rz in -3.0..3.0f64,
-            az in 0.0..6.28f64, el in -1.2..1.2f64,
+            az in 0.0..std::f64::consts::TAU, el in -1.2..1.2f64,
         ) {
             let world_from_body = Isometry3::new(Vector3::new(tx, ty, tz), Vector3::new(rx, ry, rz));
             let scene = Scene {
