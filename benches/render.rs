@@ -88,7 +88,11 @@ fn bench_render(c: &mut Criterion) {
     let frames = 20;
     let (cpu0, wall0) = (process_cpu_s(), std::time::Instant::now());
     for _ in 0..frames {
-        std::hint::black_box(ray_scene.render_depth(&cam, &NoiseModel::None, 0).expect("render"));
+        std::hint::black_box(
+            ray_scene
+                .render_depth(&cam, &NoiseModel::None, 0)
+                .expect("render"),
+        );
     }
     let (cpu, wall) = (process_cpu_s() - cpu0, wall0.elapsed().as_secs_f64());
     let rays = (frames * cam.intrinsics.num_pixels()) as f64;
@@ -117,11 +121,132 @@ fn bench_render(c: &mut Criterion) {
     });
     group.finish();
 
+    // Design check (scene BVH): our flat triangle BVH + Möller–Trumbore against parry's
+    // TriMesh (its own BVH and triangle test), the bottle alone, same rays, same threads.
+    let mut group = c.benchmark_group("mesh_only");
+    group.throughput(Throughput::Elements(cam.intrinsics.num_pixels() as u64));
+    let bottle_only = Scene {
+        table: None,
+        objects: scene.objects.clone(),
+    };
+    let bottle_scene = RayScene::new(&bottle_only).expect("valid scene");
+    group.bench_function("pcagrasp_flat_bvh", |b| {
+        b.iter(|| {
+            bottle_scene
+                .render_depth(&cam, &NoiseModel::None, 0)
+                .expect("render")
+        })
+    });
+    let trimesh = parry_trimesh(&bottle_only);
+    group.bench_function("parry_trimesh", |b| b.iter(|| parry_render(&trimesh, &cam)));
+    let (ours, theirs) = (
+        bottle_scene
+            .render_depth(&cam, &NoiseModel::None, 0)
+            .expect("render")
+            .num_valid(),
+        parry_render(&trimesh, &cam)
+            .iter()
+            .filter(|d| d.is_finite())
+            .count(),
+    );
+    eprintln!("mesh-only hits: ours {ours}, parry TriMesh {theirs}");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    for round in 0..3 {
+        let (ours_s, parry_s) = pool.install(|| {
+            let t0 = std::time::Instant::now();
+            for _ in 0..frames {
+                std::hint::black_box(
+                    bottle_scene
+                        .render_depth(&cam, &NoiseModel::None, 0)
+                        .expect("render"),
+                );
+            }
+            let t1 = std::time::Instant::now();
+            for _ in 0..frames {
+                std::hint::black_box(parry_render(&trimesh, &cam));
+            }
+            ((t1 - t0).as_secs_f64(), t1.elapsed().as_secs_f64())
+        });
+        eprintln!(
+            "mesh-only 1 thread wall/frame (round {round}): ours {:.1} ms, parry TriMesh {:.1} ms",
+            1e3 * ours_s / frames as f64,
+            1e3 * parry_s / frames as f64
+        );
+    }
+    for round in 0..2 {
+        let cpu0 = process_cpu_s();
+        for _ in 0..frames {
+            std::hint::black_box(
+                bottle_scene
+                    .render_depth(&cam, &NoiseModel::None, 0)
+                    .expect("render"),
+            );
+        }
+        let cpu1 = process_cpu_s();
+        for _ in 0..frames {
+            std::hint::black_box(parry_render(&trimesh, &cam));
+        }
+        let cpu2 = process_cpu_s();
+        eprintln!(
+            "mesh-only CPU/frame (round {round}): ours {:.1} ms, parry TriMesh {:.1} ms",
+            1e3 * (cpu1 - cpu0) / frames as f64,
+            1e3 * (cpu2 - cpu1) / frames as f64
+        );
+    }
+    group.finish();
+
     let mut group = c.benchmark_group("build");
     group.bench_function("bvh_bottle_16k", |b| {
         b.iter(|| RayScene::new(&scene).expect("valid scene"))
     });
     group.finish();
+}
+
+/// The bottle as one parry `TriMesh` (world frame, f32).
+fn parry_trimesh(scene: &Scene) -> parry3d::shape::TriMesh {
+    let (_, model) = &scene.objects[0];
+    let SurfacePart::Mesh {
+        vertices,
+        triangles,
+    } = &model.surface[0]
+    else {
+        panic!("bench bottle is a mesh");
+    };
+    let vertices = vertices
+        .iter()
+        .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+        .collect();
+    parry3d::shape::TriMesh::new(vertices, triangles.clone()).expect("valid mesh")
+}
+
+/// Depth image of `mesh` by parry's `TriMesh::cast_local_ray`, rayon over rows.
+fn parry_render(mesh: &parry3d::shape::TriMesh, cam: &DepthCamera) -> Vec<f32> {
+    use parry3d::query::RayCast;
+    use rayon::prelude::*;
+    let k = cam.intrinsics;
+    let eye = cam.eye_in_world();
+    let o = parry3d::math::Vector::new(eye.x as f32, eye.y as f32, eye.z as f32);
+    let rot = cam.world_from_camera.rotation.to_rotation_matrix();
+    let mut depth = vec![f32::NAN; k.num_pixels()];
+    depth
+        .par_chunks_mut(k.width as usize)
+        .enumerate()
+        .for_each(|(v, row)| {
+            for (u, px) in row.iter_mut().enumerate() {
+                let d = rot * k.pixel_direction(u as f64, v as f64);
+                let ray = parry3d::query::Ray::new(
+                    o,
+                    parry3d::math::Vector::new(d.x as f32, d.y as f32, d.z as f32),
+                );
+                if let Some(t) = mesh.cast_local_ray(&ray, cam.max_depth_m as f32, true) {
+                    *px = t;
+                }
+            }
+        });
+    depth
 }
 
 /// User + system CPU time of this process (all threads), seconds, from /proc/self/stat
@@ -133,7 +258,12 @@ fn process_cpu_s() -> f64 {
     // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
     let rest = stat.rsplit(')').next().unwrap_or("");
     let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let ticks = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|f| f.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
     // Clock ticks are 100 Hz on Linux (USER_HZ).
     (ticks(11) + ticks(12)) / 100.0
 }
