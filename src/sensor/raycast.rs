@@ -518,6 +518,40 @@ impl RayScene {
     /// First hit of the ray `origin + t * direction`, `0 < t < max_toi` (world frame, metres;
     /// `direction` need not be a unit vector, `t` is in its units).
     pub fn cast(&self, origin: &Point3, direction: &Vector3, max_toi: f64) -> Option<RayHit> {
+        let (toi, normal, surface) = match self.first_hit(origin, direction, max_toi)? {
+            Winner::Tri { leaf, toi } => {
+                let tri = &self.tris[leaf as usize];
+                let n = vec64(tri.e1.cross(tri.e2)).normalize();
+                (
+                    tri_toi_f64(tri, &n, origin, direction, toi),
+                    n,
+                    self.tri_ids[leaf as usize],
+                )
+            }
+            Winner::Prim { leaf, toi, normal } => (toi, normal, self.prims[leaf as usize].1),
+        };
+        Some(RayHit {
+            toi,
+            point_in_world: origin + direction * toi,
+            normal_in_world: normal,
+            surface,
+        })
+    }
+
+    /// Like [`RayScene::cast`], the ray parameter of the first hit only.
+    pub fn cast_toi(&self, origin: &Point3, direction: &Vector3, max_toi: f64) -> Option<f64> {
+        Some(match self.first_hit(origin, direction, max_toi)? {
+            Winner::Tri { leaf, toi } => {
+                let tri = &self.tris[leaf as usize];
+                // The plane normal need not be unit for the plane intersection.
+                let n = vec64(tri.e1.cross(tri.e2));
+                tri_toi_f64(tri, &n, origin, direction, toi)
+            }
+            Winner::Prim { toi, .. } => toi,
+        })
+    }
+
+    fn first_hit(&self, origin: &Point3, direction: &Vector3, max_toi: f64) -> Option<Winner> {
         let o = v3(&origin.coords);
         let d = v3(direction);
         let ray = Ray::new(o, d);
@@ -552,33 +586,39 @@ impl RayScene {
         let tri_hit = self.tri_bvh.cast_ray(&ray, bound, |i, best| {
             cast_tri(&self.tris[i as usize], o, d, best)
         });
-        let (toi, normal, surface) = match (tri_hit, prim_hit) {
-            (Some((leaf, toi)), _) => {
-                let tri = &self.tris[leaf as usize];
-                let n = vec64(tri.e1.cross(tri.e2)).normalize();
-                // Recompute t in f64 for the returned point (the f32 t is within rounding).
-                let a = vec64(tri.a);
-                let t = n.dot(&(a - origin.coords)) / n.dot(direction);
-                let t = if t.is_finite() { t } else { f64::from(toi) };
-                (t, n, self.tri_ids[leaf as usize])
-            }
+        match (tri_hit, prim_hit) {
+            (Some((leaf, toi)), _) => Some(Winner::Tri { leaf, toi }),
             (None, Some((leaf, _))) => {
-                let (prim, id) = &self.prims[leaf as usize];
-                let (t, n) = match last_prim.get() {
+                let (toi, normal) = match last_prim.get() {
                     Some((i, t, n)) if i == leaf => (t, n),
-                    _ => prim.cast(origin, direction, f64::INFINITY)?,
+                    _ => self.prims[leaf as usize]
+                        .0
+                        .cast(origin, direction, f64::INFINITY)?,
                 };
-                (t, n, *id)
+                Some(Winner::Prim { leaf, toi, normal })
             }
-            (None, None) => return None,
-        };
-        Some(RayHit {
-            toi,
-            point_in_world: origin + direction * toi,
-            normal_in_world: normal,
-            surface,
-        })
+            (None, None) => None,
+        }
     }
+}
+
+/// The first hit found by [`RayScene::first_hit`].
+enum Winner {
+    /// Triangle `leaf`, with its `f32` ray parameter.
+    Tri { leaf: u32, toi: f32 },
+    /// Primitive `leaf`, exact `f64` ray parameter and outward normal.
+    Prim {
+        leaf: u32,
+        toi: f64,
+        normal: Vector3,
+    },
+}
+
+/// The ray parameter of a triangle hit recomputed in `f64` from the triangle's plane
+/// (`n` any non-zero normal of it); the `f32` `toi32` if that is not finite.
+fn tri_toi_f64(tri: &Tri, n: &Vector3, origin: &Point3, direction: &Vector3, toi32: f32) -> f64 {
+    let t = n.dot(&(vec64(tri.a) - origin.coords)) / n.dot(direction);
+    if t.is_finite() { t } else { f64::from(toi32) }
 }
 
 #[cfg(test)]
