@@ -2,7 +2,7 @@
 
 use std::cell::Cell;
 
-use parry3d::bounding_volume::Aabb;
+use parry3d::bounding_volume::{Aabb, BoundingVolume};
 use parry3d::math::Vector as V3;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy};
 use parry3d::query::Ray;
@@ -166,6 +166,8 @@ enum Prim {
 pub struct RayScene {
     /// BVH over `tris`.
     tri_bvh: Bvh,
+    /// Bounding box of all triangles (`None` without triangles), world frame.
+    tri_bounds: Option<(V3, V3)>,
     /// BVH over `prims` (kept apart so that the huge table box does not enlarge every node
     /// of the triangle tree).
     prim_bvh: Bvh,
@@ -491,13 +493,20 @@ impl RayScene {
             let (a, b, c) = (t.a, t.a + t.e1, t.a + t.e2);
             aabb_of_points([a, b, c].map(|p| Point3::from(vec64(p))))
         });
-        let tri_bvh = Bvh::from_iter(BvhBuildStrategy::Binned, tri_leaves.enumerate());
+        let tri_aabbs: Vec<Aabb> = tri_leaves.collect();
+        let tri_bounds = tri_aabbs
+            .iter()
+            .copied()
+            .reduce(|a, b| a.merged(&b))
+            .map(|b| (b.mins, b.maxs));
+        let tri_bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &tri_aabbs);
         let prim_bvh = Bvh::from_iter(
             BvhBuildStrategy::Binned,
             prims.iter().map(|(p, _)| p.aabb()).enumerate(),
         );
         Ok(RayScene {
             tri_bvh,
+            tri_bounds,
             prim_bvh,
             tris,
             tri_ids,
@@ -583,9 +592,16 @@ impl RayScene {
             self.prim_bvh.cast_ray(&ray, max_toi as f32, cast_prim)
         };
         let bound = prim_hit.map_or(max_toi as f32, |(_, t)| t);
-        let tri_hit = self.tri_bvh.cast_ray(&ray, bound, |i, best| {
-            cast_tri(&self.tris[i as usize], o, d, best)
-        });
+        // Most rays of a tabletop scene miss the objects' box or hit the table before it:
+        // one scalar slab test skips the BVH setup and root tests for them.
+        let tri_hit = match &self.tri_bounds {
+            Some((mins, maxs)) if ray_enters_box(*mins, *maxs, o, d, bound) => {
+                self.tri_bvh.cast_ray(&ray, bound, |i, best| {
+                    cast_tri(&self.tris[i as usize], o, d, best)
+                })
+            }
+            _ => None,
+        };
         match (tri_hit, prim_hit) {
             (Some((leaf, toi)), _) => Some(Winner::Tri { leaf, toi }),
             (None, Some((leaf, _))) => {
@@ -612,6 +628,32 @@ enum Winner {
         toi: f64,
         normal: Vector3,
     },
+}
+
+/// Whether the ray `o + t d` meets the box `[mins, maxs]` for some `t` in `[0, max_toi)`
+/// (`f32` slab test; conservative: the box is padded, see `aabb_of_points`).
+#[inline]
+fn ray_enters_box(mins: V3, maxs: V3, o: V3, d: V3, max_toi: f32) -> bool {
+    let mut t0 = 0.0f32;
+    let mut t1 = max_toi;
+    for i in 0..3 {
+        let (lo, hi, oi, di) = (mins[i], maxs[i], o[i], d[i]);
+        if di == 0.0 {
+            if oi < lo || oi > hi {
+                return false;
+            }
+            continue;
+        }
+        let inv = 1.0 / di;
+        let (a, b) = ((lo - oi) * inv, (hi - oi) * inv);
+        let (a, b) = if a < b { (a, b) } else { (b, a) };
+        t0 = t0.max(a);
+        t1 = t1.min(b);
+        if t0 > t1 {
+            return false;
+        }
+    }
+    true
 }
 
 /// The ray parameter of a triangle hit recomputed in `f64` from the triangle's plane
