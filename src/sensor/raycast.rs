@@ -154,10 +154,13 @@ enum Prim {
 /// second one (both built with [`BvhBuildStrategy::Binned`]). A ray is cast on the primitives
 /// first, then on the triangles up to the primitives' first hit.
 ///
-/// Measured (benches/render.rs): putting the table box in the same tree as the triangles made
-/// every node on its path as large as the table, and rays hitting the table walked deep into
-/// the mesh: 3.3× slower than two trees. One flat tree over all triangles avoids the second
-/// traversal and per-part ray transforms of one parry `TriMesh` per mesh part. Triangles are tested with Möller–Trumbore in `f32` (no back-face culling, so open
+/// Measured (benches/render.rs, 640 × 480, 16k-triangle bottle on the table, shared 2-core
+/// machine): putting the table box in the same tree as the triangles made every node on its
+/// path as large as the table, so rays hitting the table walked deep into the mesh (3.3×
+/// slower than two trees); a scalar slab test on the triangles' bounding box, bounded by the
+/// primitives' hit, skips the tree for most rays (−15 % CPU per frame). On the bottle alone
+/// the flat tree with this early-out used 7.5 ms CPU per frame against 10.5–12.5 ms for
+/// parry's `TriMesh::cast_local_ray` (its own BVH), same rays. Triangles are tested with Möller–Trumbore in `f32` (no back-face culling, so open
 /// meshes are seen from both sides); boxes (slab test) and cylinders (quadratic plus caps) are
 /// tested exactly in `f64`, written by hand because parry's cylinder ray cast (GJK) is wrong
 /// near the cap rim (`../shared/notes/rapier-0.36.md`, pitfall 5). Primitives are solids seen
