@@ -64,22 +64,27 @@ struct ObjectsArgs {
 struct ScanArgs {
     /// The object file (objects/*.toml).
     object: PathBuf,
-    /// Camera position X,Y,Z in the world, metres.
-    #[arg(long, value_name = "X,Y,Z")]
+    /// Camera position X,Y,Z in the world, metres (default: 0.6 m from the looked-at point,
+    /// 35° above the horizontal, on the world +X side: an eye-in-hand view).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     camera: Option<String>,
-    /// Point the camera looks at, X,Y,Z in the world, metres.
-    #[arg(long, value_name = "X,Y,Z")]
+    /// Point the camera looks at, X,Y,Z in the world, metres (default: the centre of the
+    /// object's bounding box; the dual rig's head camera looks at it too).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     look_at: Option<String>,
-    /// Camera rig: one eye-in-hand camera, or head + hand (paper Sec. V).
-    #[arg(long, default_value = "single")]
+    /// Camera rig: `single` (one eye-in-hand camera) or `dual` (a fixed head camera 1.35 m
+    /// high, 0.7 m behind along −X, plus the hand camera; paper Sec. V). `dual` writes
+    /// OUT_head, OUT_hand (camera frames) and OUT_fused (world frame).
+    #[arg(long, default_value = "single", value_name = "RIG")]
     rig: String,
-    /// Depth-noise model.
-    #[arg(long, default_value = "default")]
+    /// Depth noise: `default` (structured light, Nguyen, Izadi & Lovell 2012: axial σ growing
+    /// with depth², lateral σ, grazing dropout) or `none` (exact depths).
+    #[arg(long, default_value = "default", value_name = "MODEL")]
     noise: String,
-    /// Seed of the noise.
+    /// Seed of the noise (same seed, same files).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Output cloud, .ply or .pcd.
+    /// Output cloud, .ply or .pcd (camera frame; PCD VIEWPOINT / PLY comment = world_from_camera).
     #[arg(short = 'o', long = "output")]
     output: PathBuf,
 }
@@ -170,8 +175,101 @@ fn cmd_objects(args: ObjectsArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_scan(_args: ScanArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("scan: not built yet")
+fn cmd_scan(args: ScanArgs) -> anyhow::Result<ExitCode> {
+    use anyhow::Context;
+    use pcagrasp::sensor::{NoiseModel, ObjectScan, RigKind, ScanParams};
+    let camera_in_world = args
+        .camera
+        .as_deref()
+        .map(|t| parse_xyz("--camera", t))
+        .transpose()?;
+    let look_at_in_world = args
+        .look_at
+        .as_deref()
+        .map(|t| parse_xyz("--look-at", t))
+        .transpose()?;
+    let rig = parse_rig(&args.rig)?;
+    let noise = match args.noise.as_str() {
+        "none" => NoiseModel::None,
+        "default" => NoiseModel::kinect(),
+        other => anyhow::bail!("--noise: expected `none` or `default`, got `{other}`"),
+    };
+    let ext = args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("pcd" | "ply")) {
+        anyhow::bail!(
+            "-o/--output: {} must end in .pcd or .ply",
+            args.output.display()
+        );
+    }
+    let model = pcagrasp::objects::load_object(&args.object)?;
+    let params = ScanParams {
+        camera_in_world,
+        look_at_in_world,
+        rig,
+        noise,
+        seed: args.seed,
+        ..ScanParams::default()
+    };
+    let (eye, target) = pcagrasp::sensor::scan_view(&model, &params);
+    let scan = pcagrasp::sensor::scan_object(&model, &params)
+        .with_context(|| format!("scanning {}", args.object.display()))?;
+    let clouds = match &scan {
+        ObjectScan::Single(cloud) => vec![(args.output.clone(), cloud)],
+        ObjectScan::Dual(dual) => vec![
+            (with_suffix(&args.output, "head"), &dual.head),
+            (with_suffix(&args.output, "hand"), &dual.hand),
+            (with_suffix(&args.output, "fused"), &dual.fused_in_world),
+        ],
+    };
+    eprintln!(
+        "scan: {} ({rig:?} rig, camera at {:.3},{:.3},{:.3} looking at {:.3},{:.3},{:.3})",
+        model.name, eye.x, eye.y, eye.z, target.x, target.y, target.z
+    );
+    for (path, cloud) in clouds {
+        pcagrasp::cloud::io::write_cloud(&path, cloud)?;
+        eprintln!("wrote {} ({} points)", path.display(), cloud.len());
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `dir/scene.pcd` + `head` -> `dir/scene_head.pcd` (the dual rig's output names).
+fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy())
+        .unwrap_or_default();
+    path.with_file_name(format!("{stem}_{suffix}.{ext}"))
+}
+
+/// `--rig single|dual`.
+fn parse_rig(text: &str) -> anyhow::Result<pcagrasp::sensor::RigKind> {
+    match text {
+        "single" => Ok(pcagrasp::sensor::RigKind::Single),
+        "dual" => Ok(pcagrasp::sensor::RigKind::Dual),
+        other => anyhow::bail!("--rig: expected `single` or `dual`, got `{other}`"),
+    }
+}
+
+/// A point given on the command line as `X,Y,Z` (metres, world frame) for the flag `flag`.
+fn parse_xyz(flag: &str, text: &str) -> anyhow::Result<pcagrasp::geom::Point3> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let values: Vec<f64> = parts.iter().filter_map(|p| p.parse().ok()).collect();
+    match values[..] {
+        [x, y, z] if parts.len() == 3 && values.iter().all(|v| v.is_finite()) => {
+            Ok(pcagrasp::geom::Point3::new(x, y, z))
+        }
+        _ => anyhow::bail!(
+            "{flag}: expected X,Y,Z (three finite numbers in metres, comma-separated), got `{text}`"
+        ),
+    }
 }
 
 fn cmd_grasp(_args: GraspArgs) -> anyhow::Result<ExitCode> {

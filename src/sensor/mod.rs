@@ -14,6 +14,8 @@
 //!   `world_from_camera`.
 //! - Rigs (paper Sec. V, eq. 7): [`SingleRig`] (eye-in-hand) and [`DualRig`] (head + hand
 //!   camera) with [`DualRig::scan`] giving each camera's cloud and the fused "big" cloud.
+//! - [`scan_object`] ([`ScanParams`]): one object on the table seen by either rig, the
+//!   command-line `pcagrasp scan`.
 //! - [`viewpoint_on_sphere`] and [`random_viewpoints`] place cameras for experiments.
 //!
 //! ```
@@ -59,8 +61,10 @@ pub use noise::{NoiseModel, NoiseParams};
 pub use raycast::{RayHit, RayScene, Scene, SurfaceId, TABLE_THICKNESS_M, Table};
 pub use render::render_depth;
 pub use rig::{
-    DEFAULT_EE_FROM_HAND_CAMERA, DualRig, DualScan, HeadCameraParams, SingleRig, ViewpointParams,
-    default_ee_from_hand_camera, random_viewpoints, scan_dual, viewpoint_on_sphere,
+    DEFAULT_EE_FROM_HAND_CAMERA, DEFAULT_SCAN_DISTANCE_M, DEFAULT_SCAN_ELEVATION_DEG, DualRig,
+    DualScan, HeadCameraParams, ObjectScan, RigKind, ScanParams, SingleRig, ViewpointParams,
+    default_ee_from_hand_camera, random_viewpoints, scan_dual, scan_object, scan_view,
+    viewpoint_on_sphere,
 };
 
 /// Errors building a ray-casting scene, a camera or a rig.

@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use super::{DepthCamera, Intrinsics, NoiseModel, RayScene, Scene, SensorError};
 use crate::cloud::Cloud;
 use crate::geom::{Isometry3, Point3, Vector3};
+use crate::objects::ObjectModel;
 
 /// Default pose of the hand camera in the end-effector frame: 4 cm along the end-effector's
 /// +X, axes aligned (no rotation).
@@ -279,6 +280,121 @@ pub fn random_viewpoints(
             viewpoint_on_sphere(p.target_in_world, d, az, el)
         })
         .collect())
+}
+
+/// Default distance of the `scan` camera from the looked-at point, metres: a hand camera at
+/// grasp-planning range, beyond the sensor's 0.35 m minimum depth.
+pub const DEFAULT_SCAN_DISTANCE_M: f64 = 0.6;
+
+/// Default elevation of the `scan` camera above the horizontal, degrees: a hand camera looking
+/// down at the object as a robot arm above a table would (the paper's views, Fig. 9).
+pub const DEFAULT_SCAN_ELEVATION_DEG: f64 = 35.0;
+
+/// Which rig [`scan_object`] renders.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RigKind {
+    /// One eye-in-hand camera ([`SingleRig`]).
+    #[default]
+    Single,
+    /// A fixed head camera plus the hand camera ([`DualRig`], paper Sec. V).
+    Dual,
+}
+
+/// What [`scan_object`] renders: camera placement, rig, noise and seed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScanParams {
+    /// The (hand) camera's position, world frame, metres (default: `distance_m` from the
+    /// looked-at point at `elevation_rad` above the horizontal, on the world +X side).
+    pub camera_in_world: Option<Point3>,
+    /// The point the (hand) camera looks at, world frame, metres (default: the centre of the
+    /// object's bounding box). The dual rig's head camera looks at it too.
+    pub look_at_in_world: Option<Point3>,
+    /// Camera distance from the looked-at point when `camera_in_world` is `None`, metres
+    /// (default [`DEFAULT_SCAN_DISTANCE_M`] = 0.6).
+    pub distance_m: f64,
+    /// Camera elevation above the horizontal when `camera_in_world` is `None`, radians
+    /// (default [`DEFAULT_SCAN_ELEVATION_DEG`] = 35°).
+    pub elevation_rad: f64,
+    /// Single eye-in-hand camera or head + hand (default single).
+    pub rig: RigKind,
+    /// Depth noise (default the Nguyen et al. 2012 model, [`NoiseModel::kinect`]).
+    pub noise: NoiseModel,
+    /// Seed of the noise (default 0).
+    pub seed: u64,
+    /// Intrinsics of every camera (default: the contract's 640 × 480 Xtion).
+    pub intrinsics: Intrinsics,
+    /// The dual rig's head camera (its `target_in_world` is replaced by the looked-at point).
+    pub head: HeadCameraParams,
+}
+
+impl Default for ScanParams {
+    fn default() -> Self {
+        ScanParams {
+            camera_in_world: None,
+            look_at_in_world: None,
+            distance_m: DEFAULT_SCAN_DISTANCE_M,
+            elevation_rad: DEFAULT_SCAN_ELEVATION_DEG.to_radians(),
+            rig: RigKind::Single,
+            noise: NoiseModel::kinect(),
+            seed: 0,
+            intrinsics: Intrinsics::default(),
+            head: HeadCameraParams::default(),
+        }
+    }
+}
+
+/// The clouds of [`scan_object`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum ObjectScan {
+    /// The eye-in-hand camera's cloud, camera frame, carrying `world_from_camera`.
+    Single(Cloud),
+    /// Head and hand clouds (camera frames) and the fused world-frame cloud.
+    Dual(DualScan),
+}
+
+/// The (hand) camera's eye and target for `model` standing at the origin under `params`,
+/// world frame, metres: see [`ScanParams::camera_in_world`] and
+/// [`ScanParams::look_at_in_world`].
+pub fn scan_view(model: &ObjectModel, params: &ScanParams) -> (Point3, Point3) {
+    let target = params.look_at_in_world.unwrap_or_else(|| {
+        let (lo, hi) = model.bounding_box();
+        nalgebra::center(&lo, &hi)
+    });
+    let eye = params.camera_in_world.unwrap_or_else(|| {
+        viewpoint_on_sphere(target, params.distance_m, 0.0, params.elevation_rad)
+    });
+    (eye, target)
+}
+
+/// Ray-casts `model` standing on the default table at the origin (scene.md) with the rig of
+/// `params`: the command-line `pcagrasp scan`.
+///
+/// The single rig gives one camera-frame cloud; the dual rig ([`DualRig::looking_at`]) gives
+/// the head and hand clouds and the fused world-frame cloud of [`DualRig::scan`].
+///
+/// Errors: [`SensorError::DegenerateLookAt`] when the camera sits on the looked-at point,
+/// [`SensorError::InvalidSurface`] for an unusable object, and the camera and noise checks of
+/// [`RayScene::render_depth`].
+pub fn scan_object(model: &ObjectModel, params: &ScanParams) -> Result<ObjectScan, SensorError> {
+    let (eye, target) = scan_view(model, params);
+    let scene = RayScene::new(&Scene::table_and_object(model.clone()))?;
+    match params.rig {
+        RigKind::Single => {
+            let camera = DepthCamera::look_at(eye, target, params.intrinsics)?;
+            SingleRig { camera }
+                .scan(&scene, &params.noise, params.seed)
+                .map(ObjectScan::Single)
+        }
+        RigKind::Dual => {
+            let head = HeadCameraParams {
+                target_in_world: target,
+                ..params.head
+            };
+            DualRig::looking_at(&head, eye, target, params.intrinsics)?
+                .scan(&scene, &params.noise, params.seed)
+                .map(ObjectScan::Dual)
+        }
+    }
 }
 
 #[cfg(test)]
