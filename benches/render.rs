@@ -86,22 +86,23 @@ fn bench_render(c: &mut Criterion) {
 
     // Contention-independent figure: process CPU time per frame (the machine is shared).
     let frames = 20;
-    let (cpu0, wall0) = (process_cpu_s(), std::time::Instant::now());
-    for _ in 0..frames {
-        std::hint::black_box(
-            ray_scene
-                .render_depth(&cam, &NoiseModel::None, 0)
-                .expect("render"),
+    for (name, noise) in [
+        ("noiseless", NoiseModel::None),
+        ("kinect noise", NoiseModel::kinect()),
+    ] {
+        let (cpu0, wall0) = (process_cpu_s(), std::time::Instant::now());
+        for _ in 0..frames {
+            std::hint::black_box(ray_scene.render_depth(&cam, &noise, 0).expect("render"));
+        }
+        let (cpu, wall) = (process_cpu_s() - cpu0, wall0.elapsed().as_secs_f64());
+        let rays = (frames * cam.intrinsics.num_pixels()) as f64;
+        eprintln!(
+            "{name}: {:.1} ms wall/frame, {:.1} ms CPU/frame, {:.1} Mpixels per CPU-second",
+            1e3 * wall / frames as f64,
+            1e3 * cpu / frames as f64,
+            rays / cpu / 1e6
         );
     }
-    let (cpu, wall) = (process_cpu_s() - cpu0, wall0.elapsed().as_secs_f64());
-    let rays = (frames * cam.intrinsics.num_pixels()) as f64;
-    eprintln!(
-        "noiseless: {:.1} ms wall/frame, {:.1} ms CPU/frame, {:.1} Mrays per CPU-second",
-        1e3 * wall / frames as f64,
-        1e3 * cpu / frames as f64,
-        rays / cpu / 1e6
-    );
 
     let mut group = c.benchmark_group("render");
     group.throughput(Throughput::Elements(cam.intrinsics.num_pixels() as u64));

@@ -2,6 +2,9 @@
 
 use std::f64::consts::FRAC_PI_2;
 
+use rand::RngCore;
+use rand_distr::{Distribution, StandardNormal};
+
 use super::SensorError;
 
 /// Noise parameters of the Kinect model of Nguyen, Izadi & Lovell (2012), "Modeling Kinect
@@ -123,12 +126,13 @@ fn mix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// A counter-based generator of the random numbers of one pixel: the `k`-th number of pixel
-/// `i` is a hash of `(seed, i, k)`, so a pixel's noise does not depend on which thread renders
-/// it or in what order.
+/// A counter-based generator of the random numbers of one pixel: the `k`-th 64-bit word of
+/// pixel `i` is a hash of `(seed, i, k)`, so a pixel's noise does not depend on which thread
+/// renders it or in what order.
 ///
 /// Written by hand: a `ChaCha8Rng` per pixel (`seed_from_u64` + `set_stream(i)`) gives the same
 /// guarantee, but refills a 256-byte block per pixel, which costs more than the ray cast.
+/// Normal deviates are rand_distr's ziggurat [`StandardNormal`] drawn from this stream.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct PixelRng {
     key: u64,
@@ -144,21 +148,27 @@ impl PixelRng {
         }
     }
 
-    /// Uniform in (0, 1], 53 random bits.
-    fn uniform_open0(&mut self) -> f64 {
+    /// One standard normal number (ziggurat; usually one word of the stream).
+    pub(crate) fn normal(&mut self) -> f64 {
+        StandardNormal.sample(self)
+    }
+}
+
+impl RngCore for PixelRng {
+    fn next_u64(&mut self) -> u64 {
         self.counter += 1;
-        let x = mix64(
+        mix64(
             self.key
                 .wrapping_add(self.counter.wrapping_mul(0x9e37_79b9_7f4a_7c15)),
-        );
-        ((x >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
+        )
     }
 
-    /// Two independent standard normal numbers (Box–Muller).
-    pub(crate) fn normal_pair(&mut self) -> (f64, f64) {
-        let r = (-2.0 * self.uniform_open0().ln()).sqrt();
-        let phi = std::f64::consts::TAU * self.uniform_open0();
-        (r * phi.cos(), r * phi.sin())
+    fn next_u32(&mut self) -> u32 {
+        (self.next_u64() >> 32) as u32
+    }
+
+    fn fill_bytes(&mut self, dst: &mut [u8]) {
+        rand::rand_core::impls::fill_bytes_via_next(self, dst)
     }
 }
 
@@ -186,27 +196,32 @@ mod tests {
     #[test]
     fn pixel_rng_is_standard_normal_and_keyed() {
         let n = 200_000;
-        let (mut s, mut s2) = (0.0, 0.0);
+        let (mut s, mut s2, mut s4) = (0.0, 0.0, 0.0);
         for i in 0..n {
-            let (a, b) = PixelRng::new(7, i).normal_pair();
-            s += a + b;
-            s2 += a * a + b * b;
+            let mut rng = PixelRng::new(7, i);
+            for _ in 0..3 {
+                let a = rng.normal();
+                s += a;
+                s2 += a * a;
+                s4 += a.powi(4);
+            }
         }
-        let m = s / (2 * n) as f64;
-        let var = s2 / (2 * n) as f64 - m * m;
+        let m = s / (3 * n) as f64;
+        let var = s2 / (3 * n) as f64 - m * m;
+        let kurtosis = s4 / (3 * n) as f64;
         assert!(m.abs() < 0.01, "mean {m}");
         assert!((var - 1.0).abs() < 0.01, "var {var}");
-        assert_eq!(
-            PixelRng::new(7, 3).normal_pair(),
-            PixelRng::new(7, 3).normal_pair()
-        );
-        assert_ne!(
-            PixelRng::new(7, 3).normal_pair(),
-            PixelRng::new(8, 3).normal_pair()
-        );
-        assert_ne!(
-            PixelRng::new(7, 3).normal_pair(),
-            PixelRng::new(7, 4).normal_pair()
-        );
+        assert!((kurtosis - 3.0).abs() < 0.05, "E[x^4] {kurtosis}");
+        let first = |seed, pixel| PixelRng::new(seed, pixel).normal();
+        assert_eq!(first(7, 3), first(7, 3));
+        assert_ne!(first(7, 3), first(8, 3));
+        assert_ne!(first(7, 3), first(7, 4));
+        // Successive draws of one pixel are uncorrelated.
+        let mut c = 0.0;
+        for i in 0..n {
+            let mut rng = PixelRng::new(11, i);
+            c += rng.normal() * rng.normal();
+        }
+        assert!((c / n as f64).abs() < 0.01, "correlation {}", c / n as f64);
     }
 }

@@ -60,8 +60,8 @@ impl RayScene {
                             self.cast(&origin, &dir(u, v), max_toi).map(|hit| hit.toi)
                         }
                         NoiseModel::Default(p) => {
-                            let mut rng = PixelRng::new(seed, (row * w + col) as u64);
-                            noisy_depth(self, &origin, &dir, u, v, max_toi, p, &mut rng)
+                            let pixel = (row * w + col) as u64;
+                            noisy_depth(self, &origin, &dir, u, v, max_toi, p, seed, pixel)
                         }
                     };
                     if let Some(z) = depth.filter(|z| (min_d..=max_d).contains(z)) {
@@ -82,7 +82,15 @@ fn incidence(d: &Vector3, n: &Vector3) -> f64 {
     (d.dot(n).abs() / d.norm()).clamp(0.0, 1.0).acos()
 }
 
-/// One pixel with the Nguyen et al. (2012) model (see [`super::NoiseParams`]).
+/// One pixel with the Nguyen et al. (2012) model (see [`super::NoiseParams`]); its random
+/// numbers come from `PixelRng::new(seed, pixel)`.
+///
+/// Speed (benches/render.rs): the generator is set up and drawn from only once the noiseless
+/// ray has hit and passed the grazing test (misses and dropouts draw nothing), and the three
+/// normal deviates come from rand_distr's ziggurat `StandardNormal` instead of Box–Muller (two
+/// `ln`, two `sqrt` and a `sin_cos` + `cos` per pixel, which cost more than the ray cast).
+/// The pixel's stream is still keyed by `(seed, pixel)`, so the image is the same for any
+/// thread count.
 #[allow(clippy::too_many_arguments)]
 fn noisy_depth(
     scene: &RayScene,
@@ -92,19 +100,19 @@ fn noisy_depth(
     v: f64,
     max_toi: f64,
     p: &super::NoiseParams,
-    rng: &mut PixelRng,
+    seed: u64,
+    pixel: u64,
 ) -> Option<f64> {
-    // Draw all numbers first so the stream does not depend on the branches taken.
-    let (nu, nv) = rng.normal_pair();
-    let (nz, _) = rng.normal_pair();
     let d0 = dir(u, v);
     let hit = scene.cast(origin, &d0, max_toi)?;
     let theta = incidence(&d0, &hit.normal_in_world);
     if theta > p.max_incidence_angle_rad {
         return None; // grazing dropout
     }
+    let mut rng = PixelRng::new(seed, pixel);
     let sigma_l = p.lateral_sigma_px(theta);
     let (d1, hit) = if sigma_l > 0.0 {
+        let (nu, nv) = (rng.normal(), rng.normal());
         let d1 = dir(u + sigma_l * nu, v + sigma_l * nv);
         (d1, scene.cast(origin, &d1, max_toi)?)
     } else {
@@ -115,5 +123,5 @@ fn noisy_depth(
         return None;
     }
     let z = hit.toi;
-    Some(z + p.axial_sigma_m(z, theta) * nz)
+    Some(z + p.axial_sigma_m(z, theta) * rng.normal())
 }
