@@ -3,7 +3,11 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use anyhow::Context as _;
 use clap::{Parser, Subcommand};
+use pcagrasp::cloud::io::read_cloud;
+use pcagrasp::geom::Point3;
+use pcagrasp::planner::{self, GraspStatus, PlannerParams, plot};
 
 /// Fast two-finger grasp planning on partial point clouds (Lei, Chen & Wisse 2017).
 #[derive(Parser, Debug)]
@@ -129,12 +133,94 @@ fn main() -> ExitCode {
     }
 }
 
-fn cmd_demo() -> anyhow::Result<ExitCode> {
-    anyhow::bail!("demo: not built yet")
+/// `X,Y,Z` in metres, for the `flag` named in the error.
+fn parse_xyz(flag: &str, text: &str) -> anyhow::Result<Point3> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [x, y, z] = parts.as_slice() else {
+        anyhow::bail!("{flag} {text:?}: expected X,Y,Z (three numbers, metres)");
+    };
+    let num = |s: &str| -> anyhow::Result<f64> {
+        let v: f64 = s
+            .parse()
+            .with_context(|| format!("{flag} {text:?}: {s:?} is not a number"))?;
+        anyhow::ensure!(v.is_finite(), "{flag} {text:?}: {s:?} is not finite");
+        Ok(v)
+    };
+    Ok(Point3::new(num(x)?, num(y)?, num(z)?))
 }
 
-fn cmd_plan(_args: PlanArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("plan: not built yet")
+/// Print the grasp JSON on stdout; exit 0 with a grasp, 1 without.
+fn print_grasp(grasp: &pcagrasp::Grasp) -> anyhow::Result<ExitCode> {
+    println!("{}", serde_json::to_string_pretty(grasp)?);
+    Ok(match grasp.status {
+        GraspStatus::Ok => ExitCode::SUCCESS,
+        GraspStatus::NoGrasp => ExitCode::from(1),
+    })
+}
+
+fn cmd_demo() -> anyhow::Result<ExitCode> {
+    let demo = pcagrasp::cloud::synthetic::demo_scene();
+    let outcome = planner::plan(&demo, &PlannerParams::default())?;
+    let grasp = &outcome.grasp;
+    eprintln!(
+        "demo: a synthetic single view of a 500 ml water bottle (6.5 cm x 21 cm) on a table, \
+         {} points, camera at ({:.2}, {:.2}, {:.2}) m",
+        demo.len(),
+        grasp.camera[0],
+        grasp.camera[1],
+        grasp.camera[2]
+    );
+    for stage in &grasp.stages {
+        eprintln!(
+            "  {:<16} {:>8.3} ms {:>8}  {}",
+            stage.name, stage.millis, stage.count, stage.detail
+        );
+    }
+    match (grasp.status, grasp.width, grasp.position) {
+        (GraspStatus::Ok, Some(width), Some(p)) => eprintln!(
+            "  => grasp at ({:.3}, {:.3}, {:.3}) m, width {:.1} mm, xoy {:.4} rad, xoz dZ {:.2} mm, {:.2} ms in all",
+            p[0],
+            p[1],
+            p[2],
+            width * 1e3,
+            grasp.xoy_angle.unwrap_or(f64::NAN),
+            grasp.xoz_dz.unwrap_or(f64::NAN) * 1e3,
+            grasp.millis
+        ),
+        _ => eprintln!("  => no grasp: {:?}", grasp.failure),
+    }
+    print_grasp(grasp)
+}
+
+fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
+    let (mut cloud, report) = read_cloud(&args.cloud)?;
+    eprintln!(
+        "{}: {} points read, {} non-finite dropped",
+        args.cloud.display(),
+        cloud.len(),
+        report.num_non_finite
+    );
+    if let Some(text) = &args.camera {
+        cloud = cloud.with_camera_at(parse_xyz("--camera", text)?);
+    }
+    let mut params = PlannerParams::default();
+    if let Some(range) = args.gripper_range {
+        params.set("gripper_range_m", &range.to_string())?;
+    }
+    for kv in &args.params {
+        let (key, value) = kv
+            .split_once('=')
+            .with_context(|| format!("--param {kv:?}: expected KEY=VALUE"))?;
+        params.set(key.trim(), value)?;
+    }
+    let outcome =
+        planner::plan(&cloud, &params).with_context(|| format!("{}", args.cloud.display()))?;
+    if let Some(dir) = &args.plot {
+        let written = plot::write_plan_svgs(dir, &outcome, &cloud.world_from_camera_or_identity())
+            .with_context(|| format!("--plot {}", dir.display()))?;
+        eprintln!("wrote {} pictures into {}", written.len(), dir.display());
+    }
+    print_grasp(&outcome.grasp)
 }
 
 fn cmd_objects(args: ObjectsArgs) -> anyhow::Result<ExitCode> {

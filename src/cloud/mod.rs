@@ -35,6 +35,9 @@ pub struct Cloud {
     pub frame: CloudFrame,
     /// Sensor pose in the world, if known.
     pub world_from_camera: Option<Isometry3>,
+    /// "Up" in the world frame when it is known otherwise than by the rule of
+    /// [`Cloud::up_in_world`] (set by [`Cloud::with_camera_at`]); usually `None`.
+    pub up_hint_in_world: Option<Vector3>,
 }
 
 impl Cloud {
@@ -44,6 +47,7 @@ impl Cloud {
             points,
             frame: CloudFrame::Camera,
             world_from_camera,
+            up_hint_in_world: None,
         }
     }
 
@@ -53,6 +57,7 @@ impl Cloud {
             points,
             frame: CloudFrame::World,
             world_from_camera: Some(world_from_camera),
+            up_hint_in_world: None,
         }
     }
 
@@ -79,9 +84,29 @@ impl Cloud {
     /// "Up" in the world frame: world +Z when the pose is known, else the
     /// camera's −Y (scene.md: the sign convention of the principal axis).
     pub fn up_in_world(&self) -> Vector3 {
+        if let Some(up) = self.up_hint_in_world {
+            return up;
+        }
         match self.world_from_camera {
             Some(_) => Vector3::z(),
             None => -Vector3::y(),
+        }
+    }
+
+    /// The same points in the world frame, seen from a sensor moved to
+    /// `camera_in_world` (metres; the sensor's orientation is kept). This is
+    /// `plan --camera`: the points stay where they are, only P_s of eq. (3)
+    /// and the range gate's centre change. Up stays what it was.
+    pub fn with_camera_at(&self, camera_in_world: Point3) -> Cloud {
+        let rotation = self.world_from_camera_or_identity().rotation;
+        Cloud {
+            points: self.points_in_world(),
+            frame: CloudFrame::World,
+            world_from_camera: Some(Isometry3::from_parts(
+                camera_in_world.coords.into(),
+                rotation,
+            )),
+            up_hint_in_world: Some(self.up_in_world()),
         }
     }
 

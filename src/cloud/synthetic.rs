@@ -194,6 +194,34 @@ pub fn bottle_profile() -> Vec<(f64, f64)> {
     ]
 }
 
+/// The built-in scene of `pcagrasp demo`: a single view of a 500 ml water
+/// bottle ([`bottle_profile`]) standing on a 0.8 m table patch, seen from a
+/// camera 0.64 m away and 0.3 m above the table, with 1 mm Gaussian depth
+/// noise, as a camera-frame cloud carrying `world_from_camera` (about
+/// 170 000 points, like one 640 × 480 frame). Deterministic.
+pub fn demo_scene() -> crate::cloud::Cloud {
+    let camera_in_world = Point3::new(0.55, 0.15, 0.40);
+    let target_in_world = Point3::new(0.0, 0.0, 0.10);
+    // Optical frame (scene.md): +Z toward the target, +Y down the image.
+    let world_from_camera =
+        crate::geom::Isometry3::face_towards(&camera_in_world, &target_in_world, &-Vector3::z());
+    let distance_m = (target_in_world - camera_in_world).norm();
+    let mut points_in_world = revolved_view(
+        &bottle_profile(),
+        &camera_in_world,
+        pixel_footprint_m(distance_m),
+        0.001,
+        1,
+    );
+    points_in_world.extend(table_patch(0.8, 0.002, 0.001, 2));
+    let camera_from_world = world_from_camera.inverse();
+    let points_in_camera = points_in_world
+        .iter()
+        .map(|p| camera_from_world * p)
+        .collect();
+    crate::cloud::Cloud::in_camera(points_in_camera, Some(world_from_camera))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

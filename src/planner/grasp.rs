@@ -85,6 +85,40 @@ pub struct Grasp {
     /// Extra: per-stage timings and figures, in pipeline order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub stages: Vec<StageReport>,
+    /// Extra: the object cluster that step 1 isolated and the planner used.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<ClusterJson>,
+    /// Extra: the support plane (table) step 1 removed, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub support_plane: Option<PlaneJson>,
+}
+
+/// Extra field `cluster`: the Euclidean cluster chosen as the object
+/// (step 1), in the grasp's frame, metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClusterJson {
+    /// Its index among the clusters found (largest first).
+    pub index: usize,
+    /// How many clusters were found.
+    pub num_clusters: usize,
+    /// Its number of points (after the voxel grid).
+    pub points: usize,
+    /// Mean of its points.
+    pub centroid: [f64; 3],
+    /// Minimum corner of its axis-aligned bounding box.
+    pub min: [f64; 3],
+    /// Maximum corner of its axis-aligned bounding box.
+    pub max: [f64; 3],
+}
+
+/// Extra field `support_plane`: `normal · p + offset = 0`, unit normal
+/// pointing to the camera's side, in the grasp's frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlaneJson {
+    /// Unit normal.
+    pub normal: [f64; 3],
+    /// Offset, metres.
+    pub offset: f64,
 }
 
 /// Extra field `stages`: what one pipeline stage did and how long it took.

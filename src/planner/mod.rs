@@ -15,6 +15,7 @@ pub mod grasp;
 pub mod graspable_zone;
 pub mod object_frame;
 pub mod pca;
+pub mod pipeline;
 pub mod plot;
 pub mod select;
 
@@ -22,6 +23,10 @@ use std::time::Instant;
 
 pub use grasp::{FailureReason, GRASP_SCHEMA, Grasp, GraspStatus, ObjectFrameJson, StageReport};
 
+pub use grasp::{ClusterJson, PlaneJson};
+pub use pipeline::plan;
+
+use crate::cloud::filter::{FilterOutput, FilterParams};
 use crate::geom::{Point3, Vector3};
 use concave_hull::{ConcaveHull, Xy};
 use graspable_zone::GraspableZone;
@@ -88,6 +93,12 @@ pub struct PlannerParams {
     /// trusted, unitless (default 1.2: the axis of a square face or a sphere,
     /// λ1 ≈ λ2, swings with every noisy point; a bottle seen side-on has ≈ 7).
     pub min_eigen_ratio: f64,
+    /// Step 1 filtering ([`plan`] only; [`plan_object`] takes isolated
+    /// points): range gate, voxel grid, table removal, object cluster. In a
+    /// TOML file these are the tables `[filter.distance]`, `[filter.voxel]`,
+    /// `[filter.plane]`, `[filter.cluster]`; on the command line
+    /// `--param filter.voxel.voxel_size_m=0.004`.
+    pub filter: FilterParams,
 }
 
 impl Default for PlannerParams {
@@ -103,6 +114,7 @@ impl Default for PlannerParams {
             contact_band_m: 0.005,
             min_points: 10,
             min_eigen_ratio: 1.2,
+            filter: FilterParams::default(),
         }
     }
 }
@@ -156,11 +168,14 @@ impl PlannerParams {
                             message: format!("cannot parse {value:?} as a count: {e}"),
                         })?
             }
-            _ => {
-                return Err(PlanError::UnknownParam {
-                    key: key.to_string(),
-                });
-            }
+            _ => match key.strip_prefix("filter.") {
+                Some(path) => next.filter = set_by_path(&next.filter, key, path, value)?,
+                None => {
+                    return Err(PlanError::UnknownParam {
+                        key: key.to_string(),
+                    });
+                }
+            },
         }
         next.validate()?;
         *self = next;
@@ -217,6 +232,51 @@ impl PlannerParams {
     }
 }
 
+/// Set the field at dotted `path` of a serde struct from text, keeping the
+/// field's type (number, integer, boolean or enum name), by a round trip
+/// through a TOML value so that the struct's own validation
+/// (`deny_unknown_fields`, enum names) applies. `key` is the full key, for
+/// messages.
+fn set_by_path<T>(current: &T, key: &str, path: &str, value: &str) -> Result<T, PlanError>
+where
+    T: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let unknown = || PlanError::UnknownParam {
+        key: key.to_string(),
+    };
+    let invalid = |message: String| PlanError::InvalidParam {
+        key: key.to_string(),
+        message,
+    };
+    let mut root = toml::Value::try_from(current).map_err(|e| invalid(e.to_string()))?;
+    let mut slot = &mut root;
+    for part in path.split('.') {
+        slot = slot
+            .as_table_mut()
+            .and_then(|table| table.get_mut(part))
+            .ok_or_else(unknown)?;
+    }
+    let text = value.trim();
+    *slot = match slot {
+        toml::Value::Float(_) => toml::Value::Float(
+            text.parse()
+                .map_err(|e| invalid(format!("cannot parse {text:?} as a number: {e}")))?,
+        ),
+        toml::Value::Integer(_) => toml::Value::Integer(
+            text.parse()
+                .map_err(|e| invalid(format!("cannot parse {text:?} as an integer: {e}")))?,
+        ),
+        toml::Value::Boolean(_) => toml::Value::Boolean(
+            text.parse()
+                .map_err(|e| invalid(format!("cannot parse {text:?} as true/false: {e}")))?,
+        ),
+        toml::Value::String(_) => toml::Value::String(text.to_string()),
+        _ => return Err(unknown()),
+    };
+    root.try_into()
+        .map_err(|e: toml::de::Error| invalid(e.message().to_string()))
+}
+
 /// Bad input to the planner. A grasp that cannot be found is not an error:
 /// it is a [`Grasp`] with `status: no_grasp`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -242,8 +302,16 @@ pub enum PlanError {
         /// What is wrong.
         message: String,
     },
+    /// A `filter.*` parameter's value does not parse or is refused.
+    #[error("planner parameter {key}: {message}")]
+    InvalidParam {
+        /// The key given.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
     /// `--param` named a key that [`PlannerParams`] does not have.
-    #[error("unknown planner parameter {key:?} (known: {})", PlannerParams::KEYS.join(", "))]
+    #[error("unknown planner parameter {key:?} (known: {}, and filter.<distance|voxel|plane|cluster>.<field>)", PlannerParams::KEYS.join(", "))]
     UnknownParam {
         /// The key given.
         key: String,
@@ -258,6 +326,8 @@ pub struct PlanOutcome {
     pub grasp: Grasp,
     /// What each step computed, object frame unless said otherwise.
     pub trace: PlanTrace,
+    /// What step 1 did, when the planner ran from a sensor cloud ([`plan`]).
+    pub filter: Option<FilterOutput>,
 }
 
 /// Everything the planner computed, object frame (metres, radians) unless a
@@ -368,6 +438,8 @@ pub fn plan_object(
         points: points_in_world.len(),
         millis: 0.0,
         stages: Vec::new(),
+        cluster: None,
+        support_plane: None,
     };
     let result = run_steps(
         points_in_world,
@@ -383,7 +455,11 @@ pub fn plan_object(
         grasp.status = GraspStatus::NoGrasp;
     }
     grasp.millis = ms(start);
-    Ok(PlanOutcome { grasp, trace })
+    Ok(PlanOutcome {
+        grasp,
+        trace,
+        filter: None,
+    })
 }
 
 /// The steps proper; `Err` carries the failure risk that stopped them.

@@ -356,3 +356,108 @@ fn balance_chart(trace: &PlanTrace) -> String {
     }
     svg
 }
+
+/// Write every picture of a [`super::plan`] run into `dir`: `0_scene.svg`
+/// (step 1: what was left after the table removal, as the camera saw it,
+/// each Euclidean cluster in its own colour, the chosen object outlined and
+/// the grasp marked) when the run filtered a scene, then those of
+/// [`write_svgs`].
+pub fn write_plan_svgs(
+    dir: &Path,
+    outcome: &super::PlanOutcome,
+    world_from_camera: &crate::geom::Isometry3,
+) -> io::Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir)?;
+    let mut out = Vec::new();
+    if let Some(filter) = &outcome.filter {
+        let svg = scene_svg(filter, &outcome.grasp, world_from_camera);
+        finish(dir, "0_scene.svg", svg, &mut out)?;
+    }
+    out.extend(write_svgs(dir, &outcome.trace)?);
+    Ok(out)
+}
+
+/// The step 1 picture: points after the table removal, projected like the
+/// camera image (x right, y down), coloured by cluster.
+fn scene_svg(
+    filter: &crate::cloud::filter::FilterOutput,
+    grasp: &super::Grasp,
+    world_from_camera: &crate::geom::Isometry3,
+) -> String {
+    const PALETTE: [&str; 6] = [
+        "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+    ];
+    let camera_from_world = world_from_camera.inverse();
+    let project = |p: &crate::geom::Point3| {
+        let q = camera_from_world * p;
+        (q.z > 1e-6).then(|| (q.x / q.z, q.y / q.z))
+    };
+    let mut label = vec![None; filter.remaining.len()];
+    for (c, cluster) in filter.clusters.iter().enumerate() {
+        for &i in &cluster.indices {
+            if let Some(slot) = label.get_mut(i) {
+                *slot = Some(c);
+            }
+        }
+    }
+    let projected: Vec<Option<(f64, f64)>> = filter.remaining.iter().map(project).collect();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for (u, v) in projected.iter().flatten() {
+        lo = [lo[0].min(*u), lo[1].min(*v)];
+        hi = [hi[0].max(*u), hi[1].max(*v)];
+    }
+    if !(lo[0] < hi[0] && lo[1] < hi[1]) {
+        lo = [-0.5, -0.5];
+        hi = [0.5, 0.5];
+    }
+    let (w, h) = (640.0, 520.0);
+    let scale = ((w - 2.0 * M) / (hi[0] - lo[0])).min((h - 2.0 * M - 20.0) / (hi[1] - lo[1]));
+    let px = |(u, v): (f64, f64)| (M + (u - lo[0]) * scale, M + 10.0 + (v - lo[1]) * scale);
+    let chosen = filter.chosen_cluster;
+    let mut svg = String::new();
+    let title = match (chosen, filter.clusters.get(chosen.unwrap_or(usize::MAX))) {
+        (Some(c), Some(cluster)) => format!(
+            "step 1: {} points after table removal, {} clusters; object = cluster {c} ({} points, red)",
+            filter.remaining.len(),
+            filter.clusters.len(),
+            cluster.len()
+        ),
+        _ => format!(
+            "step 1: {} points after table removal, no object cluster",
+            filter.remaining.len()
+        ),
+    };
+    header(&mut svg, &title, w, h);
+    let stride = (filter.remaining.len() / 20000).max(1);
+    for (i, uv) in projected.iter().enumerate().step_by(stride) {
+        let Some(uv) = uv else { continue };
+        let colour = match label[i] {
+            Some(c) if Some(c) == chosen => "#d62728",
+            Some(c) => PALETTE[c % PALETTE.len()],
+            None => "#bbbbbb",
+        };
+        let (x, y) = px(*uv);
+        let _ = write!(
+            svg,
+            r#"<circle cx="{x:.1}" cy="{y:.1}" r="1" fill="{colour}"/>"#
+        );
+    }
+    svg.push('\n');
+    if let Some(position) = grasp.position {
+        let p = crate::geom::Point3::new(position[0], position[1], position[2]);
+        if let Some(uv) = project(&p) {
+            let (x, y) = px(uv);
+            let _ = write!(
+                svg,
+                r#"<circle cx="{x:.1}" cy="{y:.1}" r="7" fill="none" stroke="black" stroke-width="2"/><text x="{tx:.1}" y="{y:.1}">grasp</text>"#,
+                tx = x + 10.0
+            );
+        }
+    }
+    let _ = write!(
+        svg,
+        r#"<text x="{M}" y="{y}">camera view (image x right, y down); grey: unclustered points</text>"#,
+        y = h - 12.0
+    );
+    svg
+}

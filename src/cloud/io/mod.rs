@@ -290,6 +290,7 @@ pub(crate) fn make_cloud(
         points,
         frame,
         world_from_camera,
+        up_hint_in_world: None,
     }
 }
 
