@@ -76,11 +76,16 @@ pub struct PlannerParams {
     /// paper's Tables I–II except the cup (0.797).
     pub max_xoy_angle_rad: f64,
     /// Step 7 threshold Z_dif_max (paper risk 4): a candidate is kept when
-    /// ΔZ < this, metres (default 0.005). The paper's accepted grasps show
-    /// ΔZ up to 2.6 mm (Tables I–II); an Xtion-class sensor has 1.5–4 mm depth
-    /// noise at 0.6–1 m, so a smaller threshold rejects symmetric objects on
-    /// noise alone, while 5 mm offset of the two contacts on a 2 cm pad still
-    /// gives a small torque about Y.
+    /// ΔZ < this, metres (default 0.02). The paper leaves the value to the
+    /// system; its accepted grasps show ΔZ up to 2.6 mm (Tables I–II), but
+    /// those are the best candidates, not the limit. We take the finger-pad
+    /// depth along `approach` (20 mm on our gripper): the palm goes to the
+    /// mean depth of the two contact regions, so with ΔZ below one pad depth
+    /// both contacts land on the pads; beyond it one finger closes on air or
+    /// on an edge. A 5 mm limit rejected every grasp on a box seen corner-on
+    /// (the real `milk.pcd` carton: ΔZ ≥ 14.8 mm), where a parallel gripper
+    /// turns the box into a face grasp; whether ΔZ predicts the rotation is
+    /// what the physics experiment measures (README).
     pub max_xoz_dz_m: f64,
     /// Half-width of the contact regions (step 7, eq. 9): points within this
     /// x distance of a scanline's left (right) crossing are left (right)
@@ -110,7 +115,7 @@ impl Default for PlannerParams {
             hull_alpha_m: 0.01,
             hull_grid_m: 0.004,
             max_xoy_angle_rad: 2.0 * 0.2f64.atan(),
-            max_xoz_dz_m: 0.005,
+            max_xoz_dz_m: 0.02,
             contact_band_m: 0.005,
             min_points: 10,
             min_eigen_ratio: 1.2,

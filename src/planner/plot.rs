@@ -428,6 +428,30 @@ fn scene_svg(
         ),
     };
     header(&mut svg, &title, w, h);
+    // The outcome, with the figures of the stage that decided it.
+    let verdict = match (grasp.failure, grasp.stages.last()) {
+        (Some(reason), Some(stage)) => format!(
+            "no grasp: {} (stage {}: {})",
+            serde_json::to_string(&reason)
+                .unwrap_or_default()
+                .trim_matches('"'),
+            stage.name,
+            stage.detail
+        ),
+        (Some(reason), None) => format!("no grasp: {reason:?}"),
+        (None, _) => format!(
+            "grasp: width {:.1} mm, xoy {:.4} rad, xoz dZ {:.2} mm",
+            grasp.width.unwrap_or(f64::NAN) * 1e3,
+            grasp.xoy_angle.unwrap_or(f64::NAN),
+            grasp.xoz_dz.unwrap_or(f64::NAN) * 1e3
+        ),
+    };
+    let _ = writeln!(
+        svg,
+        r#"<text x="{}" y="38" text-anchor="middle" font-size="11">{}</text>"#,
+        w / 2.0,
+        escape(&verdict)
+    );
     let stride = (filter.remaining.len() / 20000).max(1);
     for (i, uv) in projected.iter().enumerate().step_by(stride) {
         let Some(uv) = uv else { continue };

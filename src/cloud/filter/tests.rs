@@ -1,5 +1,5 @@
 //! Whole-pipeline tests of step 1 on synthetic scenes built here, plus
-//! real-scan tests (ignored until the PCD reader is merged).
+//! real-scan tests on the scans in `../shared/data/clouds`.
 
 use proptest::prelude::*;
 use rand::seq::SliceRandom;
@@ -336,7 +336,6 @@ fn degenerate_inputs_never_panic() {
 }
 
 #[test]
-#[ignore = "10 million points: ~0.55 GB peak (input 240 MB + ~32 B per point) and ~2 s in the test profile; run with --ignored"]
 fn ten_million_points_filter_without_trouble() {
     // A dense scan of the box-on-table scene: 9.5 M table points, 0.5 M box.
     let mut rng = ChaCha8Rng::seed_from_u64(8);
@@ -402,18 +401,14 @@ proptest! {
 mod real {
     use super::*;
 
+    /// The points of a real scan in `../shared/data/clouds`, in its camera
+    /// frame (the VIEWPOINT, if any, is not applied).
     fn load(name: &str) -> Vec<Point3> {
-        let dir = std::env::var("PCAGRASP_XYZ_DIR").expect("set PCAGRASP_XYZ_DIR to the XYZ dumps");
-        let text = std::fs::read_to_string(format!("{dir}/{name}.xyz")).expect("dump readable");
-        text.lines()
-            .filter_map(|l| {
-                let v: Vec<f64> = l
-                    .split_whitespace()
-                    .filter_map(|t| t.parse().ok())
-                    .collect();
-                (v.len() == 3).then(|| Point3::new(v[0], v[1], v[2]))
-            })
-            .collect()
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared/data/clouds")
+            .join(format!("{name}.pcd"));
+        let (cloud, _) = crate::cloud::io::read_cloud(&path).expect("the shared scans read");
+        cloud.points
     }
 
     /// Camera-frame clouds: the camera at the origin looking along +Z.
@@ -443,7 +438,6 @@ mod real {
     }
 
     #[test]
-    #[ignore = "needs the PCD reader (XYZ dumps in $PCAGRASP_XYZ_DIR for now)"]
     fn milk_scene_isolates_the_carton_on_the_axis() {
         let out = run("milk_cartoon_all_small_clorox");
         let plane = out.plane.expect("the floor is removed");
@@ -475,7 +469,6 @@ mod real {
     }
 
     #[test]
-    #[ignore = "needs the PCD reader (XYZ dumps in $PCAGRASP_XYZ_DIR for now)"]
     fn milk_carton_alone_keeps_its_faces() {
         let points = load("milk");
         let out = run("milk");
@@ -489,7 +482,6 @@ mod real {
     }
 
     #[test]
-    #[ignore = "needs the PCD reader (XYZ dumps in $PCAGRASP_XYZ_DIR for now)"]
     fn mug_scenes_isolate_the_mug() {
         for name in ["table_scene_mug_stereo_textured", "table_mug"] {
             let out = run(name);
@@ -507,7 +499,6 @@ mod real {
     }
 
     #[test]
-    #[ignore = "needs the PCD reader (XYZ dumps in $PCAGRASP_XYZ_DIR for now)"]
     fn mug_scene_with_the_wall_in_range_still_isolates_the_mug() {
         // 3.5 m keeps the bookshelf/wall behind the table (z up to 2.6 m).
         let mut params = FilterParams::default();
