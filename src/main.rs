@@ -262,8 +262,7 @@ fn cmd_objects(args: ObjectsArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn cmd_scan(args: ScanArgs) -> anyhow::Result<ExitCode> {
-    use anyhow::Context;
-    use pcagrasp::sensor::{NoiseModel, ObjectScan, RigKind, ScanParams};
+    use pcagrasp::sensor::{NoiseModel, ObjectScan, ScanParams};
     let camera_in_world = args
         .camera
         .as_deref()
@@ -341,20 +340,6 @@ fn parse_rig(text: &str) -> anyhow::Result<pcagrasp::sensor::RigKind> {
         "single" => Ok(pcagrasp::sensor::RigKind::Single),
         "dual" => Ok(pcagrasp::sensor::RigKind::Dual),
         other => anyhow::bail!("--rig: expected `single` or `dual`, got `{other}`"),
-    }
-}
-
-/// A point given on the command line as `X,Y,Z` (metres, world frame) for the flag `flag`.
-fn parse_xyz(flag: &str, text: &str) -> anyhow::Result<pcagrasp::geom::Point3> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let values: Vec<f64> = parts.iter().filter_map(|p| p.parse().ok()).collect();
-    match values[..] {
-        [x, y, z] if parts.len() == 3 && values.iter().all(|v| v.is_finite()) => {
-            Ok(pcagrasp::geom::Point3::new(x, y, z))
-        }
-        _ => anyhow::bail!(
-            "{flag}: expected X,Y,Z (three finite numbers in metres, comma-separated), got `{text}`"
-        ),
     }
 }
 

@@ -304,3 +304,67 @@ fn objects_export_writes_one_obj_per_object() {
         assert!(z_min.abs() < 1e-6, "{}: lowest z {z_min}", model.name);
     }
 }
+
+/// `scan` then `plan` on `object` (camera `camera`, default noise): the grasp JSON.
+fn scan_then_plan(object_name: &str, camera: Option<&str>) -> serde_json::Value {
+    let dir = tempfile::tempdir().unwrap();
+    let cloud = dir.path().join("view.pcd");
+    let object_file = object(object_name);
+    let mut args = vec!["scan", path_str(&object_file)];
+    if let Some(c) = camera {
+        args.extend_from_slice(&["--camera", c]);
+    }
+    args.extend_from_slice(&["--seed", "1", "-o", path_str(&cloud)]);
+    let run = pcagrasp(&args);
+    assert!(run.status.success(), "scan: {}", stderr(&run));
+    let run = pcagrasp(&["plan", path_str(&cloud)]);
+    let json: serde_json::Value = serde_json::from_slice(&run.stdout)
+        .unwrap_or_else(|e| panic!("plan printed no JSON ({e}): {}", stderr(&run)));
+    assert_eq!(run.status.code(), Some(0), "plan: {json}\n{}", stderr(&run));
+    json
+}
+
+/// The grasp's width and whether its position lies in the object's box grown by `margin_m`.
+fn check_grasp(json: &serde_json::Value, model: &ObjectModel, margin_m: f64) -> f64 {
+    assert_eq!(json["status"], "ok", "{json}");
+    assert_eq!(json["frame"], "world", "{json}");
+    let width = json["width"].as_f64().expect("width");
+    let p: Vec<f64> = json["position"]
+        .as_array()
+        .expect("position")
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect();
+    let (lo, hi) = model.bounding_box();
+    for i in 0..3 {
+        assert!(
+            p[i] >= lo[i] - margin_m && p[i] <= hi[i] + margin_m,
+            "{}: grasp position {p:?} outside the box {lo} .. {hi} grown by {margin_m} m",
+            model.name
+        );
+    }
+    width
+}
+
+#[test]
+fn scan_then_plan_grasps_the_water_bottle_across_its_diameter() {
+    let json = scan_then_plan("water_bottle", None);
+    let model = load_object(&object("water_bottle")).unwrap();
+    let width = check_grasp(&json, &model, 0.01);
+    // Body diameter 65 mm (objects/water_bottle.toml); the grasp closes across it.
+    let diameter = model.extents_m().x;
+    assert!(
+        (width - diameter).abs() < 0.01,
+        "width {width} m vs diameter {diameter} m"
+    );
+}
+
+#[test]
+fn scan_then_plan_grasps_the_oatmeal_box_across_its_thin_side() {
+    // Seen from the +Y side the fingers close along world X, across the 6.5 cm side (the
+    // 14 cm side, seen from the default +X side, is wider than the 8 cm gripper).
+    let json = scan_then_plan("oatmeal_box", Some("0,0.49,0.44"));
+    let model = load_object(&object("oatmeal_box")).unwrap();
+    let width = check_grasp(&json, &model, 0.01);
+    assert!((width - 0.065).abs() < 0.01, "width {width} m");
+}
