@@ -348,8 +348,9 @@ impl Default for ScanParams {
 pub enum ObjectScan {
     /// The eye-in-hand camera's cloud, camera frame, carrying `world_from_camera`.
     Single(Cloud),
-    /// Head and hand clouds (camera frames) and the fused world-frame cloud.
-    Dual(DualScan),
+    /// Head and hand clouds (camera frames) and the fused world-frame cloud (boxed: three
+    /// clouds).
+    Dual(Box<DualScan>),
 }
 
 /// The (hand) camera's eye and target for `model` standing at the origin under `params`,
@@ -392,7 +393,7 @@ pub fn scan_object(model: &ObjectModel, params: &ScanParams) -> Result<ObjectSca
             };
             DualRig::looking_at(&head, eye, target, params.intrinsics)?
                 .scan(&scene, &params.noise, params.seed)
-                .map(ObjectScan::Dual)
+                .map(|scan| ObjectScan::Dual(Box::new(scan)))
         }
     }
 }
@@ -473,5 +474,62 @@ mod tests {
             world_from_ee.translation.vector,
             epsilon = 1e-12
         );
+    }
+
+    #[test]
+    fn scan_object_default_view_and_dual_head_target() {
+        use crate::objects::SurfacePart;
+        let can = ObjectModel {
+            name: "can".into(),
+            surface: vec![SurfacePart::Cylinder {
+                body_from_part: Isometry3::translation(0.0, 0.0, 0.06),
+                radius: 0.033,
+                half_height: 0.06,
+            }],
+            convex_parts: vec![],
+            mass_kg: 0.35,
+            friction: 0.6,
+        };
+        let params = ScanParams {
+            noise: NoiseModel::None,
+            ..ScanParams::default()
+        };
+        let (eye, target) = scan_view(&can, &params);
+        crate::sensor::assert_near!(target, Point3::new(0.0, 0.0, 0.06), epsilon = 1e-12);
+        let offset = eye - target;
+        assert!((offset.norm() - DEFAULT_SCAN_DISTANCE_M).abs() < 1e-12);
+        let elevation = (offset.z / offset.norm()).asin();
+        assert!((elevation - DEFAULT_SCAN_ELEVATION_DEG.to_radians()).abs() < 1e-12);
+        assert!(offset.x > 0.0 && offset.y.abs() < 1e-12);
+
+        let ObjectScan::Single(cloud) = scan_object(&can, &params).unwrap() else {
+            panic!("single rig gives one cloud");
+        };
+        crate::sensor::assert_near!(cloud.camera_in_world(), eye, epsilon = 1e-12);
+        assert!(!cloud.is_empty());
+
+        let look_at = Point3::new(0.01, 0.02, 0.03);
+        let dual = ScanParams {
+            rig: RigKind::Dual,
+            look_at_in_world: Some(look_at),
+            ..params
+        };
+        let ObjectScan::Dual(scan) = scan_object(&can, &dual).unwrap() else {
+            panic!("dual rig gives a DualScan");
+        };
+        let head_eye = scan.head.camera_in_world();
+        crate::sensor::assert_near!(head_eye, Point3::new(-0.69, 0.02, 1.35), epsilon = 1e-12);
+        let forward = scan.head.world_from_camera_or_identity().rotation * Vector3::z();
+        crate::sensor::assert_near!(forward, (look_at - head_eye).normalize(), epsilon = 1e-9);
+        assert_eq!(scan.fused_in_world.len(), scan.head.len() + scan.hand.len());
+
+        let degenerate = ScanParams {
+            camera_in_world: Some(look_at),
+            ..dual
+        };
+        assert!(matches!(
+            scan_object(&can, &degenerate),
+            Err(SensorError::DegenerateLookAt { .. })
+        ));
     }
 }
