@@ -368,3 +368,35 @@ fn scan_then_plan_grasps_the_oatmeal_box_across_its_thin_side() {
     let width = check_grasp(&json, &model, 0.01);
     assert!((width - 0.065).abs() < 0.01, "width {width} m");
 }
+
+#[test]
+fn dual_rig_fused_cloud_plans_the_water_bottle() {
+    // Noiseless: with the default noise the head camera's far table (1.3–1.6 m, σ_z ≈ 3–5 mm)
+    // puts enough table points beyond the filter's 5 mm margin below the plane that the
+    // support test keeps the table (reported; see README "Rigs").
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("scene.pcd");
+    let object_file = object("water_bottle");
+    let run = pcagrasp(&[
+        "scan",
+        path_str(&object_file),
+        "--rig",
+        "dual",
+        "--noise",
+        "none",
+        "-o",
+        path_str(&out),
+    ]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let fused = dir.path().join("scene_fused.pcd");
+    let run = pcagrasp(&["plan", path_str(&fused)]);
+    let json: serde_json::Value = serde_json::from_slice(&run.stdout)
+        .unwrap_or_else(|e| panic!("plan printed no JSON ({e}): {}", stderr(&run)));
+    assert_eq!(run.status.code(), Some(0), "plan: {json}");
+    let model = load_object(&object_file).unwrap();
+    let width = check_grasp(&json, &model, 0.01);
+    assert!(
+        (width - model.extents_m().x).abs() < 0.01,
+        "width {width} m"
+    );
+}
