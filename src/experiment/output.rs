@@ -1,0 +1,717 @@
+//! The result files of an experiment (`results/<name>/`), each written to a temporary name
+//! in the folder and renamed:
+//!
+//! | file | what | deterministic |
+//! |---|---|---|
+//! | `trials.csv` | one row per (object, viewpoint, friction) | yes |
+//! | `summary.csv` | per object and overall: trials, grasps planned, successes, rate, Wilson 95 % | yes |
+//! | `correlations.csv` | Spearman ρ of the paper's force-balance figures against physics | yes |
+//! | `summary.md` | the tables people read, with the paper's claims beside ours | yes |
+//! | `metadata.json` | git revision, config echo, seed, crate versions | yes (no date) |
+//! | `timing.csv` | wall times per trial | no |
+//!
+//! Same experiment and seed give byte-identical deterministic files whatever the thread
+//! count.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use crate::planner::GraspStatus;
+use crate::sim::TrialStatus;
+
+use super::stats::{Spearman, Z_95, spearman, wilson_interval};
+use super::{Experiment, ExperimentError, ExperimentResults, TrialRecord};
+
+/// Column names of `trials.csv`, in order (snake_case, SI units in the suffix).
+pub const TRIALS_COLUMNS: [&str; 32] = [
+    "object",
+    "viewpoint",
+    "seed",
+    "camera_x_m",
+    "camera_y_m",
+    "camera_z_m",
+    "friction",
+    "scanned_points",
+    "plan_status",
+    "failure",
+    "points",
+    "width_m",
+    "xoy_angle_rad",
+    "xoz_dz_m",
+    "grasp_x_m",
+    "grasp_y_m",
+    "grasp_z_m",
+    "approach_x",
+    "approach_y",
+    "approach_z",
+    "status",
+    "success",
+    "reason",
+    "slip_m",
+    "rotation_rad",
+    "rotation_about_closing_rad",
+    "rotation_about_pad_axis_rad",
+    "max_penetration_m",
+    "fall_time_s",
+    "rise_m",
+    "grip_force_n",
+    "steps",
+];
+
+fn f6(x: f64) -> String {
+    format!("{x:.6}")
+}
+
+fn opt6(x: Option<f64>) -> String {
+    x.map(f6).unwrap_or_default()
+}
+
+fn status_name(s: TrialStatus) -> &'static str {
+    match s {
+        TrialStatus::Success => "success",
+        TrialStatus::Dropped => "dropped",
+        TrialStatus::Slipped => "slipped",
+        TrialStatus::Unreachable => "unreachable",
+        TrialStatus::Refused => "refused",
+    }
+}
+
+/// A snake_case name of a serde enum value (`too_wide`, `no_grasp`).
+fn serde_name<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// Whether the trial's grasp was planned and physics executed it (the gripper moved: not
+/// refused, not unreachable).
+pub fn executed(r: &TrialRecord) -> bool {
+    matches!(
+        r.outcome.status,
+        TrialStatus::Success | TrialStatus::Dropped | TrialStatus::Slipped
+    )
+}
+
+fn friction_label(r: &TrialRecord) -> String {
+    if r.friction_swept {
+        f6(r.friction)
+    } else {
+        "object".into()
+    }
+}
+
+/// `trials.csv` as text.
+pub fn trials_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
+    w.write_record(TRIALS_COLUMNS).map_err(csv_err)?;
+    for r in &res.records {
+        let g = &r.grasp;
+        let o = &r.outcome;
+        let [px, py, pz] = g.position.map(|p| p.map(f6)).unwrap_or_default();
+        let [ax, ay, az] = g.approach.map(|p| p.map(f6)).unwrap_or_default();
+        let row = [
+            r.object.clone(),
+            r.viewpoint.to_string(),
+            r.seed.to_string(),
+            f6(r.camera_in_world[0]),
+            f6(r.camera_in_world[1]),
+            f6(r.camera_in_world[2]),
+            f6(r.friction),
+            r.scanned_points.to_string(),
+            serde_name(&g.status),
+            g.failure.map(|f| serde_name(&f)).unwrap_or_default(),
+            g.points.to_string(),
+            opt6(g.width),
+            opt6(g.xoy_angle),
+            opt6(g.xoz_dz),
+            px,
+            py,
+            pz,
+            ax,
+            ay,
+            az,
+            status_name(o.status).to_string(),
+            o.success.to_string(),
+            o.reason.clone(),
+            opt6(o.slip_m),
+            opt6(o.slip_angle_rad),
+            opt6(o.rotation_about_closing_rad),
+            opt6(o.slip_rotation_in_gripper_rad.map(|r| r[0])),
+            opt6(o.max_penetration_m),
+            opt6(o.fall_off_time_s),
+            opt6(o.rise_m),
+            opt6(o.hold_grip_force_n.map(|f| (f[0] + f[1]) / 2.0)),
+            o.steps.to_string(),
+        ];
+        w.write_record(&row).map_err(csv_err)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+}
+
+/// Success counts of one group of trials.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GroupSummary {
+    /// `object` for the experiment's own friction, else the swept coefficient.
+    pub friction: String,
+    /// Object name, or `all`.
+    pub object: String,
+    /// Trials.
+    pub trials: usize,
+    /// Trials whose plan gave a grasp (`status: ok`).
+    pub grasps_planned: usize,
+    /// Planned grasps physics executed (not refused for width, not unreachable).
+    pub executed: usize,
+    /// Planned grasps unreachable at the pre-grasp pose.
+    pub unreachable: usize,
+    /// Successful trials.
+    pub successes: usize,
+}
+
+impl GroupSummary {
+    fn add(&mut self, r: &TrialRecord) {
+        self.trials += 1;
+        if r.grasp.status == GraspStatus::Ok {
+            self.grasps_planned += 1;
+        }
+        if executed(r) {
+            self.executed += 1;
+        }
+        if r.outcome.status == TrialStatus::Unreachable {
+            self.unreachable += 1;
+        }
+        if r.outcome.success {
+            self.successes += 1;
+        }
+    }
+
+    /// Successes / trials (a `no_grasp` counts as a failed trial).
+    pub fn success_rate(&self) -> Option<f64> {
+        (self.trials > 0).then(|| self.successes as f64 / self.trials as f64)
+    }
+
+    /// 95 % Wilson interval of [`GroupSummary::success_rate`].
+    pub fn wilson(&self) -> Option<(f64, f64)> {
+        wilson_interval(self.successes, self.trials, Z_95)
+    }
+
+    /// 95 % Wilson interval of successes / grasps planned.
+    pub fn planned_wilson(&self) -> Option<(f64, f64)> {
+        wilson_interval(self.successes, self.grasps_planned, Z_95)
+    }
+}
+
+/// Per-(friction, object) and per-friction overall summaries, in record order
+/// (overall row last in each friction group).
+pub fn summarize(res: &ExperimentResults) -> Vec<GroupSummary> {
+    let mut groups: BTreeMap<(usize, usize), GroupSummary> = BTreeMap::new();
+    for r in &res.records {
+        for o in [r.object_index, usize::MAX] {
+            let g = groups
+                .entry((r.friction_index, o))
+                .or_insert_with(|| GroupSummary {
+                    friction: friction_label(r),
+                    object: if o == usize::MAX {
+                        "all".into()
+                    } else {
+                        r.object.clone()
+                    },
+                    ..Default::default()
+                });
+            g.add(r);
+        }
+    }
+    groups.into_values().collect()
+}
+
+/// `summary.csv` as text.
+pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
+    w.write_record([
+        "friction",
+        "object",
+        "trials",
+        "grasps_planned",
+        "executed",
+        "unreachable",
+        "successes",
+        "success_rate",
+        "wilson_low",
+        "wilson_high",
+        "success_rate_of_planned",
+        "planned_wilson_low",
+        "planned_wilson_high",
+    ])
+    .map_err(csv_err)?;
+    for g in groups {
+        let (lo, hi) = g.wilson().map_or((None, None), |(a, b)| (Some(a), Some(b)));
+        let (plo, phi) = g
+            .planned_wilson()
+            .map_or((None, None), |(a, b)| (Some(a), Some(b)));
+        let planned_rate =
+            (g.grasps_planned > 0).then(|| g.successes as f64 / g.grasps_planned as f64);
+        w.write_record([
+            g.friction.clone(),
+            g.object.clone(),
+            g.trials.to_string(),
+            g.grasps_planned.to_string(),
+            g.executed.to_string(),
+            g.unreachable.to_string(),
+            g.successes.to_string(),
+            opt6(g.success_rate()),
+            opt6(lo),
+            opt6(hi),
+            opt6(planned_rate),
+            opt6(plo),
+            opt6(phi),
+        ])
+        .map_err(csv_err)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+}
+
+/// One correlation of `correlations.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Correlation {
+    /// `object` or the swept coefficient.
+    pub friction: String,
+    /// The planner's figure (column of `trials.csv`).
+    pub x: &'static str,
+    /// The physics measure.
+    pub y: &'static str,
+    /// ρ, n and p.
+    pub spearman: Spearman,
+}
+
+/// The planner figure → physics measure pairs, over executed trials: the paper's XOZ claim
+/// (|ΔZ| rotates the object, eq. 10, "rotation of the object around the Y axis"), its XOY
+/// claim (a larger angle is less stable, step 6), and both figures against success.
+pub fn correlations(res: &ExperimentResults) -> Vec<Correlation> {
+    type Getter = fn(&TrialRecord) -> Option<f64>;
+    let pairs: [(&str, Getter, &str, Getter); 5] = [
+        (
+            "xoz_dz_m",
+            |r| r.grasp.xoz_dz.map(f64::abs),
+            "rotation_rad",
+            |r| r.outcome.slip_angle_rad,
+        ),
+        (
+            "xoz_dz_m",
+            |r| r.grasp.xoz_dz.map(f64::abs),
+            "abs_rotation_about_pad_axis_rad",
+            |r| r.outcome.slip_rotation_in_gripper_rad.map(|v| v[0].abs()),
+        ),
+        (
+            "xoy_angle_rad",
+            |r| r.grasp.xoy_angle,
+            "slip_m",
+            |r| r.outcome.slip_m,
+        ),
+        (
+            "xoz_dz_m",
+            |r| r.grasp.xoz_dz.map(f64::abs),
+            "success",
+            |r| Some(if r.outcome.success { 1.0 } else { 0.0 }),
+        ),
+        (
+            "xoy_angle_rad",
+            |r| r.grasp.xoy_angle,
+            "success",
+            |r| Some(if r.outcome.success { 1.0 } else { 0.0 }),
+        ),
+    ];
+    let frictions: BTreeMap<usize, String> = res
+        .records
+        .iter()
+        .map(|r| (r.friction_index, friction_label(r)))
+        .collect();
+    let mut out = Vec::new();
+    for (fi, label) in frictions {
+        for (xn, xf, yn, yf) in pairs {
+            let (xs, ys): (Vec<f64>, Vec<f64>) = res
+                .records
+                .iter()
+                .filter(|r| r.friction_index == fi && executed(r))
+                .filter_map(|r| Some((xf(r)?, yf(r)?)))
+                .unzip();
+            out.push(Correlation {
+                friction: label.clone(),
+                x: xn,
+                y: yn,
+                spearman: spearman(&xs, &ys),
+            });
+        }
+    }
+    out
+}
+
+/// `correlations.csv` as text.
+pub fn correlations_csv(cs: &[Correlation]) -> Result<String, ExperimentError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
+    w.write_record([
+        "friction",
+        "x",
+        "y",
+        "population",
+        "n",
+        "spearman_rho",
+        "p_value",
+    ])
+    .map_err(csv_err)?;
+    for c in cs {
+        w.write_record([
+            c.friction.clone(),
+            c.x.to_string(),
+            c.y.to_string(),
+            "executed".to_string(),
+            c.spearman.n.to_string(),
+            opt6(c.spearman.rho),
+            opt6(c.spearman.p_value),
+        ])
+        .map_err(csv_err)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.1} %", 100.0 * x)
+}
+
+fn rho_text(s: &Spearman) -> String {
+    match (s.rho, s.p_value) {
+        (Some(r), Some(p)) => format!("ρ = {r:+.3} (n = {}, p = {p:.3})", s.n),
+        _ => format!("undefined (n = {})", s.n),
+    }
+}
+
+/// `summary.md` as text: the headline table with the paper's claims, per-object rates and
+/// the outcome counts.
+pub fn summary_md(
+    exp: &Experiment,
+    res: &ExperimentResults,
+    groups: &[GroupSummary],
+    cs: &[Correlation],
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "# {}: what physics says about the paper's force-balance figures\n",
+        exp.name
+    );
+    let _ = writeln!(
+        s,
+        "Written by `pcagrasp experiment {}`; do not edit. {} objects × {} seeded viewpoints, \
+         base seed {}, rig `{}`, depth noise {}, gripper `{}` (G_r = {:.4} m, pad {:.4} m). \
+         A `no_grasp` counts as a failed trial. Correlations are over the planned grasps \
+         physics executed (success, dropped or slipped), with |ΔZ|.\n",
+        exp.file
+            .file_name()
+            .map(|f| format!("experiments/{}", f.to_string_lossy()))
+            .unwrap_or_default(),
+        res.object_names.len(),
+        exp.viewpoints_per_object,
+        exp.seed,
+        serde_name(&exp.rig),
+        if exp.noise { "on" } else { "off" },
+        res.gripper_name,
+        res.planner.gripper_range_m,
+        res.planner.finger_pad_height_m,
+    );
+    let mut friction_labels: Vec<&str> = groups.iter().map(|g| g.friction.as_str()).collect();
+    friction_labels.dedup();
+    for label in friction_labels {
+        let overall = groups
+            .iter()
+            .find(|g| g.friction == label && g.object == "all");
+        let Some(all) = overall else { continue };
+        if label != "object" {
+            let _ = writeln!(s, "## Friction {label}\n");
+        }
+        let find = |x: &str, y: &str| {
+            cs.iter()
+                .find(|c| c.friction == label && c.x == x && c.y == y)
+                .map(|c| rho_text(&c.spearman))
+                .unwrap_or_default()
+        };
+        let rate = |k: usize, n: usize, w: Option<(f64, f64)>| match w {
+            Some((lo, hi)) => format!(
+                "{k}/{n} = {} (95 % Wilson {}–{})",
+                pct(k as f64 / n as f64),
+                pct(lo),
+                pct(hi)
+            ),
+            None => format!("{k}/{n}"),
+        };
+        let _ = writeln!(s, "| figure | the paper's claim | ours |\n|---|---|---|");
+        let _ = writeln!(
+            s,
+            "| success rate, all trials | every final grasp executed succeeded (Figs. 13–14, \
+             Tables I–III) | {} |",
+            rate(all.successes, all.trials, all.wilson())
+        );
+        let _ = writeln!(
+            s,
+            "| success rate, planned grasps | (same) | {} |",
+            rate(all.successes, all.grasps_planned, all.planned_wilson())
+        );
+        let _ = writeln!(
+            s,
+            "| grasps planned | a grasp within one second for each view | {}/{} ({} unreachable \
+             at the pre-grasp pose) |",
+            all.grasps_planned, all.trials, all.unreachable
+        );
+        let _ = writeln!(
+            s,
+            "| XOY angle vs slip | the bigger the angle, the less stable (step 6) | {} |",
+            find("xoy_angle_rad", "slip_m")
+        );
+        let _ = writeln!(
+            s,
+            "| XOZ ΔZ vs rotation in the hand | large ΔZ rotates the object about Y (eq. 10) | {} |",
+            find("xoz_dz_m", "rotation_rad")
+        );
+        let _ = writeln!(
+            s,
+            "| XOZ ΔZ vs rotation about the pad axis (object Y) | (same) | {} |",
+            find("xoz_dz_m", "abs_rotation_about_pad_axis_rad")
+        );
+        let _ = writeln!(
+            s,
+            "| XOY angle vs success | smaller angle, stabler grasp | {} |",
+            find("xoy_angle_rad", "success")
+        );
+        let _ = writeln!(
+            s,
+            "| XOZ ΔZ vs success | smaller ΔZ, stabler grasp | {} |\n",
+            find("xoz_dz_m", "success")
+        );
+        let _ = writeln!(
+            s,
+            "| object | trials | planned | unreachable | successes | success rate (95 % Wilson) |\n\
+             |---|---:|---:|---:|---:|---|"
+        );
+        for g in groups.iter().filter(|g| g.friction == label) {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} |",
+                g.object,
+                g.trials,
+                g.grasps_planned,
+                g.unreachable,
+                g.successes,
+                match g.wilson() {
+                    Some((lo, hi)) => format!(
+                        "{} ({}–{})",
+                        pct(g.success_rate().unwrap_or(0.0)),
+                        pct(lo),
+                        pct(hi)
+                    ),
+                    None => "–".into(),
+                }
+            );
+        }
+        // Outcome counts: trial status, and the planner's reasons for no grasp.
+        let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+        for r in res.records.iter().filter(|r| friction_label(r) == label) {
+            let key = match r.grasp.failure {
+                Some(f) => format!("no_grasp: {}", serde_name(&f)),
+                None => status_name(r.outcome.status).to_string(),
+            };
+            *counts.entry(key).or_default() += 1;
+        }
+        let _ = writeln!(s, "\nOutcomes: {}.\n", {
+            let v: Vec<String> = counts.iter().map(|(k, n)| format!("{k} {n}")).collect();
+            v.join(", ")
+        });
+    }
+    s
+}
+
+/// `timing.csv` as text (wall times: not deterministic).
+pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
+    w.write_record([
+        "object",
+        "viewpoint",
+        "friction",
+        "scan_ms",
+        "plan_ms",
+        "planner_millis",
+        "trial_ms",
+        "simulated_time_s",
+    ])
+    .map_err(csv_err)?;
+    for r in &res.records {
+        w.write_record([
+            r.object.clone(),
+            r.viewpoint.to_string(),
+            f6(r.friction),
+            format!("{:.3}", r.timing.scan_ms),
+            format!("{:.3}", r.timing.plan_ms),
+            format!("{:.3}", r.grasp.millis),
+            format!("{:.3}", r.timing.trial_ms),
+            f6(r.outcome.simulated_time_s),
+        ])
+        .map_err(csv_err)?;
+    }
+    // The last row: the whole run's wall time, in the trial_ms column.
+    w.write_record([
+        "all".to_string(),
+        String::new(),
+        String::new(),
+        String::new(),
+        String::new(),
+        String::new(),
+        format!("{:.3}", res.wall_s * 1e3),
+        String::new(),
+    ])
+    .map_err(csv_err)?;
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+}
+
+/// The package versions this binary was built with, from the crate's `Cargo.lock`
+/// (rapier changes numbers between releases).
+pub fn crate_versions() -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    out.insert("pcagrasp".into(), env!("CARGO_PKG_VERSION").into());
+    let lock: toml::Table = match include_str!("../../Cargo.lock").parse() {
+        Ok(t) => t,
+        Err(_) => return out,
+    };
+    let wanted = ["rapier3d", "parry3d", "rapier3d-urdf", "nalgebra", "rayon"];
+    if let Some(packages) = lock.get("package").and_then(|p| p.as_array()) {
+        for p in packages {
+            let name = p.get("name").and_then(|v| v.as_str());
+            let version = p.get("version").and_then(|v| v.as_str());
+            if let (Some(n), Some(v)) = (name, version)
+                && wanted.contains(&n)
+            {
+                out.insert(n.to_string(), v.to_string());
+            }
+        }
+    }
+    out
+}
+
+/// `git rev-parse HEAD` in `dir`, or `"unknown"`; and whether tracked files differ from it.
+fn git_revision(dir: &Path) -> (String, Option<bool>) {
+    let run = |args: &[&str]| {
+        std::process::Command::new("git")
+            .args(args)
+            .current_dir(dir)
+            .output()
+            .ok()
+            .filter(|o| o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+    };
+    match run(&["rev-parse", "HEAD"]) {
+        Some(rev) if !rev.is_empty() => {
+            let dirty = run(&["status", "--porcelain", "--untracked-files=no"]).map(|s| {
+                // The results folder itself is being rewritten: ignore it.
+                s.lines().any(|l| !l.contains("results/"))
+            });
+            (rev, dirty)
+        }
+        _ => ("unknown".into(), None),
+    }
+}
+
+/// `metadata.json` as text: no date, no thread count, no wall time (deterministic).
+pub fn metadata_json(exp: &Experiment, res: &ExperimentResults) -> String {
+    let dir = exp
+        .file
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let (rev, dirty) = git_revision(dir);
+    let file_name = |p: &Path| {
+        p.file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default()
+    };
+    let v = serde_json::json!({
+        "schema": "pcagrasp.experiment_metadata/1",
+        "experiment": exp.name,
+        "config_file": file_name(&exp.file),
+        "config_toml": std::fs::read_to_string(&exp.file).ok(),
+        "git_revision": rev,
+        "git_dirty": dirty,
+        "seed": exp.seed,
+        "seed_derivation": "trial seed = splitmix64 hash of (seed, object index, viewpoint index); \
+                            viewpoint drawn from it, sensor noise from a hash of it",
+        "objects": res.object_names,
+        "object_files": exp.objects.iter().map(|p| file_name(p)).collect::<Vec<_>>(),
+        "viewpoints_per_object": exp.viewpoints_per_object,
+        "viewpoint_sampler": exp.viewpoints,
+        "rig": exp.rig,
+        "noise": if exp.noise { "kinect (sensor::NoiseModel::kinect)" } else { "none" },
+        "gripper_urdf": file_name(&exp.gripper_urdf),
+        "gripper": res.gripper_name,
+        "planner_params": res.planner,
+        "trial_params": exp.trial,
+        "frictions": exp.frictions,
+        "num_trials": res.records.len(),
+        "crate_versions": crate_versions(),
+    });
+    let mut text = serde_json::to_string_pretty(&v).expect("a json! value serialises");
+    text.push('\n');
+    text
+}
+
+/// Writes `text` to `dir/name` through a temporary file in `dir` and a rename.
+///
+/// # Errors
+/// [`ExperimentError::Io`] naming the file.
+pub fn write_atomic(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ExperimentError> {
+    let path = dir.join(name);
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let io = |file: &Path| {
+        let file = file.to_path_buf();
+        move |source| ExperimentError::Io { file, source }
+    };
+    std::fs::write(&tmp, text).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, &path).map_err(io(&path))?;
+    Ok(path)
+}
+
+/// Writes every result file of `res` into `dir` (created if needed); returns their paths.
+///
+/// # Errors
+/// [`ExperimentError::Io`] or [`ExperimentError::Csv`].
+pub fn write_results(
+    dir: &Path,
+    exp: &Experiment,
+    res: &ExperimentResults,
+) -> Result<Vec<PathBuf>, ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
+        file: dir.to_path_buf(),
+        source,
+    })?;
+    let groups = summarize(res);
+    let cs = correlations(res);
+    Ok(vec![
+        write_atomic(dir, "trials.csv", &trials_csv(res)?)?,
+        write_atomic(dir, "summary.csv", &summary_csv(&groups)?)?,
+        write_atomic(dir, "correlations.csv", &correlations_csv(&cs)?)?,
+        write_atomic(dir, "summary.md", &summary_md(exp, res, &groups, &cs))?,
+        write_atomic(dir, "metadata.json", &metadata_json(exp, res))?,
+        write_atomic(dir, "timing.csv", &timing_csv(res)?)?,
+    ])
+}
