@@ -29,6 +29,9 @@ enum Command {
     Grasp(GraspArgs),
     /// Execute a grasp given as the contract's JSON on an object, in physics.
     Execute(ExecuteArgs),
+    /// Run an experiment file (experiments/*.toml): scan → plan → physics for every object
+    /// and seeded viewpoint; write CSV, summary and metadata into results/.
+    Experiment(ExperimentArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -110,6 +113,18 @@ struct ExecuteArgs {
     grasp: PathBuf,
 }
 
+#[derive(clap::Args, Debug)]
+struct ExperimentArgs {
+    /// The experiment file (experiments/*.toml).
+    config: PathBuf,
+    /// Output folder (default: results/<experiment name>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads (default: rayon's, one per core). The files do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -119,6 +134,7 @@ fn main() -> ExitCode {
         Command::Scan(args) => cmd_scan(args),
         Command::Grasp(args) => cmd_grasp(args),
         Command::Execute(args) => cmd_execute(args),
+        Command::Experiment(args) => cmd_experiment(args),
     };
     match result {
         Ok(code) => code,
@@ -174,10 +190,112 @@ fn cmd_scan(_args: ScanArgs) -> anyhow::Result<ExitCode> {
     anyhow::bail!("scan: not built yet")
 }
 
-fn cmd_grasp(_args: GraspArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("grasp: not built yet")
+/// `X,Y,Z` in metres (private until the shared parser lands in main.rs).
+fn parse_xyz_arg(flag: &str, text: &str) -> anyhow::Result<pcagrasp::geom::Point3> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    anyhow::ensure!(
+        parts.len() == 3,
+        "{flag}: expected X,Y,Z (three numbers), got {text:?}"
+    );
+    let mut v = [0.0; 3];
+    for (slot, part) in v.iter_mut().zip(&parts) {
+        *slot = part
+            .parse::<f64>()
+            .map_err(|e| anyhow::anyhow!("{flag}: {part:?} is not a number: {e}"))?;
+        anyhow::ensure!(slot.is_finite(), "{flag}: {part:?} is not finite");
+    }
+    Ok(pcagrasp::geom::Point3::new(v[0], v[1], v[2]))
 }
 
-fn cmd_execute(_args: ExecuteArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("execute: not built yet")
+fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
+    use anyhow::Context;
+    use pcagrasp::experiment::{RigKind, grasp_trial, stats};
+    let rig: RigKind = args
+        .rig
+        .parse()
+        .map_err(|e: String| anyhow::anyhow!("--rig: {e}"))?;
+    anyhow::ensure!(args.trials >= 1, "--trials: must be at least 1");
+    let eye = args
+        .camera
+        .as_deref()
+        .map(|c| parse_xyz_arg("--camera", c))
+        .transpose()?;
+    let object = pcagrasp::objects::load_object(&args.object)?;
+    let gripper = pcagrasp::sim::Gripper::from_urdf(pcagrasp::sim::Gripper::default_urdf_path())?;
+    let noise = pcagrasp::sensor::NoiseModel::kinect();
+    let params = pcagrasp::sim::TrialParams::default();
+    let mut outputs = Vec::with_capacity(args.trials);
+    let mut successes = 0;
+    for k in 0..args.trials {
+        let r = grasp_trial(&object, eye, rig, &noise, args.seed, k, &gripper, &params)
+            .with_context(|| format!("{}: trial {k}", args.object.display()))?;
+        successes += usize::from(r.outcome.success);
+        outputs.push(serde_json::json!({ "grasp": r.grasp, "outcome": r.outcome }));
+    }
+    let json = if args.trials == 1 {
+        outputs.pop().expect("one trial ran")
+    } else {
+        serde_json::Value::Array(outputs)
+    };
+    println!("{}", serde_json::to_string_pretty(&json)?);
+    if args.trials > 1 {
+        let (lo, hi) =
+            stats::wilson_interval(successes, args.trials, stats::Z_95).expect("trials ≥ 1");
+        eprintln!(
+            "{}: {successes}/{} trials succeeded ({:.1} %, 95 % Wilson {:.1}–{:.1} %)",
+            object.name,
+            args.trials,
+            100.0 * successes as f64 / args.trials as f64,
+            100.0 * lo,
+            100.0 * hi
+        );
+    }
+    Ok(if successes == args.trials {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn cmd_execute(args: ExecuteArgs) -> anyhow::Result<ExitCode> {
+    let object = pcagrasp::objects::load_object(&args.object)?;
+    let grasp = pcagrasp::experiment::read_grasp(&args.grasp)?;
+    let gripper = pcagrasp::sim::Gripper::from_urdf(pcagrasp::sim::Gripper::default_urdf_path())?;
+    let outcome = pcagrasp::sim::run_trial(
+        &object,
+        &pcagrasp::geom::Isometry3::identity(),
+        &grasp,
+        &gripper,
+        &pcagrasp::sim::TrialParams::default(),
+    )?;
+    println!("{}", serde_json::to_string_pretty(&outcome)?);
+    Ok(if outcome.success {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
+    use anyhow::Context;
+    use pcagrasp::experiment::{Experiment, run_experiment_on, write_results};
+    let exp = Experiment::load(&args.config)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(&exp.name));
+    eprintln!(
+        "{}: {} objects × {} viewpoints",
+        exp.name,
+        exp.objects.len(),
+        exp.viewpoints_per_object
+    );
+    let results = run_experiment_on(&exp, args.threads)?;
+    for path in write_results(&out, &exp, &results)? {
+        eprintln!("wrote {}", path.display());
+    }
+    let summary = std::fs::read_to_string(out.join("summary.md"))
+        .with_context(|| format!("reading back {}", out.join("summary.md").display()))?;
+    print!("{summary}");
+    eprintln!("{:.1} s", results.wall_s);
+    Ok(ExitCode::SUCCESS)
 }

@@ -32,7 +32,7 @@ pub use grasp_check::{GraspCheckError, check_grasp, read_grasp};
 pub use output::write_results;
 pub use runner::{
     ExperimentResults, ScanPlan, TrialRecord, TrialTiming, grasp_trial, look_target,
-    run_experiment, scan_and_plan, trial_seed, viewpoint_for,
+    run_experiment, run_experiment_on, scan_and_plan, trial_seed, viewpoint_for,
 };
 
 /// Why an experiment could not be run or written. Outcomes (no grasp, dropped, unreachable)
@@ -107,6 +107,9 @@ pub enum ExperimentError {
         #[source]
         source: crate::sim::SimError,
     },
+    /// The worker threads could not start.
+    #[error("worker threads: {0}")]
+    Threads(String),
     /// A CSV could not be formatted.
     #[error("writing CSV: {0}")]
     Csv(String),

@@ -308,6 +308,30 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
     })
 }
 
+/// [`run_experiment`] on a rayon pool of `threads` workers (`None`: rayon's default, one per
+/// core). The results do not depend on the count.
+///
+/// # Errors
+/// [`ExperimentError::Threads`] if the pool cannot start, else as [`run_experiment`].
+pub fn run_experiment_on(
+    exp: &Experiment,
+    threads: Option<usize>,
+) -> Result<ExperimentResults, ExperimentError> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        if n == 0 {
+            return Err(ExperimentError::Threads(
+                "the thread count must be at least 1".into(),
+            ));
+        }
+        pool = pool.num_threads(n);
+    }
+    let pool = pool
+        .build()
+        .map_err(|e| ExperimentError::Threads(e.to_string()))?;
+    pool.install(|| run_experiment(exp))
+}
+
 #[allow(clippy::too_many_arguments)]
 fn run_scan(
     exp: &Experiment,
