@@ -1,0 +1,276 @@
+//! Stage boundary sim → experiment (issue 4, parts 3 and 5): a tiny experiment runs and
+//! writes the CSV it should, byte-identically on 1 and 2 threads; a misspelt key is an
+//! error naming the file and the field; `pcagrasp execute` runs a hand-written grasp.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use pcagrasp::experiment::output::TRIALS_COLUMNS;
+use pcagrasp::experiment::{Experiment, ExperimentError, run_experiment_on, write_results};
+
+fn repo(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// 2 objects × 2 viewpoints, short hold and shake (physics of a few simulated seconds).
+fn tiny_config(dir: &Path) -> PathBuf {
+    let text = format!(
+        "name = \"tiny\"\n\
+         objects = [{:?}, {:?}]\n\
+         viewpoints_per_object = 2\n\
+         seed = 11\n\
+         noise = true\n\
+         [trial]\n\
+         hold_time_s = 0.2\n\
+         shake_time_s = 0.25\n",
+        repo("objects/water_bottle.toml"),
+        repo("objects/oatmeal_box.toml"),
+    );
+    let file = dir.join("tiny.toml");
+    std::fs::write(&file, text).expect("temp dir is writable");
+    file
+}
+
+/// Runs the tiny experiment on `threads` workers; returns each result file's text.
+fn run_tiny(threads: usize) -> BTreeMap<String, String> {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let exp = Experiment::load(&tiny_config(dir.path())).expect("tiny config is valid");
+    let res = run_experiment_on(&exp, Some(threads)).expect("tiny experiment runs");
+    let out = dir.path().join("out");
+    let files = write_results(&out, &exp, &res).expect("results written");
+    files
+        .iter()
+        .map(|p| {
+            let name = p.file_name().expect("file").to_string_lossy().into_owned();
+            (
+                name,
+                std::fs::read_to_string(p).expect("written file reads"),
+            )
+        })
+        .collect()
+}
+
+fn two_thread_run() -> &'static BTreeMap<String, String> {
+    static RUN: OnceLock<BTreeMap<String, String>> = OnceLock::new();
+    RUN.get_or_init(|| run_tiny(2))
+}
+
+#[test]
+fn tiny_experiment_writes_header_and_rows() {
+    let files = two_thread_run();
+    let names: Vec<&str> = files.keys().map(String::as_str).collect();
+    assert_eq!(
+        names,
+        [
+            "correlations.csv",
+            "metadata.json",
+            "summary.csv",
+            "summary.md",
+            "timing.csv",
+            "trials.csv"
+        ]
+    );
+    let trials = &files["trials.csv"];
+    let mut reader = csv::Reader::from_reader(trials.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .expect("header")
+        .iter()
+        .map(String::from)
+        .collect();
+    assert_eq!(header, TRIALS_COLUMNS);
+    let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.expect("row")).collect();
+    assert_eq!(rows.len(), 4, "{trials}");
+    let col = |name: &str| {
+        TRIALS_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .expect("column exists")
+    };
+    let keys: Vec<(String, String)> = rows
+        .iter()
+        .map(|r| {
+            (
+                r[col("object")].to_string(),
+                r[col("viewpoint")].to_string(),
+            )
+        })
+        .collect();
+    let expected: Vec<(String, String)> = [
+        ("water_bottle", "0"),
+        ("water_bottle", "1"),
+        ("oatmeal_box", "0"),
+        ("oatmeal_box", "1"),
+    ]
+    .iter()
+    .map(|(o, v)| (o.to_string(), v.to_string()))
+    .collect();
+    assert_eq!(keys, expected);
+    for r in &rows {
+        let status = &r[col("status")];
+        assert!(
+            ["success", "dropped", "slipped", "unreachable", "refused"].contains(&status),
+            "{status}"
+        );
+        let planned = &r[col("plan_status")];
+        assert!(planned == "ok" || planned == "no_grasp", "{planned}");
+        // A no_grasp is refused and carries the planner's reason; an ok grasp has a width.
+        if planned == "no_grasp" {
+            assert_eq!(status, "refused");
+            assert!(!r[col("failure")].is_empty());
+            assert!(r[col("width_m")].is_empty());
+        } else {
+            let w: f64 = r[col("width_m")].parse().expect("width is a number");
+            assert!(w > 0.0 && w < 0.085, "{w}");
+        }
+        assert_eq!(
+            &r[col("success")],
+            if status == "success" { "true" } else { "false" }
+        );
+        // The camera lies 0.5–0.8 m from the object, above the table.
+        let z: f64 = r[col("camera_z_m")].parse().expect("camera z");
+        assert!(z > 0.1, "{z}");
+        assert!(r[col("seed")].parse::<u64>().is_ok());
+    }
+    // No wall time in the deterministic files.
+    assert!(!trials.contains("_ms"));
+    assert!(!files["metadata.json"].contains("wall"));
+
+    // summary.csv: one row per object, then `all`, whose counts add up.
+    let mut s = csv::Reader::from_reader(files["summary.csv"].as_bytes());
+    let rows: Vec<csv::StringRecord> = s.records().map(|r| r.expect("row")).collect();
+    let objects: Vec<&str> = rows.iter().map(|r| &r[1]).collect();
+    assert_eq!(objects, ["water_bottle", "oatmeal_box", "all"]);
+    assert_eq!(&rows[2][2], "4");
+    let successes: usize = rows[..2]
+        .iter()
+        .map(|r| r[6].parse::<usize>().expect("n"))
+        .sum();
+    assert_eq!(rows[2][6].parse::<usize>().expect("n"), successes);
+    let (lo, hi): (f64, f64) = (
+        rows[2][8].parse().expect("low"),
+        rows[2][9].parse().expect("high"),
+    );
+    assert!((0.0..=1.0).contains(&lo) && lo <= hi && hi <= 1.0);
+
+    // correlations.csv: the two claims plus the success rows.
+    let c = &files["correlations.csv"];
+    assert!(
+        c.starts_with("friction,x,y,population,n,spearman_rho,p_value\n"),
+        "{c}"
+    );
+    assert!(c.contains("object,xoz_dz_m,rotation_rad,executed,"), "{c}");
+    assert!(c.contains("object,xoy_angle_rad,slip_m,executed,"), "{c}");
+    let meta: serde_json::Value =
+        serde_json::from_str(&files["metadata.json"]).expect("metadata is JSON");
+    assert_eq!(meta["seed"], 11);
+    assert!(meta["crate_versions"]["rapier3d"].as_str().is_some());
+    assert!(files["summary.md"].contains("| success rate, all trials |"));
+}
+
+#[test]
+fn same_bytes_with_one_and_two_threads() {
+    let one = run_tiny(1);
+    let two = two_thread_run();
+    for name in [
+        "trials.csv",
+        "summary.csv",
+        "correlations.csv",
+        "summary.md",
+        "metadata.json",
+    ] {
+        assert!(
+            one[name] == two[name],
+            "{name} differs:\n{}\n---\n{}",
+            one[name],
+            two[name]
+        );
+    }
+}
+
+#[test]
+fn misspelt_key_names_file_and_field() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("typo.toml");
+    std::fs::write(
+        &file,
+        "objects = \"all\"\nseed = 1\n[viewpoints]\nmin_distanse_m = 0.4\n",
+    )
+    .expect("write");
+    let err = Experiment::load(&file).expect_err("misspelt key");
+    assert!(matches!(err, ExperimentError::Parse { .. }), "{err:?}");
+    let text = err.to_string();
+    assert!(text.contains(&file.display().to_string()), "{text}");
+    assert!(text.contains("min_distanse_m"), "{text}");
+    // The CLI reports it and exits 2.
+    let out = Command::new(env!("CARGO_BIN_EXE_pcagrasp"))
+        .arg("experiment")
+        .arg(&file)
+        .output()
+        .expect("binary runs");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("min_distanse_m") && stderr.contains("typo.toml"),
+        "{stderr}"
+    );
+}
+
+fn grasp_json(approach: [f64; 3]) -> String {
+    // A side grasp across the oatmeal box's 6.5 cm side, at mid-height (the box is
+    // 6.5 × 14 × 19 cm, standing centred on the origin).
+    serde_json::json!({
+        "schema": "pcagrasp.grasp/1", "status": "ok", "failure": null, "frame": "world",
+        "position": [0.0, 0.0, 0.095], "approach": approach, "closing": [-1.0, 0.0, 0.0],
+        "width": 0.065, "xoy_angle": 0.0, "xoz_dz": 0.0, "object_frame": null,
+        "camera": [0.0, -0.6, 0.3], "points": 1000, "millis": 1.0
+    })
+    .to_string()
+}
+
+fn execute(grasp: &str) -> std::process::Output {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("grasp.json");
+    std::fs::write(&file, grasp).expect("write");
+    Command::new(env!("CARGO_BIN_EXE_pcagrasp"))
+        .arg("execute")
+        .arg(repo("objects/oatmeal_box.toml"))
+        .arg(&file)
+        .output()
+        .expect("binary runs")
+}
+
+#[test]
+fn execute_centred_box_grasp_succeeds() {
+    let out = execute(&grasp_json([0.0, 1.0, 0.0]));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let outcome: pcagrasp::sim::TrialOutcome =
+        serde_json::from_str(&stdout).expect("stdout is a TrialOutcome");
+    assert!(outcome.success, "{}", outcome.reason);
+    assert!(outcome.rise_m.expect("measured") > 0.08);
+}
+
+#[test]
+fn execute_non_unit_approach_exits_2() {
+    let out = execute(&grasp_json([0.0, 1.5, 0.0]));
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("approach") && stderr.contains("unit"),
+        "{stderr}"
+    );
+    assert!(out.stdout.is_empty());
+    // Not orthogonal: `closing` is named.
+    let tilted = grasp_json([0.0, 1.0, 0.0]).replace("[-1.0,0.0,0.0]", "[-0.8,0.6,0.0]");
+    let out = execute(&tilted);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("closing"));
+}
