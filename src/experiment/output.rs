@@ -397,6 +397,20 @@ fn rho_text(s: &Spearman) -> String {
     }
 }
 
+/// The experiment file as the regenerating command names it: `experiments/NAME.toml` when it
+/// lies in a folder called `experiments` (the repository's), else its file name (so that the
+/// text does not depend on where a temporary copy lives).
+fn command_path(file: &Path) -> String {
+    let name = file
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    match file.parent().and_then(Path::file_name) {
+        Some(dir) if dir == "experiments" => format!("experiments/{name}"),
+        _ => name,
+    }
+}
+
 /// `summary.md` as text: the headline table with the paper's claims, per-object rates and
 /// the outcome counts.
 pub fn summary_md(
@@ -417,10 +431,7 @@ pub fn summary_md(
          base seed {}, rig `{}`, depth noise {}, gripper `{}` (G_r = {:.4} m, pad {:.4} m). \
          A `no_grasp` counts as a failed trial. Correlations are over the planned grasps \
          physics executed (success, dropped or slipped), with |ΔZ|.\n",
-        exp.file
-            .file_name()
-            .map(|f| format!("experiments/{}", f.to_string_lossy()))
-            .unwrap_or_default(),
+        command_path(&exp.file),
         res.object_names.len(),
         exp.viewpoints_per_object,
         exp.seed,
