@@ -276,23 +276,6 @@ fn cmd_scan(_args: ScanArgs) -> anyhow::Result<ExitCode> {
     anyhow::bail!("scan: not built yet")
 }
 
-/// `X,Y,Z` in metres (private until the shared parser lands in main.rs).
-fn parse_xyz_arg(flag: &str, text: &str) -> anyhow::Result<pcagrasp::geom::Point3> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    anyhow::ensure!(
-        parts.len() == 3,
-        "{flag}: expected X,Y,Z (three numbers), got {text:?}"
-    );
-    let mut v = [0.0; 3];
-    for (slot, part) in v.iter_mut().zip(&parts) {
-        *slot = part
-            .parse::<f64>()
-            .map_err(|e| anyhow::anyhow!("{flag}: {part:?} is not a number: {e}"))?;
-        anyhow::ensure!(slot.is_finite(), "{flag}: {part:?} is not finite");
-    }
-    Ok(pcagrasp::geom::Point3::new(v[0], v[1], v[2]))
-}
-
 fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
     use anyhow::Context;
     use pcagrasp::experiment::{RigKind, grasp_trial, stats};
@@ -304,7 +287,7 @@ fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
     let eye = args
         .camera
         .as_deref()
-        .map(|c| parse_xyz_arg("--camera", c))
+        .map(|c| parse_xyz("--camera", c))
         .transpose()?;
     let object = pcagrasp::objects::load_object(&args.object)?;
     let gripper = pcagrasp::sim::Gripper::from_urdf(pcagrasp::sim::Gripper::default_urdf_path())?;

@@ -11,7 +11,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::cloud::Cloud;
-use crate::geom::{Isometry3, Point3, Vector3};
+use crate::geom::{Isometry3, Point3};
 use crate::objects::ObjectModel;
 use crate::planner::{Grasp, PlannerParams};
 use crate::sensor::{
@@ -172,17 +172,10 @@ pub fn scan_and_plan(
     })
 }
 
-/// Scene → plan on one cloud.
+/// Scene → plan on one cloud: [`crate::planner::plan`] (step 1 filtering, step 2 to the
+/// world frame, steps 3–7).
 fn plan_cloud(cloud: &Cloud, params: &PlannerParams) -> Result<Grasp, crate::planner::PlanError> {
-    // Stand-in until `planner::plan` (filtering + steps 3–7) is merged: drop the table by
-    // its known height and plan on the rest.
-    let points: Vec<Point3> = cloud
-        .points_in_world()
-        .into_iter()
-        .filter(|p| p.z > 0.005)
-        .collect();
-    let camera = cloud.camera_in_world();
-    Ok(crate::planner::plan_object(&points, &camera, &Vector3::z(), params)?.grasp)
+    Ok(crate::planner::plan(cloud, params)?.grasp)
 }
 
 /// Wall times of one trial, milliseconds (not deterministic; kept out of `trials.csv`).
