@@ -480,8 +480,8 @@ pub fn summary_md(
         );
         let _ = writeln!(
             s,
-            "| grasps planned | a grasp within one second for each view | {}/{} ({} unreachable \
-             at the pre-grasp pose) |",
+            "| grasps planned | a grasp for every object shown (Tables I–III); four failure \
+             risks named (Sec. II.B) | {}/{} ({} unreachable at the pre-grasp pose) |",
             all.grasps_planned, all.trials, all.unreachable
         );
         let _ = writeln!(
