@@ -219,7 +219,7 @@ pub fn filter_scene(
         fit_time += started.elapsed();
         fit_details.push(describe_plane(&fit, total, "removed"));
         let started = Instant::now();
-        let margin = params.plane.removal_margin_m;
+        let margin = fit.removal_margin_m(&params.plane);
         remaining = remove_plane(&remaining, &fit.plane, margin);
         candidates = candidates.map(|c| remove_plane(&c, &fit.plane, margin));
         removal_time += started.elapsed();
@@ -239,9 +239,23 @@ pub fn filter_scene(
         removal_time,
         remaining.len(),
         format!(
-            "{} plane(s) removed, margin {:.4} m",
+            "{} plane(s) removed, margin {}",
             removed_planes.len(),
-            params.plane.removal_margin_m
+            if removed_planes.is_empty() {
+                "-".to_owned()
+            } else {
+                removed_planes
+                    .iter()
+                    .map(|f| {
+                        format!(
+                            "{:.4} m (rms {:.4} m)",
+                            f.removal_margin_m(&params.plane),
+                            f.rms_m
+                        )
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            }
         ),
     );
 

@@ -74,17 +74,31 @@ pub struct PlaneParams {
     /// bookshelf front, kept, then the table, removed). Supports are
     /// removed; the others stay but are left out of the next fits.
     pub max_planes: usize,
-    /// Support test: of the points between `removal_margin_m` and
-    /// `support_band_m` from the plane, at most this share may lie on the far
-    /// side (away from the camera) for the plane to be removed as the table,
+    /// Support test: of the points off the plane within `support_band_m`
+    /// (camera side: beyond the removal margin; far side: deeper than
+    /// `support_far_depth_m`), at most this share may lie on the far side
+    /// (away from the camera) for the plane to be removed as the table,
     /// unitless 0–1 (default 0.5). See [`is_support_plane`].
     pub max_far_side_fraction: f64,
     /// Support test: only points at most this far from the plane count,
-    /// metres (default 0.05). See [`is_support_plane`].
+    /// metres (default 0.10). See [`is_support_plane`].
     pub support_band_m: f64,
+    /// Support test: far-side points count only deeper than this behind the
+    /// plane, metres (default 0.045: deeper than a table top is thick, so
+    /// the table's own front edge, seen from a high head camera, and depth
+    /// noise never vote; the body behind an object's face does). See
+    /// [`is_support_plane`].
+    pub support_far_depth_m: f64,
     /// Points at most this far above the refined plane (and all below it)
-    /// are removed, metres (default 0.005).
+    /// are removed, metres (default 0.005). The margin used is the larger of
+    /// this and `noise_margin_sigmas` × the plane's inlier RMS residual
+    /// ([`PlaneFit::removal_margin_m`]), so a far, noisy table goes whole.
     pub removal_margin_m: f64,
+    /// Noise-scaled removal margin, in RMS residuals of the plane's inliers,
+    /// unitless (default 3). A table 1.5–2 m from a structured-light sensor
+    /// has σ ≈ 4–7 mm (Nguyen et al. 2012), which a fixed 5 mm margin leaves
+    /// as speckle above the table; near tables (σ ≈ 1 mm) keep the 5 mm floor.
+    pub noise_margin_sigmas: f64,
     /// Seed of the `ChaCha8Rng` that draws the samples (default 0).
     pub seed: u64,
 }
@@ -101,8 +115,10 @@ impl Default for PlaneParams {
             min_inlier_fraction: 0.15,
             max_planes: 3,
             max_far_side_fraction: 0.5,
-            support_band_m: 0.05,
+            support_band_m: 0.10,
+            support_far_depth_m: 0.045,
             removal_margin_m: 0.005,
+            noise_margin_sigmas: 3.0,
             seed: 0,
         }
     }
@@ -115,6 +131,22 @@ pub struct PlaneFit {
     pub plane: Plane,
     /// Points of the input within `distance_threshold_m` of `plane`.
     pub num_inliers: usize,
+    /// RMS distance of those inliers to `plane`, metres: the depth noise.
+    pub rms_m: f64,
+}
+
+impl PlaneFit {
+    /// The removal margin for this plane, metres: the larger of
+    /// `params.removal_margin_m` and `params.noise_margin_sigmas` × the
+    /// inliers' RMS residual (finite; NaN parameters fall back to the floor).
+    pub fn removal_margin_m(&self, params: &PlaneParams) -> f64 {
+        let scaled = params.noise_margin_sigmas * self.rms_m;
+        if scaled.is_finite() {
+            params.removal_margin_m.max(scaled)
+        } else {
+            params.removal_margin_m
+        }
+    }
 }
 
 /// How the points lie around a plane, for the support test.
@@ -201,12 +233,22 @@ pub fn fit_dominant_plane(
             offset_m: -plane.offset_m,
         };
     }
-    let num_inliers = points
+    let (num_inliers, sum_sq) = points
         .iter()
-        .filter(|p| plane.signed_distance(p).abs() <= threshold)
-        .count();
+        .map(|p| plane.signed_distance(p))
+        .filter(|s| s.abs() <= threshold)
+        .fold((0usize, 0.0f64), |(k, q), s| (k + 1, q + s * s));
+    let rms_m = if num_inliers > 0 {
+        (sum_sq / num_inliers as f64).sqrt()
+    } else {
+        0.0
+    };
     let fraction = num_inliers as f64 / n as f64;
-    (fraction >= params.min_inlier_fraction).then_some(PlaneFit { plane, num_inliers })
+    (fraction >= params.min_inlier_fraction).then_some(PlaneFit {
+        plane,
+        num_inliers,
+        rms_m,
+    })
 }
 
 /// RANSAC's adaptive hypothesis count N = ln(1 − p) / ln(1 − w³) for a
@@ -293,9 +335,17 @@ fn refit(points: &[Point3], plane: &Plane, threshold: f64) -> Option<Plane> {
     })
 }
 
-/// Counts the points on `plane` (|distance| ≤ `margin_m`), on the camera's
-/// side and on the far side within `band_m`, and beyond the band; metres.
-pub fn side_counts(points: &[Point3], plane: &Plane, margin_m: f64, band_m: f64) -> SideCounts {
+/// Counts the points near `plane` (at most `margin_m` above it or at most
+/// `far_depth_m` below it), on the camera's side beyond the margin and on
+/// the far side deeper than `far_depth_m`, both within `band_m`, and beyond
+/// the band; metres.
+pub fn side_counts(
+    points: &[Point3],
+    plane: &Plane,
+    margin_m: f64,
+    far_depth_m: f64,
+    band_m: f64,
+) -> SideCounts {
     let mut counts = SideCounts::default();
     for p in points {
         let s = plane.signed_distance(p);
@@ -303,7 +353,7 @@ pub fn side_counts(points: &[Point3], plane: &Plane, margin_m: f64, band_m: f64)
             counts.beyond_band += 1;
         } else if s > margin_m {
             counts.camera_side += 1;
-        } else if s < -margin_m {
+        } else if s < -far_depth_m {
             counts.far_side += 1;
         } else {
             counts.on_plane += 1;
@@ -318,10 +368,14 @@ pub fn side_counts(points: &[Point3], plane: &Plane, margin_m: f64, band_m: f64)
 /// Rule: a support has the objects standing on it, on the camera's side and
 /// starting right at its surface; a visible face of a (convex) object has
 /// the rest of the object right behind it. So the plane is the support when,
-/// of the points between `removal_margin_m` and `support_band_m` (5 cm) from
-/// it, at most `max_far_side_fraction` lie on the far side. The band keeps
-/// what lies well under a table (the floor, chairs, a wall below its edge,
-/// 20–70 cm down in `table_scene_mug_stereo_textured.pcd`) out of the vote.
+/// of the points within `support_band_m` (10 cm) of it — on the camera side
+/// beyond the removal margin, on the far side deeper than
+/// `support_far_depth_m` (4.5 cm) — at most `max_far_side_fraction` lie on
+/// the far side. The depth keeps the table's own front edge (a 4 cm thick
+/// top seen from a high head camera) and the depth noise of a far table out
+/// of the vote; the band keeps what lies well under a table (the floor,
+/// chairs, a wall below its edge, 20–70 cm down in
+/// `table_scene_mug_stereo_textured.pcd`) out of it.
 /// Measured: the mug scene's table has 2 points behind and 347 in front
 /// within the band; `milk.pcd`'s largest face (a carton alone, 50 % of its
 /// points) has 869 behind and 10 in front, so it is kept. A plane with
@@ -335,7 +389,8 @@ pub fn is_support_plane(points: &[Point3], fit: &PlaneFit, params: &PlaneParams)
     let counts = side_counts(
         points,
         &fit.plane,
-        params.removal_margin_m,
+        fit.removal_margin_m(params),
+        params.support_far_depth_m,
         params.support_band_m,
     );
     let off = counts.camera_side + counts.far_side;
@@ -463,7 +518,7 @@ mod tests {
             remove_plane(&points, &plane, 0.005),
             vec![points[1], points[3]]
         );
-        let counts = side_counts(&points, &plane, 0.005, 0.1);
+        let counts = side_counts(&points, &plane, 0.005, 0.045, 0.1);
         assert_eq!(
             counts,
             SideCounts {
