@@ -64,6 +64,7 @@ fn tiny_experiment_writes_header_and_rows() {
     assert_eq!(
         names,
         [
+            "bins.csv",
             "correlations.csv",
             "metadata.json",
             "summary.csv",
@@ -72,6 +73,9 @@ fn tiny_experiment_writes_header_and_rows() {
             "trials.csv"
         ]
     );
+    let bins = &files["bins.csv"];
+    assert!(bins.starts_with("figure,bin_low,bin_high,executed,successes,"));
+    assert_eq!(bins.lines().count(), 1 + 15, "{bins}");
     let trials = &files["trials.csv"];
     let mut reader = csv::Reader::from_reader(trials.as_bytes());
     let header: Vec<String> = reader

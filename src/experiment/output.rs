@@ -6,6 +6,7 @@
 //! | `trials.csv` | one row per (object, viewpoint, friction) | yes |
 //! | `summary.csv` | per object and overall: trials, grasps planned, successes, rate, Wilson 95 % | yes |
 //! | `correlations.csv` | Spearman ρ of the paper's force-balance figures against physics | yes |
+//! | `bins.csv` | success of the executed grasps by bins of ΔZ, XOY angle and grasp height | yes |
 //! | `summary.md` | the tables people read, with the paper's claims beside ours | yes |
 //! | `metadata.json` | git revision, config echo, seed, crate versions | yes (no date) |
 //! | `timing.csv` | wall times per trial | no |
@@ -352,6 +353,74 @@ pub fn correlations(res: &ExperimentResults) -> Vec<Correlation> {
         }
     }
     out
+}
+
+/// The bins of `bins.csv`: (figure, column unit, bin edges). The last bin is open.
+const BINS: [(&str, &[f64]); 3] = [
+    ("xoz_dz_m", &[0.0, 0.002, 0.005, 0.01, 0.02]),
+    ("xoy_angle_rad", &[0.0, 0.01, 0.05, 0.15, 0.4]),
+    ("grasp_height_m", &[0.0, 0.03, 0.06, 0.1, 0.15]),
+];
+
+/// `bins.csv` as text: of the executed grasps ([`executed`]), how many succeeded, per bin of
+/// |ΔZ| (eq. 10), of the XOY angle (eq. 5) and of the grasp centre's height above the
+/// table, with the 95 % Wilson interval. A monotone fall with the figure is what the
+/// paper's claim predicts; a correlation can hide it when most grasps sit in one bin.
+pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
+    w.write_record([
+        "figure",
+        "bin_low",
+        "bin_high",
+        "executed",
+        "successes",
+        "success_rate",
+        "wilson_low",
+        "wilson_high",
+    ])
+    .map_err(csv_err)?;
+    for (figure, edges) in BINS {
+        let value = |r: &TrialRecord| -> Option<f64> {
+            match figure {
+                "xoz_dz_m" => r.grasp.xoz_dz.map(f64::abs),
+                "xoy_angle_rad" => r.grasp.xoy_angle,
+                _ => r.grasp.position.map(|p| p[2]),
+            }
+        };
+        for (i, &low) in edges.iter().enumerate() {
+            let high = edges.get(i + 1).copied().unwrap_or(f64::INFINITY);
+            let (mut n, mut k) = (0usize, 0usize);
+            for r in res.records.iter().filter(|r| executed(r)) {
+                if value(r).is_some_and(|v| v >= low && v < high) {
+                    n += 1;
+                    k += usize::from(r.outcome.success);
+                }
+            }
+            let rate = (n > 0).then(|| k as f64 / n as f64);
+            let wilson =
+                crate::experiment::stats::wilson_interval(k, n, crate::experiment::stats::Z_95);
+            w.write_record([
+                figure.to_string(),
+                f6(low),
+                if high.is_finite() {
+                    f6(high)
+                } else {
+                    "inf".into()
+                },
+                n.to_string(),
+                k.to_string(),
+                opt6(rate),
+                opt6(wilson.map(|(lo, _)| lo)),
+                opt6(wilson.map(|(_, hi)| hi)),
+            ])
+            .map_err(csv_err)?;
+        }
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
 }
 
 /// `correlations.csv` as text.
@@ -721,6 +790,7 @@ pub fn write_results(
         write_atomic(dir, "trials.csv", &trials_csv(res)?)?,
         write_atomic(dir, "summary.csv", &summary_csv(&groups)?)?,
         write_atomic(dir, "correlations.csv", &correlations_csv(&cs)?)?,
+        write_atomic(dir, "bins.csv", &bins_csv(res)?)?,
         write_atomic(dir, "summary.md", &summary_md(exp, res, &groups, &cs))?,
         write_atomic(dir, "metadata.json", &metadata_json(exp, res))?,
         write_atomic(dir, "timing.csv", &timing_csv(res)?)?,
