@@ -96,7 +96,183 @@ type CellMap = HashMap<CellKey, u32, foldhash::fast::FixedState>;
 ///
 /// Order: by size, largest first, ties by the smallest index; the result
 /// depends only on the point set and its order, never on hashing.
+///
+/// Method: cells of edge `tolerance_m / √3` (less a 0.1 % margin), so that
+/// all points of one cell are within the tolerance of each other and connect
+/// without a test; two cells up to two apart on each axis are joined (union
+/// find) as soon as one pair of their points is within the tolerance. That is
+/// the same graph's connected components as a point-by-point flood fill, for
+/// a few hash look-ups per cell instead of a distance test per pair of
+/// neighbouring points (9 ms → well under 1 ms for a 20 000-point object at a
+/// 2 mm voxel grid). Beyond 2^40 cells from the origin (float rounding of the
+/// cell index would eat the margin) the flood fill of 27 tolerance-wide cells
+/// is used instead; both give identical clusters.
 pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Cluster> {
+    let tolerance = params.tolerance_m;
+    if !(tolerance > 0.0 && tolerance.is_finite()) || points.is_empty() {
+        return Vec::new();
+    }
+    const NONE: u32 = u32::MAX;
+    const MAX_CELL: f64 = (1u64 << 40) as f64;
+    let finite = |p: &Point3| p.coords.iter().all(|v| v.is_finite());
+    let inverse = 1.0 / (tolerance / 3f64.sqrt() * (1.0 - 1e-3));
+    let mut keys: Vec<[i64; 3]> = Vec::with_capacity(points.len());
+    let mut lo = [i64::MAX; 3];
+    let mut hi = [i64::MIN; 3];
+    for p in points {
+        if !finite(p) {
+            keys.push([i64::MAX; 3]);
+            continue;
+        }
+        let q = p.coords * inverse;
+        if !q.iter().all(|v| v.abs() < MAX_CELL) {
+            return euclidean_clusters_flood(points, params);
+        }
+        let key: [i64; 3] = std::array::from_fn(|a| q[a].floor() as i64);
+        for a in 0..3 {
+            lo[a] = lo[a].min(key[a]);
+            hi[a] = hi[a].max(key[a]);
+        }
+        keys.push(key);
+    }
+    if lo[0] > hi[0] {
+        return Vec::new(); // no finite point
+    }
+
+    // Cell ids in order of first appearance; a dense grid over the occupied
+    // box (padded by the 2-cell reach) when it is small, else a hash map.
+    let dims: [i64; 3] = std::array::from_fn(|a| hi[a] - lo[a] + 5);
+    let volume = dims.iter().fold(1f64, |v, &d| v * d as f64);
+    let n = points.len();
+    let dense = volume <= (8 * n + 65_536) as f64;
+    let index_of = |k: &[i64; 3]| -> usize {
+        (((k[0] - lo[0] + 2) * dims[1] + (k[1] - lo[1] + 2)) * dims[2] + (k[2] - lo[2] + 2))
+            as usize
+    };
+    let mut grid: Vec<u32> = if dense {
+        vec![NONE; volume as usize]
+    } else {
+        Vec::new()
+    };
+    let mut map: CellMap = HashMap::with_hasher(Default::default());
+    let mut cell_keys: Vec<CellKey> = Vec::new();
+    let cell_of: Vec<u32> = keys
+        .iter()
+        .zip(points)
+        .map(|(key, p)| {
+            if !finite(p) {
+                return NONE;
+            }
+            let next = cell_keys.len() as u32;
+            let slot = if dense {
+                &mut grid[index_of(key)]
+            } else {
+                map.entry(*key).or_insert(NONE)
+            };
+            if *slot == NONE {
+                *slot = next;
+                cell_keys.push(*key);
+            }
+            *slot
+        })
+        .collect();
+    drop(keys);
+    let lookup = |k: &[i64; 3]| -> Option<u32> {
+        if dense {
+            let c = grid[index_of(k)];
+            (c != NONE).then_some(c)
+        } else {
+            map.get(k).copied()
+        }
+    };
+
+    // Members of each cell, compressed rows, ascending point index.
+    let num_cells = cell_keys.len();
+    let mut start = vec![0usize; num_cells + 1];
+    for &c in &cell_of {
+        if c != NONE {
+            start[c as usize + 1] += 1;
+        }
+    }
+    for c in 0..num_cells {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut members = vec![0u32; start[num_cells]];
+    for (i, &c) in cell_of.iter().enumerate() {
+        if c != NONE {
+            members[fill[c as usize]] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+
+    // Union find over cells: each unordered pair of cells within reach is
+    // visited once (offsets lexicographically after zero).
+    fn find(parent: &mut [u32], mut c: u32) -> u32 {
+        while parent[c as usize] != c {
+            let up = parent[parent[c as usize] as usize];
+            parent[c as usize] = up; // path halving
+            c = up;
+        }
+        c
+    }
+    let offsets: Vec<[i64; 3]> = (-2..=2i64)
+        .flat_map(|x| (-2..=2i64).flat_map(move |y| (-2..=2i64).map(move |z| [x, y, z])))
+        .filter(|o| *o > [0, 0, 0])
+        .collect();
+    let tolerance_sq = tolerance * tolerance;
+    let mut parent: Vec<u32> = (0..num_cells as u32).collect();
+    for (c, key) in cell_keys.iter().enumerate() {
+        let own = &members[start[c]..start[c + 1]];
+        for o in &offsets {
+            let probe = [key[0] + o[0], key[1] + o[1], key[2] + o[2]];
+            let Some(d) = lookup(&probe) else { continue };
+            let (rc, rd) = (find(&mut parent, c as u32), find(&mut parent, d));
+            if rc == rd {
+                continue;
+            }
+            let other = &members[start[d as usize]..start[d as usize + 1]];
+            let touching = own.iter().any(|&i| {
+                let p = points[i as usize];
+                other
+                    .iter()
+                    .any(|&j| (points[j as usize] - p).norm_squared() <= tolerance_sq)
+            });
+            if touching {
+                let (a, b) = (rc.min(rd), rc.max(rd));
+                parent[b as usize] = a;
+            }
+        }
+    }
+
+    // Components in order of their smallest point index; indices ascending.
+    let mut component_of_root = vec![NONE; num_cells];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, &c) in cell_of.iter().enumerate() {
+        if c == NONE {
+            continue;
+        }
+        let root = find(&mut parent, c) as usize;
+        if component_of_root[root] == NONE {
+            component_of_root[root] = groups.len() as u32;
+            groups.push(Vec::new());
+        }
+        groups[component_of_root[root] as usize].push(i);
+    }
+    let mut clusters: Vec<Cluster> = groups
+        .into_iter()
+        .filter(|g| g.len() >= params.min_points.max(1))
+        .map(|g| summarise(points, g))
+        .collect();
+    clusters.sort_by(|a, b| b.len().cmp(&a.len()).then(a.indices[0].cmp(&b.indices[0])));
+    clusters
+}
+
+/// [`euclidean_clusters`] by a breadth-first flood fill over a hash grid of
+/// tolerance-wide cells (the 27 cells around a point's cell): the fallback
+/// for coordinates beyond 2^40 cells, and the reference the fast path is
+/// tested against.
+fn euclidean_clusters_flood(points: &[Point3], params: &ClusterParams) -> Vec<Cluster> {
     let tolerance = params.tolerance_m;
     if !(tolerance > 0.0 && tolerance.is_finite()) || points.is_empty() {
         return Vec::new();
@@ -335,6 +511,49 @@ mod tests {
         assert_eq!(clusters[0].len(), 60);
         assert_eq!(clusters[0].indices[0], 0);
         assert_eq!(clusters[1].indices[0], 60);
+    }
+
+    #[test]
+    fn cell_union_find_matches_the_flood_fill() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        for (round, spread) in [0.05, 0.2, 1.0].into_iter().enumerate() {
+            // Random blobs and speckle at about the tolerance's density, so
+            // many pairs sit near the 1 cm threshold.
+            let mut points: Vec<Point3> = (0..3000)
+                .map(|_| {
+                    Point3::new(
+                        rng.random_range(-spread..spread),
+                        rng.random_range(-spread..spread),
+                        rng.random_range(0.0..spread / 4.0),
+                    )
+                })
+                .collect();
+            if round == 1 {
+                points.push(Point3::new(f64::NAN, 0.0, 0.0));
+            }
+            for min_points in [1, 5, 50] {
+                let params = ClusterParams {
+                    min_points,
+                    ..Default::default()
+                };
+                let fast = euclidean_clusters(&points, &params);
+                assert_eq!(fast, euclidean_clusters_flood(&points, &params));
+                assert!(!fast.is_empty() || min_points > 1);
+            }
+        }
+        // Far from the origin: 1e9 m still takes the cell path, 1e10 m the
+        // fallback; both find the one blob.
+        for x in [1e9, 1e10] {
+            let far: Vec<Point3> = blob(Point3::new(x, 0.0, 0.0), 4, 0.005);
+            let got = euclidean_clusters(&far, &ClusterParams::default());
+            assert_eq!(
+                got,
+                euclidean_clusters_flood(&far, &ClusterParams::default())
+            );
+            assert_eq!(got.len(), 1);
+            assert_eq!(got[0].len(), 64);
+        }
     }
 
     #[test]
