@@ -10,7 +10,10 @@ use pcagrasp::geom::Vector3;
 use pcagrasp::planner::{PlannerParams, plan_object};
 
 fn main() {
-    let iters: usize = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(50);
+    let iters: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(50);
     let fp = scene::filter_params();
     let pp = PlannerParams::default();
     let t = Instant::now();
@@ -43,9 +46,17 @@ fn main() {
         iso.sort_by(f64::total_cmp);
         println!(
             "{:<24} scale {:.2} raw {:>6} object {:>6} status {:?} {:?} width {:?} | whole min {:.3} med {:.3} ms | iso min {:.3} med {:.3} ms",
-            s.name, s.scale, s.points.len(), out.object.len(), plan.grasp.status, plan.grasp.failure,
+            s.name,
+            s.scale,
+            s.points.len(),
+            out.object.len(),
+            plan.grasp.status,
+            plan.grasp.failure,
             plan.grasp.width.map(|w| (w * 1e3).round() / 1e3),
-            whole[0], whole[iters / 2], iso[0], iso[iters / 2]
+            whole[0],
+            whole[iters / 2],
+            iso[0],
+            iso[iters / 2]
         );
         if std::env::var_os("STAGES").is_some() {
             for (name, m) in &stage_min {

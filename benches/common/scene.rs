@@ -72,7 +72,13 @@ fn bottle() -> &'static [(f64, f64)] {
 
 fn object_points(shape: Shape, scale: f64, camera: &Point3, seed: u64) -> Vec<Point3> {
     match shape {
-        Shape::Box(s) => box_view(s.map(|v| v * scale), camera, OBJECT_SPACING_M, NOISE_M, seed),
+        Shape::Box(s) => box_view(
+            s.map(|v| v * scale),
+            camera,
+            OBJECT_SPACING_M,
+            NOISE_M,
+            seed,
+        ),
         Shape::Revolved(p) => {
             let scaled: Vec<(f64, f64)> = p.iter().map(|&(z, r)| (z * scale, r * scale)).collect();
             revolved_view(&scaled, camera, OBJECT_SPACING_M, NOISE_M, seed)
@@ -84,7 +90,11 @@ fn object_points(shape: Shape, scale: f64, camera: &Point3, seed: u64) -> Vec<Po
 /// bounding solid (a box, or a cylinder of the profile's largest radius)?
 fn hidden(shape: Shape, scale: f64, p: &Point3, camera: &Point3) -> bool {
     let (half, height, round) = match shape {
-        Shape::Box(s) => ([s[0] * scale / 2.0, s[1] * scale / 2.0], s[2] * scale, false),
+        Shape::Box(s) => (
+            [s[0] * scale / 2.0, s[1] * scale / 2.0],
+            s[2] * scale,
+            false,
+        ),
         Shape::Revolved(prof) => {
             let r = prof.iter().map(|&(_, r)| r).fold(0.0, f64::max) * scale;
             ([r, r], prof.last().expect("profile").0 * scale, true)
@@ -118,7 +128,12 @@ fn build(shape: Shape, scale: f64, camera: &Point3, seed: u64) -> Vec<Point3> {
     points
 }
 
-fn object_count(points: &[Point3], camera: &Point3, axis: &Vector3, params: &FilterParams) -> usize {
+fn object_count(
+    points: &[Point3],
+    camera: &Point3,
+    axis: &Vector3,
+    params: &FilterParams,
+) -> usize {
     filter_scene(points, camera, axis, params).object.len()
 }
 
@@ -127,10 +142,25 @@ pub fn scenes(params: &FilterParams) -> Vec<Scene> {
     let side = Point3::new(0.6, 0.1, 0.45);
     let front = Point3::new(0.03, -0.65, 0.45);
     let specs: [(&'static str, usize, Shape, Point3); 5] = [
-        ("table_tennis_bat_1358", 1358, Shape::Box([0.02, 0.15, 0.26]), front),
-        ("shampoo_bottle_7059", 7059, Shape::Box([0.07, 0.04, 0.20]), front),
+        (
+            "table_tennis_bat_1358",
+            1358,
+            Shape::Box([0.02, 0.15, 0.26]),
+            front,
+        ),
+        (
+            "shampoo_bottle_7059",
+            7059,
+            Shape::Box([0.07, 0.04, 0.20]),
+            front,
+        ),
         ("spray_bottle_9801", 9801, Shape::Revolved(bottle()), side),
-        ("oatmeal_box_11214", 11214, Shape::Box([0.08, 0.05, 0.19]), front),
+        (
+            "oatmeal_box_11214",
+            11214,
+            Shape::Box([0.08, 0.05, 0.19]),
+            front,
+        ),
         ("vase_19583", 19583, Shape::Revolved(&VASE), side),
     ];
     specs

@@ -37,14 +37,43 @@ const MAX_AXIS_VOXELS: f64 = (1u64 << 62) as f64;
 const MAX_RETAINED_RECORDS: usize = 1 << 20;
 
 /// The radix sort's per-thread scratch (see [`voxel_grid`]).
-#[derive(Default)]
-struct Scratch {
-    records: Vec<Record<u64>>,
-    buffer: Vec<Record<u64>>,
+struct Scratch<K> {
+    records: Vec<Record<K>>,
+    buffer: Vec<Record<K>>,
+}
+
+impl<K> Default for Scratch<K> {
+    fn default() -> Self {
+        Scratch {
+            records: Vec::new(),
+            buffer: Vec::new(),
+        }
+    }
 }
 
 thread_local! {
-    static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
+    static SCRATCH: std::cell::Cell<Scratch<u64>> = std::cell::Cell::new(Scratch::default());
+    static SCRATCH32: std::cell::Cell<Scratch<u32>> = std::cell::Cell::new(Scratch::default());
+}
+
+/// A packed voxel key the radix sort can take digits of.
+trait RadixKey: Copy + Default + PartialEq {
+    /// Bits `shift .. shift + width` of the key, as an index.
+    fn digit(self, shift: u32, mask: usize) -> usize;
+}
+
+impl RadixKey for u64 {
+    #[inline(always)]
+    fn digit(self, shift: u32, mask: usize) -> usize {
+        ((self >> shift) as usize) & mask
+    }
+}
+
+impl RadixKey for u32 {
+    #[inline(always)]
+    fn digit(self, shift: u32, mask: usize) -> usize {
+        ((self >> shift) as usize) & mask
+    }
 }
 
 /// 2^16: fixed-point scale of the in-voxel offsets (76 nm at 5 mm, four
@@ -134,7 +163,9 @@ pub(crate) fn voxel_grid_where(
             let q = (p[a] - min[a]) * inverse;
             // q ≥ 0 and < 2^62: truncation is the floor, exact (and, unlike
             // `f64::floor` on baseline x86-64, no libm call).
-            let i = q as u64;
+            // Through i64: a single conversion instruction, where `as u64`
+            // is a branchy sequence; same value for 0 ≤ q < 2^62.
+            let i = q as i64 as u64;
             index[a] = i;
             fraction[a] = ((q - i as f64) * FRACTION_SCALE) as u16; // saturating cast
         }
@@ -146,32 +177,52 @@ pub(crate) fn voxel_grid_where(
     if total_bits <= 64 {
         let shift_y = bits[2];
         let shift_x = bits[1] + bits[2]; // 64 only when bits[0] = 0
-        // Scratch buffers kept per thread between calls: the sort's 2 × 16 B
-        // per point would otherwise be fresh pages (page faults) every call.
-        let mut scratch = SCRATCH.take();
-        let Scratch { records, buffer } = &mut scratch;
-        records.clear();
-        records.extend(kept().map(|p| {
-            let (i, fraction) = split(p);
-            let key = i[0].checked_shl(shift_x).unwrap_or(0) | (i[1] << shift_y) | i[2];
-            Record { key, fraction }
-        }));
-        let n = records.len();
-        if buffer.len() < n {
-            buffer.resize(n, Record::default());
-        }
-        let sorted = radix_sort(&mut records[..], &mut buffer[..n], total_bits);
         let mask_z = (1u64 << bits[2]) - 1;
         let mask_y = (1u64 << bits[1]) - 1;
-        accumulate(sorted, size, bbox, &mut out, |key| {
+        let pack = |p: &Point3| -> (u64, [u16; 3]) {
+            let (i, fraction) = split(p);
+            let key = i[0].checked_shl(shift_x).unwrap_or(0) | (i[1] << shift_y) | i[2];
+            (key, fraction)
+        };
+        let decode = |key: u64| {
             [
                 key.checked_shr(shift_x).unwrap_or(0),
                 (key >> shift_y) & mask_y,
                 key & mask_z,
             ]
-        });
-        if records.capacity() <= MAX_RETAINED_RECORDS {
-            SCRATCH.set(scratch);
+        };
+        // Measured and dropped: one slab of x indices per thread (rayon) was
+        // 20 % slower on the 2-core machine, the pass being memory-bound.
+        {
+            // Keys of up to 32 bits (a table top at 2 mm: 27) sort as
+            // 12-byte records instead of 16: a quarter less memory traffic.
+            if total_bits <= 32 {
+                let pack32 = |p: &Point3| {
+                    let (key, fraction) = pack(p);
+                    (key as u32, fraction) // total_bits ≤ 32: exact
+                };
+                sort_and_accumulate(
+                    &SCRATCH32,
+                    kept(),
+                    pack32,
+                    total_bits,
+                    |key: u32| decode(u64::from(key)),
+                    size,
+                    bbox,
+                    &mut out,
+                );
+            } else {
+                sort_and_accumulate(
+                    &SCRATCH,
+                    kept(),
+                    pack,
+                    total_bits,
+                    decode,
+                    size,
+                    bbox,
+                    &mut out,
+                );
+            }
         }
     } else {
         let mut records: Vec<Record<[u64; 3]>> = Vec::with_capacity(count);
@@ -225,31 +276,68 @@ fn accumulate<K: Copy + PartialEq>(
     }
 }
 
-/// Stable LSD radix sort of records by the low `bits` bits of their key,
-/// 11 bits per pass (two passes for a table-top scene at 5 mm).
+/// Packs the kept points into records (scratch kept per thread between
+/// calls: the sort's 2 × 12–16 B per point would otherwise be fresh pages,
+/// i.e. page faults, every call), radix-sorts them by key and appends one
+/// centroid per voxel to `out`.
+#[allow(clippy::too_many_arguments)]
+fn sort_and_accumulate<'a, K: RadixKey + 'static>(
+    scratch: &'static std::thread::LocalKey<std::cell::Cell<Scratch<K>>>,
+    kept: impl Iterator<Item = &'a Point3>,
+    pack: impl Fn(&Point3) -> (K, [u16; 3]),
+    total_bits: u32,
+    decode: impl Fn(K) -> [u64; 3],
+    size: f64,
+    bbox: (Point3, Point3),
+    out: &mut Vec<Point3>,
+) {
+    let mut taken = scratch.take();
+    let Scratch { records, buffer } = &mut taken;
+    records.clear();
+    records.extend(kept.map(|p| {
+        let (key, fraction) = pack(p);
+        Record { key, fraction }
+    }));
+    let n = records.len();
+    if buffer.len() < n {
+        buffer.resize(n, Record::default());
+    }
+    let sorted = radix_sort(&mut records[..], &mut buffer[..n], total_bits);
+    accumulate(sorted, size, bbox, out, decode);
+    if records.capacity() <= MAX_RETAINED_RECORDS {
+        scratch.set(taken);
+    }
+}
+
+/// Stable LSD radix sort of records by the low `bits` bits of their key, in
+/// as few passes of at most 11 bits as cover them (two for a table-top scene
+/// at 5 mm, three at 2 mm); 14-bit digits measured no faster.
 ///
 /// Written by hand: the voxel grid is on the 10 ms hot path and a linear
 /// two-pass sort of 200 000 keys takes a fraction of the time of a comparison
 /// sort or a hash map; no dependency of ours offers one.
-fn radix_sort<'a>(
-    records: &'a mut [Record<u64>],
-    buffer: &'a mut [Record<u64>],
+fn radix_sort<'a, K: RadixKey>(
+    records: &'a mut [Record<K>],
+    buffer: &'a mut [Record<K>],
     bits: u32,
-) -> &'a [Record<u64>] {
-    const DIGIT: u32 = 11;
-    const BUCKETS: usize = 1 << DIGIT;
-    let passes = bits.div_ceil(DIGIT) as usize;
+) -> &'a [Record<K>] {
+    const MAX_DIGIT: u32 = 11;
+    let passes = bits.div_ceil(MAX_DIGIT);
     if passes == 0 || records.len() < 2 {
         return records;
     }
+    let digit = bits.div_ceil(passes);
+    let buckets = 1usize << digit;
+    let mask = buckets - 1;
+    let passes = passes as usize;
     // All digit histograms in one read of the records.
-    let mut offsets = vec![[0usize; BUCKETS]; passes];
+    let mut offsets = vec![0usize; buckets * passes];
     for r in records.iter() {
-        for (pass, histogram) in offsets.iter_mut().enumerate() {
-            histogram[((r.key >> (pass as u32 * DIGIT)) as usize) & (BUCKETS - 1)] += 1;
+        for pass in 0..passes {
+            offsets[pass * buckets + r.key.digit(pass as u32 * digit, mask)] += 1;
         }
     }
-    for histogram in offsets.iter_mut() {
+    for histogram in offsets.chunks_exact_mut(buckets) {
         let mut running = 0;
         for o in histogram.iter_mut() {
             let count = *o;
@@ -258,10 +346,18 @@ fn radix_sort<'a>(
         }
     }
     let (mut source, mut target) = (records, buffer);
-    for (pass, histogram) in offsets.iter_mut().enumerate() {
-        let shift = pass as u32 * DIGIT;
+    for (pass, histogram) in offsets.chunks_exact_mut(buckets).enumerate() {
+        let shift = pass as u32 * digit;
+        // A pass whose digit is the same for every record moves nothing.
+        if histogram[source[0].key.digit(shift, mask)] == 0
+            && histogram
+                .get(source[0].key.digit(shift, mask) + 1)
+                .is_none_or(|&next| next == source.len())
+        {
+            continue;
+        }
         for r in source.iter() {
-            let d = ((r.key >> shift) as usize) & (BUCKETS - 1);
+            let d = r.key.digit(shift, mask);
             target[histogram[d]] = *r;
             histogram[d] += 1;
         }
