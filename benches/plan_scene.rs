@@ -3,7 +3,7 @@
 //! and one object), the object scaled so that about 1 358 / 7 059 / 9 801 /
 //! 11 214 / 19 583 of its points survive filtering (the paper's Table IV
 //! sizes; see `benches/common/scene.rs`, which also explains the 2 mm voxel).
-//! Two groups: `whole_scene` (step 1 filtering + steps 3–7) and `isolated`
+//! Two groups: `whole_scene` (`planner::plan`: step 1 filtering + steps 3–7) and `isolated`
 //! (steps 3–7 on the filtered object's points). The actual counts and each
 //! plan's status are printed first.
 //!
@@ -15,46 +15,47 @@ mod scene;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use pcagrasp::cloud::filter::filter_scene;
-use pcagrasp::geom::Vector3;
-use pcagrasp::planner::{PlannerParams, plan_object};
+use pcagrasp::planner::{plan, plan_object};
 
 fn bench(c: &mut Criterion) {
-    let filter = scene::filter_params();
-    let planner = PlannerParams::default();
-    let scenes = scene::scenes(&filter);
-    let up = Vector3::z();
-    for s in &scenes {
-        let out = filter_scene(&s.points, &s.camera, &s.view_axis, &filter);
-        let plan = plan_object(&out.object, &s.camera, &up, &planner).expect("finite");
+    let params = scene::planner_params();
+    let scenes = scene::scenes(&params.filter);
+    // The isolated object's points and the pipeline's "up" (the table normal).
+    let objects: Vec<_> = scenes
+        .iter()
+        .map(|s| {
+            let out = plan(&s.cloud(), &params).expect("finite");
+            let filtered = out.filter.expect("plan filters");
+            let up = filtered.plane.expect("a table").plane.normal;
+            (filtered.object, up, out.grasp)
+        })
+        .collect();
+    for (s, (object, _, plan)) in scenes.iter().zip(&objects) {
         eprintln!(
             "{}: {} scene points, object scale {:.2}, {} object points after filtering \
              (target {}), {:?} {:?} width {:?} m",
             s.name,
             s.points.len(),
             s.scale,
-            out.object.len(),
+            object.len(),
             s.target,
-            plan.grasp.status,
-            plan.grasp.failure,
-            plan.grasp.width,
+            plan.status,
+            plan.failure,
+            plan.width,
         );
     }
     let mut group = c.benchmark_group("whole_scene");
     for s in &scenes {
+        let cloud = s.cloud();
         group.bench_function(s.name, |b| {
-            b.iter(|| {
-                let out = filter_scene(black_box(&s.points), &s.camera, &s.view_axis, &filter);
-                plan_object(&out.object, &s.camera, &up, &planner).expect("finite")
-            })
+            b.iter(|| plan(black_box(&cloud), &params).expect("finite"))
         });
     }
     group.finish();
     let mut group = c.benchmark_group("isolated");
-    for s in &scenes {
-        let object = filter_scene(&s.points, &s.camera, &s.view_axis, &filter).object;
+    for (s, (object, up, _)) in scenes.iter().zip(&objects) {
         group.bench_function(s.name, |b| {
-            b.iter(|| plan_object(black_box(&object), &s.camera, &up, &planner).expect("finite"))
+            b.iter(|| plan_object(black_box(object), &s.camera, up, &params).expect("finite"))
         });
     }
     group.finish();

@@ -5,32 +5,32 @@ mod scene;
 
 use std::time::Instant;
 
-use pcagrasp::cloud::filter::filter_scene;
-use pcagrasp::geom::Vector3;
-use pcagrasp::planner::{PlannerParams, plan_object};
+use pcagrasp::planner::{plan, plan_object};
 
 fn main() {
     let iters: usize = std::env::args()
         .nth(1)
         .and_then(|s| s.parse().ok())
         .unwrap_or(50);
-    let fp = scene::filter_params();
-    let pp = PlannerParams::default();
+    let pp = scene::planner_params();
+    let fp = pp.filter.clone();
     let t = Instant::now();
     let scenes = scene::scenes(&fp);
     eprintln!("built in {:.1} s", t.elapsed().as_secs_f64());
     for s in &scenes {
-        let out = filter_scene(&s.points, &s.camera, &s.view_axis, &fp);
-        let plan = plan_object(&out.object, &s.camera, &Vector3::z(), &pp).expect("finite");
+        let cloud = s.cloud();
+        let first = plan(&cloud, &pp).expect("finite");
+        let out = first.filter.clone().expect("filtered");
+        let up = out.plane.expect("table").plane.normal;
+        let plan1 = first;
         let mut stage_min: Vec<(String, f64)> = Vec::new();
         let mut whole = Vec::new();
         let mut iso = Vec::new();
         for _ in 0..iters {
             let t = Instant::now();
-            let o = filter_scene(&s.points, &s.camera, &s.view_axis, &fp);
-            let p = plan_object(&o.object, &s.camera, &Vector3::z(), &pp).expect("finite");
+            let p = plan(&cloud, &pp).expect("finite");
             whole.push(t.elapsed().as_secs_f64() * 1e3);
-            for (k, st) in o.stages.iter().chain(&p.grasp.stages).enumerate() {
+            for (k, st) in p.grasp.stages.iter().enumerate() {
                 if stage_min.len() <= k {
                     stage_min.push((st.name.clone(), f64::INFINITY));
                 }
@@ -38,7 +38,7 @@ fn main() {
             }
             std::hint::black_box(p);
             let t = Instant::now();
-            let p = plan_object(&out.object, &s.camera, &Vector3::z(), &pp).expect("finite");
+            let p = plan_object(&out.object, &s.camera, &up, &pp).expect("finite");
             iso.push(t.elapsed().as_secs_f64() * 1e3);
             std::hint::black_box(p);
         }
@@ -50,9 +50,9 @@ fn main() {
             s.scale,
             s.points.len(),
             out.object.len(),
-            plan.grasp.status,
-            plan.grasp.failure,
-            plan.grasp.width.map(|w| (w * 1e3).round() / 1e3),
+            plan1.grasp.status,
+            plan1.grasp.failure,
+            plan1.grasp.width.map(|w| (w * 1e3).round() / 1e3),
             whole[0],
             whole[iters / 2],
             iso[0],

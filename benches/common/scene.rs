@@ -10,9 +10,11 @@
 
 #![allow(dead_code)]
 
+use pcagrasp::cloud::Cloud;
 use pcagrasp::cloud::filter::{FilterParams, filter_scene};
 use pcagrasp::cloud::synthetic::{bottle_profile, box_view, revolved_view, table_patch};
-use pcagrasp::geom::{Point3, Vector3};
+use pcagrasp::geom::{Isometry3, Point3, Vector3};
+use pcagrasp::planner::PlannerParams;
 
 /// Raw points of the whole scene (table + object).
 pub const SCENE_POINTS: usize = 200_000;
@@ -135,6 +137,31 @@ fn object_count(
     params: &FilterParams,
 ) -> usize {
     filter_scene(points, camera, axis, params).object.len()
+}
+
+impl Scene {
+    /// The sensor pose: camera +Z along the view axis.
+    pub fn world_from_camera(&self) -> Isometry3 {
+        Isometry3::face_towards(
+            &self.camera,
+            &(self.camera + self.view_axis),
+            &-Vector3::z(),
+        )
+    }
+
+    /// The scene as a world-frame cloud seen from [`Scene::world_from_camera`].
+    pub fn cloud(&self) -> Cloud {
+        Cloud::in_world(self.points.clone(), self.world_from_camera())
+    }
+}
+
+/// The planner parameters of the benches: the defaults with
+/// [`filter_params`].
+pub fn planner_params() -> PlannerParams {
+    PlannerParams {
+        filter: filter_params(),
+        ..PlannerParams::default()
+    }
 }
 
 /// The five scenes, each object scaled (bisection) to its Table IV size.

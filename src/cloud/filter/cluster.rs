@@ -220,11 +220,22 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
         .flat_map(|x| (-2..=2i64).flat_map(move |y| (-2..=2i64).map(move |z| [x, y, z])))
         .filter(|o| *o > [0, 0, 0])
         .collect();
+    // Two sweeps: the 13 touching neighbours first (nearly always joined at
+    // the first pair tried), then the cells two apart, most of which are by
+    // then in the same component and cost no distance test.
+    let (near, far): (Vec<[i64; 3]>, Vec<[i64; 3]>) = offsets
+        .into_iter()
+        .partition(|o| o.iter().all(|d| d.abs() <= 1));
     let tolerance_sq = tolerance * tolerance;
     let mut parent: Vec<u32> = (0..num_cells as u32).collect();
-    for (c, key) in cell_keys.iter().enumerate() {
+    for (c, key) in [&near, &far]
+        .into_iter()
+        .flat_map(|offsets| cell_keys.iter().enumerate().map(move |ck| (offsets, ck)))
+        .map(|(offsets, (c, key))| (c, (key, offsets)))
+    {
+        let (key, offsets) = key;
         let own = &members[start[c]..start[c + 1]];
-        for o in &offsets {
+        for o in offsets {
             let probe = [key[0] + o[0], key[1] + o[1], key[2] + o[2]];
             let Some(d) = lookup(&probe) else { continue };
             let (rc, rd) = (find(&mut parent, c as u32), find(&mut parent, d));

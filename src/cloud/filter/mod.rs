@@ -132,14 +132,14 @@ pub fn filter_scene(
     let started = Instant::now();
     let keep = distance::in_range(camera_in_world, &params.distance);
     let mut num_near = 0usize;
-    let mut bounds: Option<(Point3, Point3)> = None;
+    let mut lo = Point3::from([f64::INFINITY; 3]);
+    let mut hi = Point3::from([f64::NEG_INFINITY; 3]);
     for p in points_in_world.iter().filter(|p| keep(p)) {
         num_near += 1;
-        bounds = Some(match bounds {
-            Some((lo, hi)) => (lo.inf(p), hi.sup(p)),
-            None => (*p, *p),
-        });
+        lo = lo.inf(p);
+        hi = hi.sup(p);
     }
+    let bounds = (num_near > 0).then_some((lo, hi));
     report(
         "distance_filter",
         started.elapsed(),
@@ -203,7 +203,9 @@ pub fn filter_scene(
             fit_time += started.elapsed();
             break;
         };
-        if !is_support_plane(&remaining, &fit, &params.plane) {
+        // The support test and the removal's survivors in one pass.
+        let (support, rest) = plane::support_and_rest(&remaining, &fit, &params.plane);
+        if !support {
             let threshold = params.plane.distance_threshold_m;
             let rest: Vec<Point3> = pool
                 .iter()
@@ -220,7 +222,7 @@ pub fn filter_scene(
         fit_details.push(describe_plane(&fit, total, "removed"));
         let started = Instant::now();
         let margin = params.plane.removal_margin_m;
-        remaining = remove_plane(&remaining, &fit.plane, margin);
+        remaining = rest;
         candidates = candidates.map(|c| remove_plane(&c, &fit.plane, margin));
         removal_time += started.elapsed();
         removed_planes.push(fit);

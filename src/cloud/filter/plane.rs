@@ -342,6 +342,38 @@ pub fn is_support_plane(points: &[Point3], fit: &PlaneFit, params: &PlaneParams)
     counts.far_side as f64 <= params.max_far_side_fraction * off as f64
 }
 
+/// [`is_support_plane`] and, in the same pass over `points`, what
+/// [`remove_plane`] with `params.removal_margin_m` would keep (used only when
+/// the plane is the support): one read of the voxel cloud instead of two.
+pub(crate) fn support_and_rest(
+    points: &[Point3],
+    fit: &PlaneFit,
+    params: &PlaneParams,
+) -> (bool, Vec<Point3>) {
+    let (margin, band) = (params.removal_margin_m, params.support_band_m);
+    let mut counts = SideCounts::default();
+    let mut rest = Vec::new();
+    for p in points {
+        // The same tests, in the same order, as `side_counts` and `remove_plane`.
+        let s = fit.plane.signed_distance(p);
+        if s.abs() > band {
+            counts.beyond_band += 1;
+        } else if s > margin {
+            counts.camera_side += 1;
+        } else if s < -margin {
+            counts.far_side += 1;
+        } else {
+            counts.on_plane += 1;
+        }
+        if s > margin {
+            rest.push(*p);
+        }
+    }
+    let off = counts.camera_side + counts.far_side;
+    let support = counts.far_side as f64 <= params.max_far_side_fraction * off as f64;
+    (support, rest)
+}
+
 /// Keeps only the points on the camera's side of `plane` farther than
 /// `margin_m` from it (paper step 1: "remove the table plane"), which drops
 /// the table and anything under it. World frame, metres; input order kept.

@@ -172,7 +172,9 @@ pub(crate) fn voxel_grid_where(
         (index, fraction)
     };
 
-    let mut out = Vec::with_capacity(count / 2 + 1);
+    // At most one centroid per point: no reallocation (and copy) midway;
+    // pages are only touched as far as they are written.
+    let mut out = Vec::with_capacity(count);
     let bbox = (min, max);
     if total_bits <= 64 {
         let shift_y = bits[2];
