@@ -267,10 +267,18 @@ fn accumulate<K: Copy + PartialEq>(
             }
             end += 1;
         }
-        let n = (end - start) as f64;
+        let count = end - start;
+        let n = count as f64;
         let index = decode(key);
         let centroid: [f64; 3] = std::array::from_fn(|a| {
-            let offset = sum[a] as f64 / n / FRACTION_SCALE;
+            // Dividing by 2^16 is multiplying by 2^-16, exactly; a lone point
+            // (most voxels of a fine grid) needs no division by n = 1 either.
+            let mean = if count == 1 {
+                sum[a] as f64
+            } else {
+                sum[a] as f64 / n
+            };
+            let offset = mean * (1.0 / FRACTION_SCALE);
             (min[a] + (index[a] as f64 + offset) * size).clamp(min[a], max[a])
         });
         out.push(Point3::from(centroid));
@@ -296,49 +304,87 @@ fn sort_and_accumulate<'a, K: RadixKey + 'static>(
     let mut taken = scratch.take();
     let Scratch { records, buffer } = &mut taken;
     records.clear();
+    // All the sort's digit histograms in one read of the records (taking
+    // them as the records are made measured slower).
+    let layout = RadixLayout::new(total_bits);
+    let mut offsets = vec![0usize; layout.buckets * layout.passes];
     records.extend(kept.map(|p| {
         let (key, fraction) = pack(p);
         Record { key, fraction }
     }));
+    for r in records.iter() {
+        layout.count(r.key, &mut offsets);
+    }
     let n = records.len();
     if buffer.len() < n {
         buffer.resize(n, Record::default());
     }
-    let sorted = radix_sort(&mut records[..], &mut buffer[..n], total_bits);
+    let sorted = radix_sort(&mut records[..], &mut buffer[..n], &layout, offsets);
     accumulate(sorted, size, bbox, out, decode);
     if records.capacity() <= MAX_RETAINED_RECORDS {
         scratch.set(taken);
     }
 }
 
-/// Stable LSD radix sort of records by the low `bits` bits of their key, in
-/// as few passes of at most 11 bits as cover them (two for a table-top scene
+/// Digit layout of [`radix_sort`]: as few passes of at most 11 bits as cover
+/// the key's bits.
+#[derive(Clone, Copy)]
+struct RadixLayout {
+    passes: usize,
+    digit: u32,
+    buckets: usize,
+}
+
+impl RadixLayout {
+    fn new(bits: u32) -> RadixLayout {
+        const MAX_DIGIT: u32 = 11;
+        let passes = bits.div_ceil(MAX_DIGIT);
+        let digit = if passes == 0 {
+            0
+        } else {
+            bits.div_ceil(passes)
+        };
+        RadixLayout {
+            passes: passes as usize,
+            digit,
+            buckets: 1usize << digit,
+        }
+    }
+
+    /// Adds `key` to every pass's histogram in `offsets` (pass-major).
+    #[inline(always)]
+    fn count<K: RadixKey>(&self, key: K, offsets: &mut [usize]) {
+        let mask = self.buckets - 1;
+        for pass in 0..self.passes {
+            offsets[pass * self.buckets + key.digit(pass as u32 * self.digit, mask)] += 1;
+        }
+    }
+}
+
+/// Stable LSD radix sort of records by the key bits of `layout`, in as
+/// few passes of at most 11 bits as cover them (two for a table-top scene
 /// at 5 mm, three at 2 mm); 14-bit digits measured no faster.
 ///
 /// Written by hand: the voxel grid is on the 10 ms hot path and a linear
 /// two-pass sort of 200 000 keys takes a fraction of the time of a comparison
 /// sort or a hash map; no dependency of ours offers one.
+///
+/// `offsets` holds the digit histograms of `records` ([`RadixLayout::count`]).
 fn radix_sort<'a, K: RadixKey>(
     records: &'a mut [Record<K>],
     buffer: &'a mut [Record<K>],
-    bits: u32,
+    layout: &RadixLayout,
+    mut offsets: Vec<usize>,
 ) -> &'a [Record<K>] {
-    const MAX_DIGIT: u32 = 11;
-    let passes = bits.div_ceil(MAX_DIGIT);
+    let RadixLayout {
+        passes,
+        digit,
+        buckets,
+    } = *layout;
     if passes == 0 || records.len() < 2 {
         return records;
     }
-    let digit = bits.div_ceil(passes);
-    let buckets = 1usize << digit;
     let mask = buckets - 1;
-    let passes = passes as usize;
-    // All digit histograms in one read of the records.
-    let mut offsets = vec![0usize; buckets * passes];
-    for r in records.iter() {
-        for pass in 0..passes {
-            offsets[pass * buckets + r.key.digit(pass as u32 * digit, mask)] += 1;
-        }
-    }
     for histogram in offsets.chunks_exact_mut(buckets) {
         let mut running = 0;
         for o in histogram.iter_mut() {
