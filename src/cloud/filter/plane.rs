@@ -251,20 +251,32 @@ fn refit(points: &[Point3], plane: &Plane, threshold: f64) -> Option<Plane> {
     // Accumulate about a point of the current plane, for precision far
     // from the origin.
     let anchor = Point3::from(-plane.normal * plane.offset_m);
+    // Scalar accumulators: the six distinct products of the symmetric
+    // d·dᵀ, added in the same order as a full matrix sum would (so the same
+    // bits), without the 3 × 3 accumulator spilling to the stack.
     let mut count = 0usize;
-    let mut sum = Vector3::zeros();
-    let mut sum_sq = Matrix3::zeros();
+    let [mut sx, mut sy, mut sz] = [0.0f64; 3];
+    let [mut xx, mut xy, mut xz, mut yy, mut yz, mut zz] = [0.0f64; 6];
     for p in points {
         if plane.signed_distance(p).abs() <= threshold {
             let d = p - anchor;
             count += 1;
-            sum += d;
-            sum_sq += d * d.transpose();
+            sx += d.x;
+            sy += d.y;
+            sz += d.z;
+            xx += d.x * d.x;
+            xy += d.x * d.y;
+            xz += d.x * d.z;
+            yy += d.y * d.y;
+            yz += d.y * d.z;
+            zz += d.z * d.z;
         }
     }
     if count < 3 {
         return None;
     }
+    let sum = Vector3::new(sx, sy, sz);
+    let sum_sq = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
     let n = count as f64;
     let mean = sum / n;
     let covariance = sum_sq / n - mean * mean.transpose();
