@@ -33,6 +33,9 @@ enum Command {
     Grasp(GraspArgs),
     /// Execute a grasp given as the contract's JSON on an object, in physics.
     Execute(ExecuteArgs),
+    /// Run an experiment file (experiments/*.toml): scan → plan → physics for every object
+    /// and seeded viewpoint; write CSV, summary and metadata into results/.
+    Experiment(ExperimentArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -68,22 +71,27 @@ struct ObjectsArgs {
 struct ScanArgs {
     /// The object file (objects/*.toml).
     object: PathBuf,
-    /// Camera position X,Y,Z in the world, metres.
-    #[arg(long, value_name = "X,Y,Z")]
+    /// Camera position X,Y,Z in the world, metres (default: 0.6 m from the looked-at point,
+    /// 35° above the horizontal, on the world +X side: an eye-in-hand view).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     camera: Option<String>,
-    /// Point the camera looks at, X,Y,Z in the world, metres.
-    #[arg(long, value_name = "X,Y,Z")]
+    /// Point the camera looks at, X,Y,Z in the world, metres (default: the centre of the
+    /// object's bounding box; the dual rig's head camera looks at it too).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     look_at: Option<String>,
-    /// Camera rig: one eye-in-hand camera, or head + hand (paper Sec. V).
-    #[arg(long, default_value = "single")]
+    /// Camera rig: `single` (one eye-in-hand camera) or `dual` (a fixed head camera 1.35 m
+    /// high, 0.7 m behind along −X, plus the hand camera; paper Sec. V). `dual` writes
+    /// OUT_head, OUT_hand (camera frames) and OUT_fused (world frame).
+    #[arg(long, default_value = "single", value_name = "RIG")]
     rig: String,
-    /// Depth-noise model.
-    #[arg(long, default_value = "default")]
+    /// Depth noise: `default` (structured light, Nguyen, Izadi & Lovell 2012: axial σ growing
+    /// with depth², lateral σ, grazing dropout) or `none` (exact depths).
+    #[arg(long, default_value = "default", value_name = "MODEL")]
     noise: String,
-    /// Seed of the noise.
+    /// Seed of the noise (same seed, same files).
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Output cloud, .ply or .pcd.
+    /// Output cloud, .ply or .pcd (camera frame; PCD VIEWPOINT / PLY comment = world_from_camera).
     #[arg(short = 'o', long = "output")]
     output: PathBuf,
 }
@@ -114,6 +122,18 @@ struct ExecuteArgs {
     grasp: PathBuf,
 }
 
+#[derive(clap::Args, Debug)]
+struct ExperimentArgs {
+    /// The experiment file (experiments/*.toml).
+    config: PathBuf,
+    /// Output folder (default: results/<experiment name>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads (default: rayon's, one per core). The files do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -123,6 +143,7 @@ fn main() -> ExitCode {
         Command::Scan(args) => cmd_scan(args),
         Command::Grasp(args) => cmd_grasp(args),
         Command::Execute(args) => cmd_execute(args),
+        Command::Experiment(args) => cmd_experiment(args),
     };
     match result {
         Ok(code) => code,
@@ -256,14 +277,177 @@ fn cmd_objects(args: ObjectsArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_scan(_args: ScanArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("scan: not built yet")
+fn cmd_scan(args: ScanArgs) -> anyhow::Result<ExitCode> {
+    use pcagrasp::sensor::{NoiseModel, ObjectScan, ScanParams};
+    let camera_in_world = args
+        .camera
+        .as_deref()
+        .map(|t| parse_xyz("--camera", t))
+        .transpose()?;
+    let look_at_in_world = args
+        .look_at
+        .as_deref()
+        .map(|t| parse_xyz("--look-at", t))
+        .transpose()?;
+    let rig = parse_rig(&args.rig)?;
+    let noise = match args.noise.as_str() {
+        "none" => NoiseModel::None,
+        "default" => NoiseModel::kinect(),
+        other => anyhow::bail!("--noise: expected `none` or `default`, got `{other}`"),
+    };
+    let ext = args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("pcd" | "ply")) {
+        anyhow::bail!(
+            "-o/--output: {} must end in .pcd or .ply",
+            args.output.display()
+        );
+    }
+    let model = pcagrasp::objects::load_object(&args.object)?;
+    let params = ScanParams {
+        camera_in_world,
+        look_at_in_world,
+        rig,
+        noise,
+        seed: args.seed,
+        ..ScanParams::default()
+    };
+    let (eye, target) = pcagrasp::sensor::scan_view(&model, &params);
+    let scan = pcagrasp::sensor::scan_object(&model, &params)
+        .with_context(|| format!("scanning {}", args.object.display()))?;
+    let clouds = match &scan {
+        ObjectScan::Single(cloud) => vec![(args.output.clone(), cloud)],
+        ObjectScan::Dual(dual) => vec![
+            (with_suffix(&args.output, "head"), &dual.head),
+            (with_suffix(&args.output, "hand"), &dual.hand),
+            (with_suffix(&args.output, "fused"), &dual.fused_in_world),
+        ],
+    };
+    eprintln!(
+        "scan: {} ({rig:?} rig, camera at {:.3},{:.3},{:.3} looking at {:.3},{:.3},{:.3})",
+        model.name, eye.x, eye.y, eye.z, target.x, target.y, target.z
+    );
+    for (path, cloud) in clouds {
+        pcagrasp::cloud::io::write_cloud(&path, cloud)?;
+        eprintln!("wrote {} ({} points)", path.display(), cloud.len());
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
-fn cmd_grasp(_args: GraspArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("grasp: not built yet")
+/// `dir/scene.pcd` + `head` -> `dir/scene_head.pcd` (the dual rig's output names).
+fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy())
+        .unwrap_or_default();
+    path.with_file_name(format!("{stem}_{suffix}.{ext}"))
 }
 
-fn cmd_execute(_args: ExecuteArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("execute: not built yet")
+/// `--rig single|dual`.
+fn parse_rig(text: &str) -> anyhow::Result<pcagrasp::sensor::RigKind> {
+    match text {
+        "single" => Ok(pcagrasp::sensor::RigKind::Single),
+        "dual" => Ok(pcagrasp::sensor::RigKind::Dual),
+        other => anyhow::bail!("--rig: expected `single` or `dual`, got `{other}`"),
+    }
+}
+
+fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
+    use anyhow::Context;
+    use pcagrasp::experiment::{RigKind, grasp_trial, stats};
+    let rig: RigKind = args
+        .rig
+        .parse()
+        .map_err(|e: String| anyhow::anyhow!("--rig: {e}"))?;
+    anyhow::ensure!(args.trials >= 1, "--trials: must be at least 1");
+    let eye = args
+        .camera
+        .as_deref()
+        .map(|c| parse_xyz("--camera", c))
+        .transpose()?;
+    let object = pcagrasp::objects::load_object(&args.object)?;
+    let gripper = pcagrasp::sim::Gripper::from_urdf(pcagrasp::sim::Gripper::default_urdf_path())?;
+    let noise = pcagrasp::sensor::NoiseModel::kinect();
+    let params = pcagrasp::sim::TrialParams::default();
+    let mut outputs = Vec::with_capacity(args.trials);
+    let mut successes = 0;
+    for k in 0..args.trials {
+        let r = grasp_trial(&object, eye, rig, &noise, args.seed, k, &gripper, &params)
+            .with_context(|| format!("{}: trial {k}", args.object.display()))?;
+        successes += usize::from(r.outcome.success);
+        outputs.push(serde_json::json!({ "grasp": r.grasp, "outcome": r.outcome }));
+    }
+    let json = if args.trials == 1 {
+        outputs.pop().expect("one trial ran")
+    } else {
+        serde_json::Value::Array(outputs)
+    };
+    println!("{}", serde_json::to_string_pretty(&json)?);
+    if args.trials > 1 {
+        let (lo, hi) =
+            stats::wilson_interval(successes, args.trials, stats::Z_95).expect("trials ≥ 1");
+        eprintln!(
+            "{}: {successes}/{} trials succeeded ({:.1} %, 95 % Wilson {:.1}–{:.1} %)",
+            object.name,
+            args.trials,
+            100.0 * successes as f64 / args.trials as f64,
+            100.0 * lo,
+            100.0 * hi
+        );
+    }
+    Ok(if successes == args.trials {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn cmd_execute(args: ExecuteArgs) -> anyhow::Result<ExitCode> {
+    let object = pcagrasp::objects::load_object(&args.object)?;
+    let grasp = pcagrasp::experiment::read_grasp(&args.grasp)?;
+    let gripper = pcagrasp::sim::Gripper::from_urdf(pcagrasp::sim::Gripper::default_urdf_path())?;
+    let outcome = pcagrasp::sim::run_trial(
+        &object,
+        &pcagrasp::geom::Isometry3::identity(),
+        &grasp,
+        &gripper,
+        &pcagrasp::sim::TrialParams::default(),
+    )?;
+    println!("{}", serde_json::to_string_pretty(&outcome)?);
+    Ok(if outcome.success {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
+    use anyhow::Context;
+    use pcagrasp::experiment::{Experiment, run_experiment_on, write_results};
+    let exp = Experiment::load(&args.config)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("results").join(&exp.name));
+    eprintln!(
+        "{}: {} objects × {} viewpoints",
+        exp.name,
+        exp.objects.len(),
+        exp.viewpoints_per_object
+    );
+    let results = run_experiment_on(&exp, args.threads)?;
+    for path in write_results(&out, &exp, &results)? {
+        eprintln!("wrote {}", path.display());
+    }
+    let summary = std::fs::read_to_string(out.join("summary.md"))
+        .with_context(|| format!("reading back {}", out.join("summary.md").display()))?;
+    print!("{summary}");
+    eprintln!("{:.1} s", results.wall_s);
+    Ok(ExitCode::SUCCESS)
 }
