@@ -87,15 +87,22 @@ pub fn thin_projection(points: &[Xy], cell_m: f64) -> Vec<Xy> {
     // exactly; only the contour's y extent can move inward, by under a cell.
     let mut row_min: Vec<u32> = vec![u32::MAX; ny];
     let mut row_max: Vec<u32> = vec![u32::MAX; ny];
+    // The current row extremes' keys, (x, y) and (x, −y), copied beside the
+    // indices so the comparisons need no load through `points`.
+    let mut row_min_key: Vec<(f64, f64)> = vec![(0.0, 0.0); ny];
+    let mut row_max_key: Vec<(f64, f64)> = vec![(0.0, 0.0); ny];
     let inv = 1.0 / cell_m;
     for (i, p) in points.iter().enumerate() {
         let fx = (p[0] - min[0]) * inv;
         let fy = (p[1] - min[1]) * inv;
-        let ix = (fx as usize).min(nx - 1); // fx ≥ 0: truncation is floor
-        let iy = (fy as usize).min(ny - 1);
-        let c = iy * nx + ix;
+        // fx, fy ≥ 0: truncation is floor. Through i64, one instruction each
+        // way where usize ↔ f64 conversions are branchy; same values.
+        let ix = (fx as i64).min(nx as i64 - 1);
+        let iy = (fy as i64).min(ny as i64 - 1);
         let dx = fx - ix as f64 - 0.5;
         let dy = fy - iy as f64 - 0.5;
+        let (ix, iy) = (ix as usize, iy as usize);
+        let c = iy * nx + ix;
         let d2 = dx * dx + dy * dy;
         let better = match best[c] {
             u32::MAX => true,
@@ -108,13 +115,15 @@ pub fn thin_projection(points: &[Xy], cell_m: f64) -> Vec<Xy> {
             best[c] = i as u32;
             best_d2[c] = d2;
         }
-        let lo = row_min[iy];
-        if lo == u32::MAX || (p[0], p[1]) < (points[lo as usize][0], points[lo as usize][1]) {
+        let key = (p[0], p[1]);
+        if row_min[iy] == u32::MAX || key < row_min_key[iy] {
             row_min[iy] = i as u32;
+            row_min_key[iy] = key;
         }
-        let hi = row_max[iy];
-        if hi == u32::MAX || (p[0], -p[1]) > (points[hi as usize][0], -points[hi as usize][1]) {
+        let key = (p[0], -p[1]);
+        if row_max[iy] == u32::MAX || key > row_max_key[iy] {
             row_max[iy] = i as u32;
+            row_max_key[iy] = key;
         }
     }
     let mut keep = vec![false; points.len()];
