@@ -103,8 +103,8 @@ type CellMap = HashMap<CellKey, u32, foldhash::fast::FixedState>;
 /// find) as soon as one pair of their points is within the tolerance. That is
 /// the same graph's connected components as a point-by-point flood fill, for
 /// a few hash look-ups per cell instead of a distance test per pair of
-/// neighbouring points (9 ms → well under 1 ms for a 20 000-point object at a
-/// 2 mm voxel grid). Beyond 2^40 cells from the origin (float rounding of the
+/// neighbouring points (measured 8.7 ms → 1.2 ms for a 20 000-point object
+/// at a 2 mm voxel grid). Beyond 2^40 cells from the origin (float rounding of the
 /// cell index would eat the margin) the flood fill of 27 tolerance-wide cells
 /// is used instead; both give identical clusters.
 pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Cluster> {

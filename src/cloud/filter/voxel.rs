@@ -194,37 +194,36 @@ pub(crate) fn voxel_grid_where(
             ]
         };
         // Measured and dropped: one slab of x indices per thread (rayon) was
-        // 20 % slower on the 2-core machine, the pass being memory-bound.
-        {
-            // Keys of up to 32 bits (a table top at 2 mm: 27) sort as
-            // 12-byte records instead of 16: a quarter less memory traffic.
-            if total_bits <= 32 {
-                let pack32 = |p: &Point3| {
-                    let (key, fraction) = pack(p);
-                    (key as u32, fraction) // total_bits ≤ 32: exact
-                };
-                sort_and_accumulate(
-                    &SCRATCH32,
-                    kept(),
-                    pack32,
-                    total_bits,
-                    |key: u32| decode(u64::from(key)),
-                    size,
-                    bbox,
-                    &mut out,
-                );
-            } else {
-                sort_and_accumulate(
-                    &SCRATCH,
-                    kept(),
-                    pack,
-                    total_bits,
-                    decode,
-                    size,
-                    bbox,
-                    &mut out,
-                );
-            }
+        // 20 % slower on the shared 2-core machine (other builds running):
+        // each slab rereads the input, and the pass is memory-bound.
+        // Keys of up to 32 bits (a table top at 2 mm: 27) sort as
+        // 12-byte records instead of 16: a quarter less memory traffic.
+        if total_bits <= 32 {
+            let pack32 = |p: &Point3| {
+                let (key, fraction) = pack(p);
+                (key as u32, fraction) // total_bits ≤ 32: exact
+            };
+            sort_and_accumulate(
+                &SCRATCH32,
+                kept(),
+                pack32,
+                total_bits,
+                |key: u32| decode(u64::from(key)),
+                size,
+                bbox,
+                &mut out,
+            );
+        } else {
+            sort_and_accumulate(
+                &SCRATCH,
+                kept(),
+                pack,
+                total_bits,
+                decode,
+                size,
+                bbox,
+                &mut out,
+            );
         }
     } else {
         let mut records: Vec<Record<[u64; 3]>> = Vec::with_capacity(count);
