@@ -293,20 +293,32 @@ fn refit(points: &[Point3], plane: &Plane, threshold: f64) -> Option<Plane> {
     // Accumulate about a point of the current plane, for precision far
     // from the origin.
     let anchor = Point3::from(-plane.normal * plane.offset_m);
+    // Scalar accumulators: the six distinct products of the symmetric
+    // d·dᵀ, added in the same order as a full matrix sum would (so the same
+    // bits), without the 3 × 3 accumulator spilling to the stack.
     let mut count = 0usize;
-    let mut sum = Vector3::zeros();
-    let mut sum_sq = Matrix3::zeros();
+    let [mut sx, mut sy, mut sz] = [0.0f64; 3];
+    let [mut xx, mut xy, mut xz, mut yy, mut yz, mut zz] = [0.0f64; 6];
     for p in points {
         if plane.signed_distance(p).abs() <= threshold {
             let d = p - anchor;
             count += 1;
-            sum += d;
-            sum_sq += d * d.transpose();
+            sx += d.x;
+            sy += d.y;
+            sz += d.z;
+            xx += d.x * d.x;
+            xy += d.x * d.y;
+            xz += d.x * d.z;
+            yy += d.y * d.y;
+            yz += d.y * d.z;
+            zz += d.z * d.z;
         }
     }
     if count < 3 {
         return None;
     }
+    let sum = Vector3::new(sx, sy, sz);
+    let sum_sq = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
     let n = count as f64;
     let mean = sum / n;
     let covariance = sum_sq / n - mean * mean.transpose();
@@ -348,18 +360,30 @@ pub fn side_counts(
 ) -> SideCounts {
     let mut counts = SideCounts::default();
     for p in points {
-        let s = plane.signed_distance(p);
-        if s.abs() > band_m {
-            counts.beyond_band += 1;
-        } else if s > margin_m {
-            counts.camera_side += 1;
-        } else if s < -far_depth_m {
-            counts.far_side += 1;
-        } else {
-            counts.on_plane += 1;
-        }
+        counts.add(plane.signed_distance(p), margin_m, far_depth_m, band_m);
     }
     counts
+}
+
+impl SideCounts {
+    /// Counts one point at signed distance `s` from the plane ([`side_counts`]).
+    fn add(&mut self, s: f64, margin_m: f64, far_depth_m: f64, band_m: f64) {
+        if s.abs() > band_m {
+            self.beyond_band += 1;
+        } else if s > margin_m {
+            self.camera_side += 1;
+        } else if s < -far_depth_m {
+            self.far_side += 1;
+        } else {
+            self.on_plane += 1;
+        }
+    }
+
+    /// The support verdict of [`is_support_plane`] on these counts.
+    fn is_support(&self, params: &PlaneParams) -> bool {
+        let off = self.camera_side + self.far_side;
+        self.far_side as f64 <= params.max_far_side_fraction * off as f64
+    }
 }
 
 /// The support test: is `fit` the table (or floor) the objects stand on,
@@ -386,15 +410,36 @@ pub fn side_counts(
 /// Deviation from paper: the paper removes the RANSAC plane unconditionally;
 /// it assumes a table is always in view.
 pub fn is_support_plane(points: &[Point3], fit: &PlaneFit, params: &PlaneParams) -> bool {
-    let counts = side_counts(
+    side_counts(
         points,
         &fit.plane,
         fit.removal_margin_m(params),
         params.support_far_depth_m,
         params.support_band_m,
-    );
-    let off = counts.camera_side + counts.far_side;
-    counts.far_side as f64 <= params.max_far_side_fraction * off as f64
+    )
+    .is_support(params)
+}
+
+/// [`is_support_plane`] and, in the same pass over `points`, what
+/// [`remove_plane`] with [`PlaneFit::removal_margin_m`] would keep (used only when
+/// the plane is the support): one read of the voxel cloud instead of two.
+pub(crate) fn support_and_rest(
+    points: &[Point3],
+    fit: &PlaneFit,
+    params: &PlaneParams,
+) -> (bool, Vec<Point3>) {
+    let margin = fit.removal_margin_m(params);
+    let mut counts = SideCounts::default();
+    let mut rest = Vec::new();
+    for p in points {
+        // The same tests as `side_counts` and `remove_plane`.
+        let s = fit.plane.signed_distance(p);
+        counts.add(s, margin, params.support_far_depth_m, params.support_band_m);
+        if s > margin {
+            rest.push(*p);
+        }
+    }
+    (counts.is_support(params), rest)
 }
 
 /// Keeps only the points on the camera's side of `plane` farther than
