@@ -46,7 +46,7 @@ fn table_scene() -> (Vec<Point3>, Point3, Vector3) {
 fn bench_filter(c: &mut Criterion) {
     let (points, camera, axis) = table_scene();
     let params = FilterParams::default();
-    let out = filter_scene(&points, &camera, &axis, &params);
+    let out = filter_scene(&points, &camera, &axis, Some(&Vector3::z()), &params);
     for s in &out.stages {
         eprintln!(
             "{:<16} {:>8.3} ms {:>7} {}",
@@ -55,7 +55,7 @@ fn bench_filter(c: &mut Criterion) {
     }
     assert!(out.plane.is_some() && !out.object.is_empty());
     c.bench_function("filter_scene_200k", |b| {
-        b.iter(|| filter_scene(&points, &camera, &axis, &params))
+        b.iter(|| filter_scene(&points, &camera, &axis, Some(&Vector3::z()), &params))
     });
 }
 

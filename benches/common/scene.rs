@@ -135,7 +135,9 @@ fn object_count(
     axis: &Vector3,
     params: &FilterParams,
 ) -> usize {
-    filter_scene(points, camera, axis, params).object.len()
+    filter_scene(points, camera, axis, Some(&Vector3::z()), params)
+        .object
+        .len()
 }
 
 impl Scene {

@@ -446,7 +446,8 @@ mod tests {
         }
     }
 
-    fn check_mesh(shape: &Revolution) {
+    /// Checks the mesh of `shape`; returns its worst tessellation error, metres.
+    fn check_mesh(shape: &Revolution) -> f64 {
         let n = segment_count(shape.max_radius_m(), MAX_TESSELLATION_ERROR_M);
         let (v, t) = shape.mesh(n);
         assert_eq!(count_bad_edges(&t), 0);
@@ -477,15 +478,20 @@ mod tests {
             measure(Point3::from((a.coords + b.coords + c.coords) / 3.0));
         }
         assert!(worst <= MAX_TESSELLATION_ERROR_M, "worst {worst}");
-        assert!(
-            worst > 0.5 * MAX_TESSELLATION_ERROR_M * 0.3,
-            "error suspiciously small: {worst}"
-        );
+        worst
     }
 
     #[test]
     fn solid_bottle_mesh_closed_exact_volume_within_tolerance() {
-        check_mesh(&bottle());
+        let worst = check_mesh(&bottle());
+        // The measurement sees the faceting: a bottle-sized radius needs the
+        // segment count that brings the error close to the bound. (Random
+        // profiles with small radii can sit far below it: their count is
+        // set by the minimum, so no lower bound is checked there.)
+        assert!(
+            worst > 0.3 * MAX_TESSELLATION_ERROR_M,
+            "error suspiciously small: {worst}"
+        );
     }
 
     #[test]

@@ -64,13 +64,18 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
             name: "camera_in_world",
         });
     }
-    let points_in_world = cloud.points_in_world();
+    // Step 2; a world-frame cloud is used in place, not copied.
+    let points_in_world: std::borrow::Cow<'_, [crate::geom::Point3]> = match cloud.frame {
+        crate::cloud::CloudFrame::World => std::borrow::Cow::Borrowed(&cloud.points),
+        crate::cloud::CloudFrame::Camera => std::borrow::Cow::Owned(cloud.points_in_world()),
+    };
     let camera_in_world = cloud.camera_in_world();
     let view_axis_in_world = world_from_camera * Vector3::z();
     let filtered = filter_scene(
         &points_in_world,
         &camera_in_world,
         &view_axis_in_world,
+        Some(&cloud.up_in_world()),
         &params.filter,
     );
     let up_in_world = match &filtered.plane {

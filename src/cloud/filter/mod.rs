@@ -35,7 +35,7 @@
 //! }
 //! let camera = Point3::new(0.0, -0.5, 0.5);
 //! let view_axis = Point3::origin() - camera;
-//! let out = filter_scene(&points, &camera, &view_axis, &FilterParams::default());
+//! let out = filter_scene(&points, &camera, &view_axis, None, &FilterParams::default());
 //! assert!(out.plane.is_some_and(|fit| fit.plane.normal.z > 0.99));
 //! assert!(!out.object.is_empty() && out.object.iter().all(|p| p.z > 0.05));
 //! ```
@@ -115,6 +115,7 @@ pub fn filter_scene(
     points_in_world: &[Point3],
     camera_in_world: &Point3,
     view_axis_in_world: &Vector3,
+    up_in_world: Option<&Vector3>,
     params: &FilterParams,
 ) -> FilterOutput {
     let mut stages = Vec::with_capacity(5);
@@ -205,7 +206,8 @@ pub fn filter_scene(
         };
         // The support test and the removal's survivors in one pass.
         let (support, rest) = plane::support_and_rest(&remaining, &fit, &params.plane);
-        if !support {
+        let level = plane::is_level(&fit.plane, up_in_world, &params.plane);
+        if !(support && level) {
             let threshold = params.plane.distance_threshold_m;
             let rest: Vec<Point3> = pool
                 .iter()
@@ -213,7 +215,12 @@ pub fn filter_scene(
                 .copied()
                 .collect();
             candidates = Some(rest);
-            fit_details.push(describe_plane(&fit, total, "kept: points right behind it"));
+            let why = if level {
+                "kept: points right behind it"
+            } else {
+                "kept: too steep for a table"
+            };
+            fit_details.push(describe_plane(&fit, total, why));
             rejected_planes.push(fit);
             fit_time += started.elapsed();
             continue;

@@ -99,6 +99,11 @@ pub struct PlaneParams {
     /// has σ ≈ 4–7 mm (Nguyen et al. 2012), which a fixed 5 mm margin leaves
     /// as speckle above the table; near tables (σ ≈ 1 mm) keep the 5 mm floor.
     pub noise_margin_sigmas: f64,
+    /// Largest angle between a support plane's normal and "up", when up is
+    /// known ([`super::filter_scene`]'s `up_in_world`), radians (default
+    /// π/4 = 45°). A wall, a shelf front or the face of a large object held
+    /// up to the camera is no table, however many points it has.
+    pub max_support_tilt_rad: f64,
     /// Seed of the `ChaCha8Rng` that draws the samples (default 0).
     pub seed: u64,
 }
@@ -119,6 +124,7 @@ impl Default for PlaneParams {
             support_far_depth_m: 0.045,
             removal_margin_m: 0.005,
             noise_margin_sigmas: 3.0,
+            max_support_tilt_rad: std::f64::consts::FRAC_PI_4,
             seed: 0,
         }
     }
@@ -131,7 +137,8 @@ pub struct PlaneFit {
     pub plane: Plane,
     /// Points of the input within `distance_threshold_m` of `plane`.
     pub num_inliers: usize,
-    /// RMS distance of those inliers to `plane`, metres: the depth noise.
+    /// RMS distance to `plane` of the inliers on its far side, metres: the
+    /// depth noise (objects on the table do not inflate it).
     pub rms_m: f64,
 }
 
@@ -233,13 +240,22 @@ pub fn fit_dominant_plane(
             offset_m: -plane.offset_m,
         };
     }
-    let (num_inliers, sum_sq) = points
+    // The noise estimate uses the inliers on the far side only: nothing real
+    // lies under a table, so their spread is the depth noise alone, not
+    // inflated by a thin object lying on the table within the threshold.
+    let (num_inliers, num_below, sum_sq_below) = points
         .iter()
         .map(|p| plane.signed_distance(p))
         .filter(|s| s.abs() <= threshold)
-        .fold((0usize, 0.0f64), |(k, q), s| (k + 1, q + s * s));
-    let rms_m = if num_inliers > 0 {
-        (sum_sq / num_inliers as f64).sqrt()
+        .fold((0usize, 0usize, 0.0f64), |(k, b, q), s| {
+            if s <= 0.0 {
+                (k + 1, b + 1, q + s * s)
+            } else {
+                (k + 1, b, q)
+            }
+        });
+    let rms_m = if num_below > 0 {
+        (sum_sq_below / num_below as f64).sqrt()
     } else {
         0.0
     };
@@ -418,6 +434,17 @@ pub fn is_support_plane(points: &[Point3], fit: &PlaneFit, params: &PlaneParams)
         params.support_band_m,
     )
     .is_support(params)
+}
+
+/// Is `plane` level enough to be a table: its normal within
+/// `max_support_tilt_rad` of `up_in_world`? True when up is unknown (`None`)
+/// or not a usable direction.
+pub fn is_level(plane: &Plane, up_in_world: Option<&Vector3>, params: &PlaneParams) -> bool {
+    let Some(up) = up_in_world.and_then(|u| u.try_normalize(1e-12)) else {
+        return true;
+    };
+    // The normal points to the camera's side, which is up for a table.
+    plane.normal.dot(&up) >= params.max_support_tilt_rad.cos()
 }
 
 /// [`is_support_plane`] and, in the same pass over `points`, what

@@ -87,7 +87,7 @@ fn box_on_a_big_table_loses_only_the_table() {
     let mut points = table(&mut rng, 1.2, 0.8, 0.001, &[(lo, hi)]);
     let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
     points.extend(&object);
-    let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
+    let out = filter_scene(&points, &camera, &axis, None, &FilterParams::default());
 
     let plane = out.plane.expect("the table is removed").plane;
     assert!(plane.normal.dot(&Vector3::z()) > 0.9999, "{plane:?}");
@@ -129,7 +129,7 @@ fn a_box_alone_seen_obliquely_keeps_all_its_faces() {
     let camera = Point3::new(0.35, -0.6, 0.5);
     let axis = Point3::new(0.0, 0.0, 0.12) - camera;
     let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
-    let out = filter_scene(&object, &camera, &axis, &FilterParams::default());
+    let out = filter_scene(&object, &camera, &axis, None, &FilterParams::default());
     let face = out.rejected_planes[0];
     assert!(face.num_inliers as f64 > 0.2 * out.remaining.len() as f64);
     assert!(out.plane.is_none());
@@ -159,7 +159,7 @@ fn a_thin_blade_lying_on_a_noisy_table_survives() {
     let mut points = table(&mut rng, 1.2, 0.8, 0.001, &[(lo, hi)]);
     let blade = visible_box(&mut rng, lo, hi, &camera, 0.001);
     points.extend(&blade);
-    let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
+    let out = filter_scene(&points, &camera, &axis, None, &FilterParams::default());
     assert!(out.plane.is_some());
     let top: Vec<Point3> = blade.iter().filter(|p| p.z > 0.006).copied().collect();
     let top_voxels = voxel_grid(&top, &VoxelGridParams::default()).len();
@@ -192,7 +192,7 @@ fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
     points.extend(visible_box(&mut rng, wall.0, wall.1, &camera, 0.001));
     // Default: the table and then the wall are removed as planes; the
     // table is reported as the object's support.
-    let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
+    let out = filter_scene(&points, &camera, &axis, None, &FilterParams::default());
     assert_eq!(out.removed_planes.len(), 2, "{:?}", out.stages);
     let support = out.plane.expect("a support").plane;
     assert!(
@@ -212,11 +212,11 @@ fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
     // the boxes; the view axis still picks box `a`, `Largest` the wall.
     let mut one_plane = FilterParams::default();
     one_plane.plane.max_planes = 1;
-    let out = filter_scene(&points, &camera, &axis, &one_plane);
+    let out = filter_scene(&points, &camera, &axis, None, &one_plane);
     assert_eq!(out.clusters.len(), 3, "{:?}", out.stages);
     assert!(out.object.iter().all(|p| inside(p, &a.0, &a.1, 0.005)));
     one_plane.cluster.selection = ClusterSelection::Largest;
-    let out = filter_scene(&points, &camera, &axis, &one_plane);
+    let out = filter_scene(&points, &camera, &axis, None, &one_plane);
     assert!(out.object.iter().all(|p| p.y > 0.395), "{:?}", out.stages);
 }
 
@@ -241,7 +241,7 @@ fn the_fused_range_gate_and_voxel_grid_match_the_separate_stages() {
         voxel: VoxelGridParams { voxel_size_m: 0.05 },
         ..Default::default()
     };
-    let out = filter_scene(&points, &camera, &Vector3::z(), &params);
+    let out = filter_scene(&points, &camera, &Vector3::z(), None, &params);
     let near = distance_filter(&points, &camera, &params.distance);
     assert!(near.len() > 1000 && near.len() < points.len());
     assert_eq!(out.stages[0].count, near.len());
@@ -259,10 +259,10 @@ fn shuffled_input_gives_the_same_output() {
     let mut points = table(&mut rng, 0.8, 0.6, 0.001, &[(lo, hi)]);
     points.extend(visible_box(&mut rng, lo, hi, &camera, 0.001));
     let params = FilterParams::default();
-    let reference = filter_scene(&points, &camera, &axis, &params);
+    let reference = filter_scene(&points, &camera, &axis, None, &params);
     assert!(!reference.object.is_empty());
     points.shuffle(&mut rng);
-    let shuffled = filter_scene(&points, &camera, &axis, &params);
+    let shuffled = filter_scene(&points, &camera, &axis, None, &params);
     assert_eq!(shuffled.object, reference.object);
     assert_eq!(shuffled.plane, reference.plane);
     assert_eq!(shuffled.clusters, reference.clusters);
@@ -273,7 +273,7 @@ fn degenerate_inputs_never_panic() {
     let camera = Point3::origin();
     let axis = Vector3::z();
     let params = FilterParams::default();
-    let run = |points: &[Point3]| filter_scene(points, &camera, &axis, &params);
+    let run = |points: &[Point3]| filter_scene(points, &camera, &axis, None, &params);
     assert!(run(&[]).object.is_empty());
     assert!(run(&[Point3::new(0.0, 0.0, 1.0)]).object.is_empty());
     assert!(
@@ -330,7 +330,7 @@ fn degenerate_inputs_never_panic() {
         },
         ..Default::default()
     };
-    let out = filter_scene(&huge, &camera, &axis, &open);
+    let out = filter_scene(&huge, &camera, &axis, None, &open);
     assert_eq!(out.clusters.len(), 3);
     assert_eq!(out.object, vec![Point3::new(0.0, 0.0, 1.0)]);
 }
@@ -360,7 +360,7 @@ fn ten_million_points_filter_without_trouble() {
                 .map(|p| p + Vector3::new(gaussian(&mut rng, 1e-4), 0.0, 0.0)),
         );
     }
-    let out = filter_scene(&points, &camera, &axis, &FilterParams::default());
+    let out = filter_scene(&points, &camera, &axis, None, &FilterParams::default());
     // 5 mm voxels of a 1.2 × 0.8 m table: at most ~240 × 160 × 3 of them.
     assert!(out.stages[1].count < 120_000, "{:?}", out.stages);
     assert!(out.plane.is_some());
@@ -384,7 +384,7 @@ proptest! {
             plane: PlaneParams { seed, ..Default::default() },
             cluster: ClusterParams { tolerance_m: 0.3 * scale, min_points: 1, ..Default::default() },
         };
-        let out = filter_scene(&points, &Point3::origin(), &Vector3::z(), &params);
+        let out = filter_scene(&points, &Point3::origin(), &Vector3::z(), None, &params);
         if let Some((lo, hi)) = voxel::bounding_box(points.iter()) {
             for p in out.object.iter().chain(&out.remaining) {
                 prop_assert!((0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]), "{p:?} outside {lo:?}..{hi:?}");
@@ -418,7 +418,7 @@ mod real {
 
     fn run_with(name: &str, params: &FilterParams) -> FilterOutput {
         let points = load(name);
-        let out = filter_scene(&points, &Point3::origin(), &Vector3::z(), params);
+        let out = filter_scene(&points, &Point3::origin(), &Vector3::z(), None, params);
         for s in &out.stages {
             eprintln!(
                 "{name}: {} {:.2} ms {} {}",
