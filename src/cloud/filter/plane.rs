@@ -101,8 +101,11 @@ pub struct PlaneParams {
     pub noise_margin_sigmas: f64,
     /// Largest angle between a support plane's normal and "up", when up is
     /// known ([`super::filter_scene`]'s `up_in_world`), radians (default
-    /// π/4 = 45°). A wall, a shelf front or the face of a large object held
-    /// up to the camera is no table, however many points it has.
+    /// π/3 = 60°). A wall, a shelf front or the face of a large object held
+    /// up to the camera (90°) is no table, however many points it has. Not
+    /// tighter: `table_scene_mug_stereo_textured.pcd` carries a VIEWPOINT of
+    /// a plain 180° turn about x, so its world Z is the camera's −Z, 57° off
+    /// the real table's normal.
     pub max_support_tilt_rad: f64,
     /// Seed of the `ChaCha8Rng` that draws the samples (default 0).
     pub seed: u64,
@@ -124,7 +127,7 @@ impl Default for PlaneParams {
             support_far_depth_m: 0.045,
             removal_margin_m: 0.005,
             noise_margin_sigmas: 3.0,
-            max_support_tilt_rad: std::f64::consts::FRAC_PI_4,
+            max_support_tilt_rad: std::f64::consts::FRAC_PI_3,
             seed: 0,
         }
     }
@@ -608,5 +611,29 @@ mod tests {
         assert_eq!(adaptive_iterations(0.5, 0.999), Some(52));
         assert_eq!(adaptive_iterations(1.0, 0.999), Some(1));
         assert_eq!(adaptive_iterations(0.0, 0.999), None);
+    }
+
+    #[test]
+    fn only_level_planes_are_tables_when_up_is_known() {
+        let params = PlaneParams::default();
+        let table = Plane {
+            normal: Vector3::z(),
+            offset_m: 0.0,
+        };
+        let wall = Plane {
+            normal: -Vector3::y(),
+            offset_m: 0.5,
+        };
+        let up = Vector3::z();
+        assert!(is_level(&table, Some(&up), &params));
+        assert!(!is_level(&wall, Some(&up), &params));
+        // Tilted 50°: still a table at the 60° default; up unknown: anything.
+        let tilted = Plane {
+            normal: Vector3::new(0.0, 50f64.to_radians().sin(), 50f64.to_radians().cos()),
+            offset_m: 0.0,
+        };
+        assert!(is_level(&tilted, Some(&up), &params));
+        assert!(is_level(&wall, None, &params));
+        assert!(is_level(&wall, Some(&Vector3::zeros()), &params));
     }
 }
