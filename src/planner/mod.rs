@@ -58,8 +58,8 @@ pub struct PlannerParams {
     /// gap under a mug's handle, stay open).
     pub hull_alpha_m: f64,
     /// Grid cell for thinning the XOY projection before the triangulation
-    /// (step 4), metres; 0 disables (default 0.004, the middle of the 3–5 mm
-    /// spacing the step 1 voxel grid leaves; the triangulation is the
+    /// (step 4), metres; 0 disables (default 0.005, the step 1 voxel size and
+    /// the scanline step Δy; the triangulation is the
     /// planner's costliest step, ~1 µs per point). Only clouds denser than
     /// the grid are thinned (a voxel-filtered cloud hardly is); each
     /// row of cells keeps its leftmost and rightmost point, so the widths stay
@@ -113,7 +113,7 @@ impl Default for PlannerParams {
             finger_pad_height_m: 0.02,
             scan_step_m: 0.005,
             hull_alpha_m: 0.01,
-            hull_grid_m: 0.004,
+            hull_grid_m: 0.005,
             max_xoy_angle_rad: 2.0 * 0.2f64.atan(),
             max_xoz_dz_m: 0.02,
             contact_band_m: 0.005,

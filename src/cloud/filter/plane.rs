@@ -59,9 +59,10 @@ pub struct PlaneParams {
     /// Hypotheses are scored on a random subset of at most this many points
     /// (default 2000); the winner's inliers are then taken from all points.
     pub max_sample_points: usize,
-    /// Least-squares refits of the inlier set (default 2): each takes the
-    /// inliers of the current plane among all points and replaces the plane by
-    /// their centroid and smallest covariance eigenvector.
+    /// Least-squares refits of the inlier set (default 1, the paper's refit
+    /// of the RANSAC inliers; each is a full pass over the cloud): each takes
+    /// the inliers of the current plane among all points and replaces the
+    /// plane by their centroid and smallest covariance eigenvector.
     pub refit_iterations: usize,
     /// Smallest share of the points the plane's inliers must have to be a
     /// support candidate, unitless 0–1 (default 0.15). In
@@ -119,7 +120,7 @@ impl Default for PlaneParams {
             max_iterations: 500,
             confidence: 0.999,
             max_sample_points: 2000,
-            refit_iterations: 2,
+            refit_iterations: 1,
             min_inlier_fraction: 0.15,
             max_planes: 3,
             max_far_side_fraction: 0.5,
