@@ -319,6 +319,32 @@ pub(crate) fn next_line(bytes: &[u8], start: usize) -> (&[u8], usize) {
     (line, next)
 }
 
+/// The next header line of a PCD or PLY file, as trimmed text, advancing
+/// `pos` (byte offset) and `line_no`. `end` names what closes the header,
+/// for the message when the bytes run out; `hint` is added to the message
+/// for a line that is not text.
+pub(crate) fn next_header_line<'a>(
+    bytes: &'a [u8],
+    pos: &mut usize,
+    line_no: &mut usize,
+    end: &str,
+    hint: &str,
+) -> Result<&'a str, String> {
+    if *pos >= bytes.len() {
+        return Err(format!("header ends after {line_no} lines without {end}"));
+    }
+    let (raw, next) = next_line(bytes, *pos);
+    *line_no += 1;
+    let line = std::str::from_utf8(raw).map_err(|_| {
+        format!(
+            "line {line_no} (byte offset {pos}): header line is not text{hint}: {:?}",
+            show_line(raw)
+        )
+    })?;
+    *pos = next;
+    Ok(line.trim())
+}
+
 /// A numeric type of a PCD field or PLY property.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Num {

@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use super::{
-    Num, PcdEncoding, PointSink, ReadReport, Scalar, is_identity, make_cloud, malformed, next_line,
-    pose_from_viewpoint, show_line, viewpoint_of, write_atomically,
+    Num, PcdEncoding, PointSink, ReadReport, Scalar, is_identity, make_cloud, malformed,
+    next_header_line, next_line, pose_from_viewpoint, show_line, viewpoint_of, write_atomically,
 };
 use crate::cloud::io::CloudFormat;
 use crate::cloud::{Cloud, CloudError, CloudFrame};
@@ -109,21 +109,13 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
     let mut pos = 0;
     let mut line_no = 0;
     let (encoding, data_start) = loop {
-        if pos >= bytes.len() {
-            return Err(format!(
-                "header ends after {line_no} lines without a DATA line"
-            ));
-        }
-        let (raw, next) = next_line(bytes, pos);
-        line_no += 1;
-        let line = std::str::from_utf8(raw).map_err(|_| {
-            format!(
-                "line {line_no} (byte offset {pos}): header line is not text (is the DATA line missing?): {:?}",
-                show_line(raw)
-            )
-        })?;
-        pos = next;
-        let line = line.trim();
+        let line = next_header_line(
+            bytes,
+            &mut pos,
+            &mut line_no,
+            "a DATA line",
+            " (is the DATA line missing?)",
+        )?;
         if line.is_empty() {
             continue;
         }

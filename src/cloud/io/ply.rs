@@ -6,8 +6,8 @@
 use std::path::Path;
 
 use super::{
-    CloudFormat, Num, PlyEncoding, PointSink, ReadReport, Scalar, make_cloud, malformed, next_line,
-    pose_from_viewpoint, show_line, viewpoint_of, write_atomically,
+    CloudFormat, Num, PlyEncoding, PointSink, ReadReport, Scalar, make_cloud, malformed,
+    next_header_line, next_line, pose_from_viewpoint, show_line, viewpoint_of, write_atomically,
 };
 use crate::cloud::{Cloud, CloudError, CloudFrame};
 use crate::geom::Isometry3;
@@ -103,21 +103,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
     let mut frame = CloudFrame::Camera;
     let mut world_from_camera = None;
     loop {
-        if pos >= bytes.len() {
-            return Err(format!(
-                "header ends after {line_no} lines without end_header"
-            ));
-        }
-        let (raw, next) = next_line(bytes, pos);
-        line_no += 1;
-        let line = std::str::from_utf8(raw).map_err(|_| {
-            format!(
-                "line {line_no} (byte offset {pos}): header line is not text: {:?}",
-                show_line(raw)
-            )
-        })?;
-        pos = next;
-        let line = line.trim();
+        let line = next_header_line(bytes, &mut pos, &mut line_no, "end_header", "")?;
         let mut tokens = line.split_ascii_whitespace();
         let Some(keyword) = tokens.next() else {
             continue;
@@ -201,7 +187,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
                     _ => {
                         return Err(format!(
                             "line {line_no}: malformed property line {:?}",
-                            show_line(raw)
+                            show_line(line.as_bytes())
                         ));
                     }
                 };
