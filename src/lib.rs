@@ -4,11 +4,12 @@
 //! → [`experiment`]. A module uses only those before it.
 
 pub mod cloud;
-pub mod error;
 pub mod experiment;
+pub mod files;
 pub mod geom;
 pub mod objects;
 pub mod planner;
+pub mod report;
 pub mod sensor;
 pub mod sim;
 

@@ -411,7 +411,7 @@ fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
 
 fn cmd_execute(args: ExecuteArgs) -> anyhow::Result<ExitCode> {
     let object = pcagrasp::objects::load_object(&args.object)?;
-    let grasp = pcagrasp::experiment::read_grasp(&args.grasp)?;
+    let grasp = pcagrasp::planner::read_grasp(&args.grasp)?;
     let gripper = pcagrasp::sim::Gripper::from_urdf(pcagrasp::sim::Gripper::default_urdf_path())?;
     let outcome = pcagrasp::sim::run_trial(
         &object,

@@ -17,10 +17,8 @@
 //! - [`output`]: the result files ([`write_results`]), each written through a temporary
 //!   file and a rename.
 //! - [`stats`]: Wilson interval and Spearman ρ, by hand.
-//! - [`grasp_check`]: validation of a hand-written or foreign grasp JSON (`execute`).
 
 pub mod config;
-pub mod grasp_check;
 pub mod output;
 pub mod runner;
 pub mod stats;
@@ -28,7 +26,6 @@ pub mod stats;
 use std::path::PathBuf;
 
 pub use config::{Experiment, RawExperiment, RigKind, ViewpointSampler};
-pub use grasp_check::{GraspCheckError, check_grasp, read_grasp};
 pub use output::write_results;
 pub use runner::{
     ExperimentResults, ScanPlan, TrialRecord, TrialTiming, grasp_trial, look_target,

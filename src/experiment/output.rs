@@ -761,13 +761,10 @@ pub fn metadata_json(exp: &Experiment, res: &ExperimentResults) -> String {
 /// [`ExperimentError::Io`] naming the file.
 pub fn write_atomic(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ExperimentError> {
     let path = dir.join(name);
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let io = |file: &Path| {
-        let file = file.to_path_buf();
-        move |source| ExperimentError::Io { file, source }
-    };
-    std::fs::write(&tmp, text).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, &path).map_err(io(&path))?;
+    crate::files::write_atomic(&path, text.as_bytes()).map_err(|source| ExperimentError::Io {
+        file: path.clone(),
+        source,
+    })?;
     Ok(path)
 }
 

@@ -1,7 +1,6 @@
 //! [`ObjectModel`] methods: bounding box, size, volume, placement on the
 //! table, one triangle mesh of the whole surface, and OBJ export.
 
-use std::io::Write;
 use std::path::Path;
 
 use super::error::ObjectError;
@@ -230,14 +229,5 @@ pub fn write_obj(path: &Path, model: &ObjectModel) -> Result<(), ObjectError> {
         file: path.to_path_buf(),
         source,
     };
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "object.obj".into());
-    let tmp = path.with_file_name(format!(".{file_name}.tmp"));
-    let mut file = std::fs::File::create(&tmp).map_err(write_err)?;
-    file.write_all(text.as_bytes()).map_err(write_err)?;
-    file.sync_all().map_err(write_err)?;
-    drop(file);
-    std::fs::rename(&tmp, path).map_err(write_err)
+    crate::files::write_atomic(path, text.as_bytes()).map_err(write_err)
 }

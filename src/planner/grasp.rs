@@ -1,9 +1,14 @@
 //! The grasp JSON of `shared/contracts/grasp-json.md` (schema `pcagrasp.grasp/1`).
 //!
 //! Field names and meanings are fixed by the contract; we only add fields
-//! (`stages`, `cluster`), never change one.
+//! (`stages`, `cluster`, `support_plane`), never change one. [`Grasp::validate`] is the one
+//! rule a grasp must pass before anything executes it, whoever planned it.
+
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+
+use crate::report::StageReport;
 
 /// The schema tag every grasp carries.
 pub const GRASP_SCHEMA: &str = "pcagrasp.grasp/1";
@@ -35,6 +40,33 @@ pub enum FailureReason {
     UnbalancedXoz,
 }
 
+/// The frame every vector of a grasp is in (the contract's `frame` field, default `world`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GraspFrame {
+    /// The world of `shared/contracts/scene.md`: right-handed, Z up, table top at z = 0.
+    #[default]
+    World,
+    /// The camera's optical frame (+Z forward, +Y down in the image), for a cloud with no
+    /// known pose.
+    Camera,
+}
+
+/// Largest allowed |‖v‖ − 1| of `approach` and `closing`, and |approach · closing|, in
+/// [`Grasp::validate`].
+pub const UNIT_TOLERANCE: f64 = 1e-3;
+
+/// A grasp field whose value the contract does not allow ([`Grasp::validate`]).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("grasp field `{field}`: {reason}")]
+#[non_exhaustive]
+pub struct GraspError {
+    /// The contract's field name.
+    pub field: &'static str,
+    /// What is wrong with its value.
+    pub reason: String,
+}
+
 /// The eq. (3) object frame in the grasp's `frame`: origin = centroid,
 /// `y` = principal axis, `x` per eq. (3), `z = x × y` (right-handed).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -61,7 +93,7 @@ pub struct Grasp {
     /// `null` when ok.
     pub failure: Option<FailureReason>,
     /// Frame of every vector here, `world` by default.
-    pub frame: String,
+    pub frame: GraspFrame,
     /// Centre of the grasp, metres.
     pub position: Option<[f64; 3]>,
     /// Unit direction the palm travels to reach `position` (object frame +Z).
@@ -121,16 +153,180 @@ pub struct PlaneJson {
     pub offset: f64,
 }
 
-/// Extra field `stages`: what one pipeline stage did and how long it took.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct StageReport {
-    /// Stage name (`distance_filter`, `voxel_grid`, `ransac_plane`, ...).
-    pub name: String,
-    /// Wall time, milliseconds.
-    pub millis: f64,
-    /// Points (or candidates) left after the stage.
-    pub count: usize,
-    /// One line of figures for people (`plane n=(0,0,1) d=0.000 inliers=81%`).
-    #[serde(default)]
-    pub detail: String,
+impl Grasp {
+    /// Checks the grasp against the contract: `schema` is [`GRASP_SCHEMA`], and for an `ok`
+    /// grasp `position` is finite, `approach` and `closing` are unit vectors (within
+    /// [`UNIT_TOLERANCE`]) and orthogonal (|approach · closing| ≤ [`UNIT_TOLERANCE`]), and
+    /// `width` is finite and > 0. A `no_grasp` needs no pose. Any frame is valid here; a
+    /// consumer that needs `world` checks `frame` itself.
+    ///
+    /// # Errors
+    /// [`GraspError`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), GraspError> {
+        let bad = |field: &'static str, reason: String| GraspError { field, reason };
+        if self.schema != GRASP_SCHEMA {
+            return Err(bad(
+                "schema",
+                format!("expected {GRASP_SCHEMA:?}, got {:?}", self.schema),
+            ));
+        }
+        if self.status == GraspStatus::NoGrasp {
+            return Ok(());
+        }
+        let vector = |field: &'static str, v: Option<[f64; 3]>| {
+            let v = v.ok_or_else(|| bad(field, "missing (null) on an `ok` grasp".into()))?;
+            if v.iter().all(|c| c.is_finite()) {
+                Ok(nalgebra::Vector3::from(v))
+            } else {
+                Err(bad(field, format!("not finite: {v:?}")))
+            }
+        };
+        vector("position", self.position)?;
+        let approach = vector("approach", self.approach)?;
+        let closing = vector("closing", self.closing)?;
+        for (field, v) in [("approach", approach), ("closing", closing)] {
+            let n = v.norm();
+            if (n - 1.0).abs() > UNIT_TOLERANCE {
+                return Err(bad(
+                    field,
+                    format!("not a unit vector: length {n} (tolerance {UNIT_TOLERANCE})"),
+                ));
+            }
+        }
+        let dot = approach.dot(&closing);
+        if dot.abs() > UNIT_TOLERANCE {
+            return Err(bad(
+                "closing",
+                format!(
+                    "not orthogonal to approach: dot product {dot} (tolerance {UNIT_TOLERANCE})"
+                ),
+            ));
+        }
+        let width = self
+            .width
+            .ok_or_else(|| bad("width", "missing (null) on an `ok` grasp".into()))?;
+        if !(width.is_finite() && width > 0.0) {
+            return Err(bad("width", format!("must be finite and > 0, got {width}")));
+        }
+        Ok(())
+    }
+}
+
+/// Why a grasp JSON file cannot be used; names the file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum GraspFileError {
+    /// The file could not be read.
+    #[error("{}: cannot read: {source}", file.display())]
+    Io {
+        /// The grasp file.
+        file: PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Not JSON, or not the contract's schema (a missing field or a wrong type): serde's
+    /// message names the field, line and column.
+    #[error("{}: {message}", file.display())]
+    Json {
+        /// The grasp file.
+        file: PathBuf,
+        /// serde_json's message.
+        message: String,
+    },
+    /// A field has a value the contract does not allow.
+    #[error("{}: {source}", file.display())]
+    Invalid {
+        /// The grasp file.
+        file: PathBuf,
+        /// The field and what is wrong with it.
+        #[source]
+        source: GraspError,
+    },
+}
+
+/// Reads a grasp JSON file (from another planner, or written by hand) and
+/// [`validate`](Grasp::validate)s it.
+///
+/// # Errors
+/// [`GraspFileError`] naming the file (and the field, for a bad value).
+pub fn read_grasp(file: &Path) -> Result<Grasp, GraspFileError> {
+    let text = std::fs::read_to_string(file).map_err(|source| GraspFileError::Io {
+        file: file.to_path_buf(),
+        source,
+    })?;
+    let grasp: Grasp = serde_json::from_str(&text).map_err(|e| GraspFileError::Json {
+        file: file.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    grasp.validate().map_err(|source| GraspFileError::Invalid {
+        file: file.to_path_buf(),
+        source,
+    })?;
+    Ok(grasp)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn grasp(approach: [f64; 3], closing: [f64; 3], width: f64) -> Grasp {
+        serde_json::from_value(json!({
+            "schema": "pcagrasp.grasp/1", "status": "ok", "failure": null, "frame": "world",
+            "position": [0.0, 0.0, 0.1], "approach": approach, "closing": closing,
+            "width": width, "xoy_angle": 0.0, "xoz_dz": 0.0, "object_frame": null,
+            "camera": [0.0, -0.6, 0.3], "points": 100, "millis": 1.0
+        }))
+        .expect("contract JSON")
+    }
+
+    fn bad_field(g: &Grasp) -> Option<&'static str> {
+        g.validate().err().map(|e| e.field)
+    }
+
+    #[test]
+    fn accepts_a_valid_grasp_and_names_bad_fields() {
+        assert_eq!(bad_field(&grasp([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06)), None);
+        // Within tolerance.
+        assert_eq!(
+            bad_field(&grasp([0.0, 1.0005, 0.0], [-1.0, 0.0, 0.0005], 0.06)),
+            None
+        );
+        assert_eq!(
+            bad_field(&grasp([0.0, 2.0, 0.0], [-1.0, 0.0, 0.0], 0.06)),
+            Some("approach")
+        );
+        assert_eq!(
+            bad_field(&grasp([0.0, 1.0, 0.0], [0.0, 0.0, 0.5], 0.06)),
+            Some("closing")
+        );
+        assert_eq!(
+            bad_field(&grasp([0.0, 1.0, 0.0], [0.0, 0.1, 0.995], 0.06)),
+            Some("closing")
+        );
+        assert_eq!(
+            bad_field(&grasp([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.0)),
+            Some("width")
+        );
+        let mut g = grasp([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+        g.schema = "other/2".into();
+        assert_eq!(bad_field(&g), Some("schema"));
+        let mut g = grasp([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+        g.position = None;
+        assert_eq!(bad_field(&g), Some("position"));
+        g.status = GraspStatus::NoGrasp;
+        assert_eq!(bad_field(&g), None);
+    }
+
+    #[test]
+    fn frame_is_the_contract_word() {
+        let mut g = grasp([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+        assert_eq!(g.frame, GraspFrame::World);
+        g.frame = GraspFrame::Camera;
+        let text = serde_json::to_string(&g).expect("serialise");
+        assert!(text.contains(r#""frame":"camera""#), "{text}");
+        let err = serde_json::from_str::<Grasp>(&text.replace(r#""camera","#, r#""moon","#));
+        assert!(err.is_err());
+    }
 }

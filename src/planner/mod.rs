@@ -21,13 +21,17 @@ pub mod select;
 
 use std::time::Instant;
 
-pub use grasp::{FailureReason, GRASP_SCHEMA, Grasp, GraspStatus, ObjectFrameJson, StageReport};
+pub use grasp::{
+    FailureReason, GRASP_SCHEMA, Grasp, GraspError, GraspFileError, GraspFrame, GraspStatus,
+    ObjectFrameJson, UNIT_TOLERANCE, read_grasp,
+};
 
 pub use grasp::{ClusterJson, PlaneJson};
 pub use pipeline::plan;
 
 use crate::cloud::filter::{FilterOutput, FilterParams};
 use crate::geom::{Point3, Vector3};
+use crate::report::{StageReport, millis_since};
 use concave_hull::{ConcaveHull, Xy};
 use graspable_zone::GraspableZone;
 use object_frame::ObjectFrame;
@@ -365,18 +369,6 @@ pub struct PlanTrace {
     pub contact_band_m: f64,
 }
 
-fn ms(t: Instant) -> f64 {
-    t.elapsed().as_secs_f64() * 1e3
-}
-
-fn stage(name: &str, t: Instant, count: usize, detail: String) -> StageReport {
-    StageReport {
-        name: name.to_string(),
-        millis: ms(t),
-        count,
-        detail,
-    }
-}
 
 /// Steps 3–7 on one object's points (world frame, metres).
 ///
@@ -431,7 +423,7 @@ pub fn plan_object(
         schema: GRASP_SCHEMA.to_string(),
         status: GraspStatus::NoGrasp,
         failure: None,
-        frame: "world".to_string(),
+        frame: GraspFrame::World,
         position: None,
         approach: None,
         closing: None,
@@ -459,7 +451,7 @@ pub fn plan_object(
         grasp.failure = Some(reason);
         grasp.status = GraspStatus::NoGrasp;
     }
-    grasp.millis = ms(start);
+    grasp.millis = millis_since(start);
     Ok(PlanOutcome {
         grasp,
         trace,
@@ -492,7 +484,7 @@ fn run_steps(
     let pca = match pca {
         Ok(p) => p,
         Err(e) => {
-            grasp.stages.push(stage(
+            grasp.stages.push(StageReport::since(
                 "pca",
                 t,
                 points_in_world.len(),
@@ -503,7 +495,7 @@ fn run_steps(
     };
     trace.eigenvalues = pca.eigenvalues;
     let [l1, l2, l3] = pca.eigenvalues;
-    grasp.stages.push(stage(
+    grasp.stages.push(StageReport::since(
         "pca",
         t,
         points_in_world.len(),
@@ -523,7 +515,7 @@ fn run_steps(
     ) {
         Ok(f) => f,
         Err(_) => {
-            grasp.stages.push(stage(
+            grasp.stages.push(StageReport::since(
                 "object_frame",
                 t,
                 points_in_world.len(),
@@ -542,7 +534,7 @@ fn run_steps(
     trace.points_in_object = points_in_world.iter().map(|p| frame.to_object(p)).collect();
     let o = frame.origin_in_world;
     let y = frame.y_in_world;
-    grasp.stages.push(stage(
+    grasp.stages.push(StageReport::since(
         "object_frame",
         t,
         points_in_world.len(),
@@ -559,7 +551,7 @@ fn run_steps(
     match concave_hull::alpha_shape(&trace.projected, params.hull_alpha_m) {
         Ok(h) => trace.hull = h,
         Err(e) => {
-            grasp.stages.push(stage(
+            grasp.stages.push(StageReport::since(
                 "concave_hull",
                 t,
                 trace.projected.len(),
@@ -569,7 +561,7 @@ fn run_steps(
         }
     }
     let h = &trace.hull;
-    grasp.stages.push(stage(
+    grasp.stages.push(StageReport::since(
         "concave_hull",
         t,
         h.edges.len(),
@@ -593,7 +585,7 @@ fn run_steps(
     ) {
         Ok(z) => trace.zone = z,
         Err(e) => {
-            grasp.stages.push(stage(
+            grasp.stages.push(StageReport::since(
                 "graspable_zone",
                 t,
                 0,
@@ -612,7 +604,7 @@ fn run_steps(
         .iter()
         .map(|s| s.right - s.left)
         .fold(f64::INFINITY, f64::min);
-    grasp.stages.push(stage(
+    grasp.stages.push(StageReport::since(
         "graspable_zone",
         t,
         graspable,
@@ -643,7 +635,7 @@ fn run_steps(
         .iter()
         .map(|c| c.xoy_angle)
         .fold(f64::INFINITY, f64::min);
-    grasp.stages.push(stage(
+    grasp.stages.push(StageReport::since(
         "xoy_balance",
         t,
         within,
@@ -667,7 +659,7 @@ fn run_steps(
         .filter(|c| c.xoy_angle <= params.max_xoy_angle_rad)
         .map(|c| c.xoz_dz)
         .fold(f64::INFINITY, f64::min);
-    grasp.stages.push(stage(
+    grasp.stages.push(StageReport::since(
         "xoz_balance",
         t,
         passing,
@@ -685,7 +677,7 @@ fn run_steps(
         Err(reason) => {
             grasp
                 .stages
-                .push(stage("select", t, 0, format!("no grasp: {reason:?}")));
+                .push(StageReport::since("select", t, 0, format!("no grasp: {reason:?}")));
             return Err(reason);
         }
     };
@@ -701,7 +693,7 @@ fn run_steps(
     grasp.width = Some(c.width);
     grasp.xoy_angle = Some(c.xoy_angle);
     grasp.xoz_dz = Some(c.xoz_dz);
-    grasp.stages.push(stage(
+    grasp.stages.push(StageReport::since(
         "select",
         t,
         1,

@@ -124,9 +124,7 @@ fn crossings(svg: &mut String, f: &Frame, trace: &PlanTrace, graspable_only: boo
 fn finish(dir: &Path, name: &str, mut svg: String, out: &mut Vec<PathBuf>) -> io::Result<()> {
     svg.push_str("</svg>\n");
     let path = dir.join(name);
-    let tmp = dir.join(format!(".{name}.tmp"));
-    std::fs::write(&tmp, svg)?;
-    std::fs::rename(&tmp, &path)?;
+    crate::files::write_atomic(&path, svg.as_bytes())?;
     out.push(path);
     Ok(())
 }

@@ -13,4 +13,4 @@ pub use gripper::{FingerJoint, Gripper, GripperLoadError};
 pub mod fixtures;
 pub mod trial;
 
-pub use trial::{Phase, SimError, TrialOutcome, TrialParams, TrialStatus, run_trial};
+pub use trial::{GraspPose, Phase, SimError, TrialOutcome, TrialParams, TrialStatus, run_trial};

@@ -44,7 +44,7 @@ use serde::Serialize;
 
 use crate::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
 use crate::objects::ObjectModel;
-use crate::planner::{Grasp, GraspStatus};
+use crate::planner::{Grasp, GraspError, GraspFrame, GraspStatus};
 use crate::sim::gripper::Gripper;
 
 /// Tuning of a physics trial. SI units; angles in radians.
@@ -258,14 +258,9 @@ pub struct TrialOutcome {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
-    /// The grasp JSON lacks a field or has an unusable value.
-    #[error("grasp field `{field}`: {reason}")]
-    InvalidGrasp {
-        /// The field.
-        field: &'static str,
-        /// What is wrong.
-        reason: String,
-    },
+    /// The grasp breaks the contract ([`Grasp::validate`]), or is not in the world frame.
+    #[error(transparent)]
+    InvalidGrasp(#[from] GraspError),
     /// The object model cannot be simulated.
     #[error("object `{object}`: {reason}")]
     InvalidObject {
@@ -327,7 +322,7 @@ pub fn run_trial(
         out.wall_ms = ms_since(start);
         return Ok(out);
     }
-    let g = GraspPose::from_grasp(grasp)?;
+    let g = GraspPose::try_from(grasp)?;
     if g.width >= gripper.max_opening_m {
         out.status = TrialStatus::Refused;
         out.reason = format!(
@@ -732,69 +727,50 @@ fn min_effort(g: &Gripper) -> f64 {
     if e > 0.0 { e } else { f64::INFINITY }
 }
 
-/// The grasp's pose fields, validated (world frame).
-struct GraspPose {
-    position: Vector3,
-    approach: Vector3,
-    closing: Vector3,
-    width: f64,
+/// The pose fields of a contract grasp, validated, in the world frame: what physics executes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GraspPose {
+    /// Grasp centre, metres.
+    pub position: Vector3,
+    /// Unit direction the palm travels along.
+    pub approach: Vector3,
+    /// Unit direction the fingers close along, exactly orthogonal to `approach`.
+    pub closing: Vector3,
+    /// Distance between the contact sides, metres.
+    pub width: f64,
 }
 
-impl GraspPose {
-    fn from_grasp(g: &Grasp) -> Result<GraspPose, SimError> {
-        if g.frame != "world" {
-            return Err(SimError::InvalidGrasp {
-                field: "frame",
-                reason: format!("sim executes world-frame grasps, got `{}`", g.frame),
-            });
-        }
-        let need = |field: &'static str, v: Option<[f64; 3]>| -> Result<Vector3, SimError> {
-            let v = v.ok_or(SimError::InvalidGrasp {
-                field,
-                reason: "missing on an `ok` grasp".into(),
-            })?;
-            let v = Vector3::from(v);
-            if v.iter().all(|x| x.is_finite()) {
-                Ok(v)
-            } else {
-                Err(SimError::InvalidGrasp {
-                    field,
-                    reason: format!("not finite: {v:?}"),
-                })
-            }
+impl TryFrom<&Grasp> for GraspPose {
+    type Error = GraspError;
+
+    /// The pose of an `ok` grasp that passes [`Grasp::validate`] and is in the world frame;
+    /// `closing` is then made exactly orthogonal to `approach` (the contract allows 1e-3).
+    fn try_from(g: &Grasp) -> Result<GraspPose, GraspError> {
+        g.validate()?;
+        let bad = |field: &'static str, reason: &str| GraspError {
+            field,
+            reason: reason.to_owned(),
         };
-        let position = need("position", g.position)?;
-        let approach = need("approach", g.approach)?;
-        let closing = need("closing", g.closing)?;
-        let width = g.width.ok_or(SimError::InvalidGrasp {
-            field: "width",
-            reason: "missing on an `ok` grasp".into(),
-        })?;
-        if !(width.is_finite() && width >= 0.0) {
-            return Err(SimError::InvalidGrasp {
-                field: "width",
-                reason: format!("must be finite and ≥ 0, got {width}"),
-            });
+        if g.frame != GraspFrame::World {
+            return Err(bad("frame", "physics executes world-frame grasps only"));
         }
-        let approach = approach.try_normalize(1e-9).ok_or(SimError::InvalidGrasp {
-            field: "approach",
-            reason: "zero vector".into(),
-        })?;
-        // Make closing exactly orthogonal to approach (the contract says it is).
-        let closing = (closing - approach * approach.dot(&closing))
-            .try_normalize(1e-6)
-            .ok_or(SimError::InvalidGrasp {
-                field: "closing",
-                reason: "zero or parallel to approach".into(),
-            })?;
+        let pose = (g.position, g.approach, g.closing, g.width);
+        let (Some(position), Some(approach), Some(closing), Some(width)) = pose else {
+            return Err(bad("status", "a `no_grasp` has no pose to execute"));
+        };
+        let approach = Vector3::from(approach).normalize();
+        let closing = Vector3::from(closing);
+        let closing = (closing - approach * approach.dot(&closing)).normalize();
         Ok(GraspPose {
-            position,
+            position: Vector3::from(position),
             approach,
             closing,
             width,
         })
     }
+}
 
+impl GraspPose {
     /// `world_from_palm` with the TCP at `position`, gripper approach/closing on the grasp's.
     fn world_from_palm(&self, gripper: &Gripper) -> Isometry3 {
         let a_p = Vector3::from(gripper.approach_in_palm);
@@ -1367,10 +1343,10 @@ mod tests {
         assert!(
             matches!(
                 err,
-                SimError::InvalidGrasp {
+                SimError::InvalidGrasp(GraspError {
                     field: "closing",
                     ..
-                }
+                })
             ),
             "{err}"
         );
@@ -1380,10 +1356,10 @@ mod tests {
         assert!(
             matches!(
                 err,
-                SimError::InvalidGrasp {
+                SimError::InvalidGrasp(GraspError {
                     field: "position",
                     ..
-                }
+                })
             ),
             "{err}"
         );

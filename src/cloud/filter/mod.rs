@@ -60,7 +60,7 @@ pub use plane::{
 pub use voxel::{VoxelGridParams, voxel_grid};
 
 use crate::geom::{Point3, Vector3};
-use crate::planner::grasp::StageReport;
+use crate::report::StageReport;
 
 /// Parameters of all step 1 stages; in config files, nested tables
 /// `[distance]`, `[voxel]`, `[plane]`, `[cluster]`.

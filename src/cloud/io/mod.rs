@@ -60,7 +60,7 @@ mod pcd;
 mod ply;
 mod xyz;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::{Cloud, CloudError, CloudFrame};
 use crate::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
@@ -192,24 +192,9 @@ pub(crate) fn malformed(path: &Path, message: impl Into<String>) -> CloudError {
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it to `path`.
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), CloudError> {
-    let io_err = |p: &Path| {
-        let p: PathBuf = p.to_path_buf();
-        move |source| CloudError::Io { path: p, source }
-    };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| malformed(path, "output path has no file name"))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    if let Err(e) = std::fs::write(&tmp, bytes).map_err(io_err(&tmp)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_err(path)(e)
+    crate::files::write_atomic(path, bytes).map_err(|source| CloudError::Io {
+        path: path.to_path_buf(),
+        source,
     })
 }
 
