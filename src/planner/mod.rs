@@ -369,7 +369,6 @@ pub struct PlanTrace {
     pub contact_band_m: f64,
 }
 
-
 /// Steps 3–7 on one object's points (world frame, metres).
 ///
 /// `camera_in_world` is the sensor position P_s of eq. (3); `up_in_world`
@@ -675,9 +674,12 @@ fn run_steps(
     let chosen = match chosen {
         Ok(i) => i,
         Err(reason) => {
-            grasp
-                .stages
-                .push(StageReport::since("select", t, 0, format!("no grasp: {reason:?}")));
+            grasp.stages.push(StageReport::since(
+                "select",
+                t,
+                0,
+                format!("no grasp: {reason:?}"),
+            ));
             return Err(reason);
         }
     };
