@@ -29,7 +29,7 @@
 //!   toward **one common target** q*, and q* is lowered at the closing speed but never below
 //!   mean(q) − F/k, so the squeeze on the object is bounded by F per finger while a sideways
 //!   load on both fingers is carried by the stiff motors, as by the real gear
-//!   (`sim::trial`, `Grip`). Only 1:1 mimics (multiplier 1, offset 0) are accepted.
+//!   (`sim::hand`, `Grip`). Only 1:1 mimics (multiplier 1, offset 0) are accepted.
 //! - `limit effort`: not applied by rapier. We use it as the cap of the squeeze:
 //!   grip force per finger = min(`TrialParams::grip_force_n`, effort).
 //! - `limit velocity`: not applied by rapier. We use it as the cap of the closing speed.
@@ -51,54 +51,7 @@ use rapier3d_urdf::urdf_rs;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 use crate::planner::PlannerParams;
-
-/// Why a gripper URDF could not be loaded. Every variant names the file.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum GripperLoadError {
-    /// The file could not be read or parsed as URDF.
-    #[error("{urdf}: cannot load URDF: {message}")]
-    Parse {
-        /// The URDF file.
-        urdf: PathBuf,
-        /// The loader's message.
-        message: String,
-    },
-    /// A required joint is missing (there must be exactly two prismatic finger joints).
-    #[error("{urdf}: missing joint: {joint}")]
-    MissingJoint {
-        /// The URDF file.
-        urdf: PathBuf,
-        /// Which joint is missing, in words.
-        joint: String,
-    },
-    /// A link a joint refers to is missing, or was dropped by the loader.
-    #[error("{urdf}: missing link `{link}`")]
-    MissingLink {
-        /// The URDF file.
-        urdf: PathBuf,
-        /// The link name.
-        link: String,
-    },
-    /// A finger link has no collision shape (a mesh that failed to load is dropped silently
-    /// by rapier3d-urdf, so this catches it).
-    #[error("{urdf}: link `{link}` has no collision shape (missing or unreadable mesh?)")]
-    NoCollider {
-        /// The URDF file.
-        urdf: PathBuf,
-        /// The link name.
-        link: String,
-    },
-    /// The two finger joints are not a parallel jaw (same parent, opposite axes,
-    /// positive stroke, mimic 1:1).
-    #[error("{urdf}: not a parallel-jaw gripper: {reason}")]
-    NotParallelJaw {
-        /// The URDF file.
-        urdf: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
-}
+use crate::sim::error::GripperLoadError;
 
 /// One finger joint, as read from the URDF.
 #[derive(Debug, Clone, PartialEq)]

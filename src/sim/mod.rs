@@ -1,16 +1,33 @@
-//! Physics validation in rapier3d: a two-finger gripper from URDF executes a
-//! planned grasp; the outcome is measured (issue 4).
+//! Physics validation in rapier3d: a two-finger gripper from URDF executes a planned grasp
+//! and the outcome is measured (README, "Physics trial protocol").
 //!
 //! - [`gripper`]: the gripper model loaded from URDF ([`Gripper`]).
-//! - [`trial`]: the trial protocol ([`run_trial`], [`TrialParams`], [`TrialOutcome`]).
+//! - [`params`]: the trial's tuning ([`TrialParams`]).
+//! - [`trial`]: the trial protocol, one function per phase ([`run_trial`]).
+//! - [`outcome`]: what a trial reports ([`TrialOutcome`], [`TrialStatus`], [`Phase`]).
+//! - [`error`]: the area's errors ([`SimError`], [`GripperLoadError`]).
+//! - [`GraspPose`]: the pose fields of a contract grasp that physics executes.
+//! - `world` and `hand` (private): the rapier world of one trial, and the gripper in it.
 //!
 //! rapier's glam `f32` types stay inside this module; the interface is nalgebra `f64`
 //! ([`crate::geom`]) and the contract's [`Grasp`](crate::planner::Grasp).
 
-pub mod gripper;
-
-pub use gripper::{FingerJoint, Gripper, GripperLoadError};
+pub mod error;
 pub mod fixtures;
+mod grasp_pose;
+pub mod gripper;
+mod hand;
+pub mod outcome;
+pub mod params;
 pub mod trial;
+mod world;
 
-pub use trial::{GraspPose, Phase, SimError, TrialOutcome, TrialParams, TrialStatus, run_trial};
+#[cfg(test)]
+mod tests;
+
+pub use error::{GripperLoadError, SimError};
+pub use grasp_pose::GraspPose;
+pub use gripper::{FingerJoint, Gripper};
+pub use outcome::{Phase, TrialOutcome, TrialStatus};
+pub use params::TrialParams;
+pub use trial::run_trial;

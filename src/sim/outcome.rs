@@ -1,0 +1,202 @@
+//! What a trial reports: [`TrialStatus`], the [`Phase`]s of the protocol and the measured
+//! [`TrialOutcome`] (the JSON of `pcagrasp simulate` and the rows of the experiment CSVs).
+
+use serde::Serialize;
+
+use crate::sim::params::TrialParams;
+
+/// How a trial ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrialStatus {
+    /// Held through lift, hold and shake within the slip limits.
+    Success,
+    /// Not held at the end (lost a finger contact, fingers shut, or not lifted).
+    Dropped,
+    /// Held, but it moved in the hand beyond the slip limits.
+    Slipped,
+    /// The gripper collides with the table or the object at the pre-grasp pose.
+    Unreachable,
+    /// Refused before simulation (`no_grasp`, or wider than the stroke).
+    Refused,
+}
+
+/// A phase of the trial protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// The object settles on the table.
+    Settle,
+    /// The gripper moves in along `approach`.
+    Approach,
+    /// The fingers close.
+    Close,
+    /// The gripper lifts.
+    Lift,
+    /// The gripper holds still.
+    Hold,
+    /// The gripper shakes.
+    Shake,
+}
+
+/// What a trial measured. Figures are `None` when the trial stopped before they exist.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+pub struct TrialOutcome {
+    /// How it ended.
+    pub status: TrialStatus,
+    /// `status == success`.
+    pub success: bool,
+    /// Why it is not a success, in words (empty on success).
+    pub reason: String,
+    /// Slip of the object's centre of mass relative to the palm from the end of closing to
+    /// the end of the shake, metres.
+    pub slip_m: Option<f64>,
+    /// Total rotation of the object relative to the palm over the same span, radians.
+    pub slip_angle_rad: Option<f64>,
+    /// That rotation as a scaled axis in the gripper frame (x = pad height, y = closing,
+    /// z = approach), radians.
+    pub slip_rotation_in_gripper_rad: Option<[f64; 3]>,
+    /// Slip of the centre of mass from the end of closing to the end of the hold, metres.
+    pub slip_after_hold_m: Option<f64>,
+    /// Signed rotation about the closing axis (the twist part of that rotation), radians.
+    pub rotation_about_closing_rad: Option<f64>,
+    /// Deepest interpenetration of the object with anything (fingers, palm, table) over the
+    /// whole trial, metres.
+    pub max_penetration_m: Option<f64>,
+    /// Deepest interpenetration between a finger and the object, metres.
+    pub max_finger_penetration_m: Option<f64>,
+    /// When the object fell: seconds from the start of the lift to the first step without
+    /// any finger contact that lasted to the end (`None` if it was never touched after
+    /// closing, or is still touched).
+    pub fall_off_time_s: Option<f64>,
+    /// The phase in which it fell.
+    pub fall_off_phase: Option<Phase>,
+    /// Rise of the object's centre of mass from rest to the end of the shake, metres.
+    pub rise_m: Option<f64>,
+    /// Time spent closing, seconds.
+    pub close_time_s: Option<f64>,
+    /// Finger gap at the end of closing, metres.
+    pub closed_gap_m: Option<f64>,
+    /// Finger gap at the end of the shake, metres.
+    pub final_gap_m: Option<f64>,
+    /// Whether each finger touches the object at the end of the shake.
+    pub fingers_touching: [bool; 2],
+    /// Normal force of each finger on the object, mean over the last 0.05 s of closing,
+    /// newtons.
+    pub grip_force_n: Option<[f64; 2]>,
+    /// Normal force of each finger on the object, mean over the hold, newtons.
+    pub hold_grip_force_n: Option<[f64; 2]>,
+    /// RMS speed of the object relative to the palm during the hold, m/s (contact jitter).
+    pub hold_jitter_m_s: Option<f64>,
+    /// Whether the object came to rest before the settle time cap.
+    pub settled: bool,
+    /// Simulated time spent settling, seconds.
+    pub settle_time_s: f64,
+    /// Simulated time in total, seconds.
+    pub simulated_time_s: f64,
+    /// Physics steps simulated.
+    pub steps: u64,
+    /// Wall time of the whole trial, milliseconds (the only non-deterministic field).
+    pub wall_ms: f64,
+}
+
+impl TrialOutcome {
+    /// An outcome with `status` and no figures yet; the phases that run fill them in.
+    pub(super) fn new(status: TrialStatus) -> TrialOutcome {
+        TrialOutcome {
+            status,
+            success: false,
+            reason: String::new(),
+            slip_m: None,
+            slip_angle_rad: None,
+            rotation_about_closing_rad: None,
+            slip_rotation_in_gripper_rad: None,
+            slip_after_hold_m: None,
+            max_penetration_m: None,
+            max_finger_penetration_m: None,
+            fall_off_time_s: None,
+            fall_off_phase: None,
+            rise_m: None,
+            close_time_s: None,
+            closed_gap_m: None,
+            final_gap_m: None,
+            fingers_touching: [false, false],
+            grip_force_n: None,
+            hold_grip_force_n: None,
+            hold_jitter_m_s: None,
+            settled: false,
+            settle_time_s: 0.0,
+            simulated_time_s: 0.0,
+            steps: 0,
+            wall_ms: 0.0,
+        }
+    }
+}
+
+/// The figures at the end of the shake that decide a trial.
+pub(super) struct EndOfShake {
+    /// Whether each finger touches the object.
+    pub(super) touching: [bool; 2],
+    /// Finger gap, metres.
+    pub(super) gap_m: f64,
+    /// Rise of the centre of mass from rest, metres.
+    pub(super) rise_m: f64,
+    /// Slip of the centre of mass relative to the palm since the end of closing, metres.
+    pub(super) slip_m: f64,
+    /// Rotation relative to the palm since the end of closing, radians.
+    pub(super) slip_angle_rad: f64,
+    /// Seconds after the start of the lift, and phase, of the last loss of finger contact,
+    /// if the object was touched after closing and is untouched now.
+    pub(super) fall_off: Option<(f64, Phase)>,
+}
+
+impl TrialOutcome {
+    /// The verdict of phase 6 on `end`: success if both fingers touch the object, the gap is
+    /// over `min_gap_fraction` of the stroke `max_opening_m` and the object rose at least
+    /// `min_rise_m`, and it slipped less than `max_slip_m` and turned less than
+    /// `max_slip_angle_rad`. Not held is `dropped` (with the fall-off time), held but moved
+    /// in the hand is `slipped`. Records the figures of `end` too.
+    pub(super) fn judge(&mut self, end: &EndOfShake, p: &TrialParams, max_opening_m: f64) {
+        let (touching, gap, rise) = (end.touching, end.gap_m, end.rise_m);
+        let (slip, slip_angle) = (end.slip_m, end.slip_angle_rad);
+        self.fingers_touching = touching;
+        self.final_gap_m = Some(gap);
+        self.rise_m = Some(rise);
+        self.slip_m = Some(slip);
+        self.slip_angle_rad = Some(slip_angle);
+
+        let mut why = Vec::new();
+        if !(touching[0] && touching[1]) {
+            why.push(format!("fingers touching {touching:?}"));
+        }
+        if gap <= p.min_gap_fraction * max_opening_m {
+            why.push(format!("finger gap {gap:.4} m"));
+        }
+        if rise < p.min_rise_m {
+            why.push(format!("rose {rise:.4} m"));
+        }
+        if why.is_empty() {
+            let mut slips = Vec::new();
+            if slip >= p.max_slip_m {
+                slips.push(format!("slip {slip:.4} m"));
+            }
+            if slip_angle >= p.max_slip_angle_rad {
+                slips.push(format!("turned {:.1}°", slip_angle.to_degrees()));
+            }
+            if slips.is_empty() {
+                self.status = TrialStatus::Success;
+                self.success = true;
+            } else {
+                self.status = TrialStatus::Slipped;
+                self.reason = slips.join(", ");
+            }
+        } else {
+            self.status = TrialStatus::Dropped;
+            self.reason = why.join(", ");
+            if let Some((t, phase)) = end.fall_off {
+                self.fall_off_time_s = Some(t);
+                self.fall_off_phase = Some(phase);
+            }
+        }
+    }
+}

@@ -1,0 +1,182 @@
+//! [`TrialParams`]: the tuning of a physics trial, its defaults and their validation.
+
+use crate::sim::error::SimError;
+
+/// Tuning of a physics trial. SI units; angles in radians.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrialParams {
+    /// Physics time step, seconds (default 1/240). Measured on the benchmark box: 1/240 s
+    /// with 4 substeps and 1/120 s with 8 give the same penetration (0.45 mm) and hold jitter
+    /// (2.6 mm/s) and cost within ~10 % of each other (21 vs 19 ms on-CPU), but the slip
+    /// halves (0.45 vs 1.04 cm) and fast shakes move 1.6 mm per step instead of 3.2: we keep
+    /// the finer step. 1/120 s with 4 substeps let the box turn 29° in the shake and dropped
+    /// a top grasp; 1/60 s dropped everything.
+    pub dt_s: f64,
+    /// Solver substeps (rapier `num_solver_iterations`) per step (default 4).
+    pub substeps: usize,
+    /// rapier `length_unit`, metres (default 0.1: tabletop scale, pitfall 7 of the note).
+    pub length_unit_m: f64,
+    /// Contact natural frequency, Hz (default 120; rapier's 30 Hz is too soft, pitfall 1).
+    pub contact_natural_frequency_hz: f64,
+    /// Settle: the object counts as at rest below this point speed, m/s (default 0.01).
+    pub settle_speed_m_s: f64,
+    /// Settle: it must stay at rest this long, seconds (default 0.05).
+    pub settle_window_s: f64,
+    /// Settle: give up waiting after this long and go on, seconds (default 1.0).
+    pub max_settle_time_s: f64,
+    /// Pre-grasp distance back along `approach` from `position`, metres (default 0.05).
+    pub pregrasp_distance_m: f64,
+    /// Pre-grasp opening beyond `width` (total, both sides), metres (default 0.02);
+    /// the opening is capped at the stroke.
+    pub opening_margin_m: f64,
+    /// Mean approach speed, m/s (default 0.1).
+    pub approach_speed_m_s: f64,
+    /// Closing speed of each finger, m/s (default 0.05; capped by the URDF `velocity`).
+    pub closing_speed_m_s: f64,
+    /// Grip force per finger, newtons (default 20; capped by the URDF `effort`).
+    pub grip_force_n: f64,
+    /// Close: give up after this long, seconds (default 1.0).
+    pub max_close_time_s: f64,
+    /// Close: the fingers count as stalled when the gap changes slower than this on average
+    /// over the settle window while the squeeze is at its force limit, m/s (default 0.001).
+    pub stall_speed_m_s: f64,
+    /// Lift height, metres (default 0.10).
+    pub lift_height_m: f64,
+    /// Mean lift speed, m/s (default 0.2).
+    pub lift_speed_m_s: f64,
+    /// Hold time after the lift, seconds (default 2.0).
+    pub hold_time_s: f64,
+    /// Shake amplitude along each world axis, metres (default 0.03).
+    pub shake_amplitude_m: f64,
+    /// Shake amplitude about `approach`, radians (default 20° = 0.349).
+    pub shake_angle_rad: f64,
+    /// Shake frequency, Hz (default 2).
+    pub shake_frequency_hz: f64,
+    /// Shake duration, seconds (default 2.0).
+    pub shake_time_s: f64,
+    /// Success: least rise of the object's centre of mass, metres (default 0.08).
+    pub min_rise_m: f64,
+    /// Success: largest slip of the centre of mass relative to the palm, metres (default 0.02).
+    pub max_slip_m: f64,
+    /// Success: largest rotation relative to the palm, radians (default 20° = 0.349).
+    pub max_slip_angle_rad: f64,
+    /// Success: least finger gap as a fraction of the stroke (default 0.10).
+    pub min_gap_fraction: f64,
+    /// Friction of the finger pads (rubber), unitless (default 1.0). Contacts use the
+    /// `Min` combine rule, so the object's own friction governs unless it is higher.
+    pub finger_friction: f64,
+    /// Friction of the table top, unitless (default 1.0; `Min` rule as above).
+    pub table_friction: f64,
+    /// Friction sweep: when set, fingers and object both get exactly this coefficient (rule
+    /// `Min`), so the finger–object contact has exactly this friction (default `None`).
+    pub friction_override: Option<f64>,
+    /// Mass given to each finger body, kilograms, replacing the URDF's (default `Some(0.1)`:
+    /// the soft-contact pitfall; also evens out the Franka hand's 0.015/0.15 kg typo).
+    /// `None` keeps the URDF inertials.
+    pub finger_mass_kg: Option<f64>,
+}
+
+impl Default for TrialParams {
+    fn default() -> Self {
+        TrialParams {
+            dt_s: 1.0 / 240.0,
+            substeps: 4,
+            length_unit_m: 0.1,
+            contact_natural_frequency_hz: 120.0,
+            settle_speed_m_s: 0.01,
+            settle_window_s: 0.05,
+            max_settle_time_s: 1.0,
+            pregrasp_distance_m: 0.05,
+            opening_margin_m: 0.02,
+            approach_speed_m_s: 0.1,
+            closing_speed_m_s: 0.05,
+            grip_force_n: 20.0,
+            max_close_time_s: 1.0,
+            stall_speed_m_s: 0.001,
+            lift_height_m: 0.10,
+            lift_speed_m_s: 0.2,
+            hold_time_s: 2.0,
+            shake_amplitude_m: 0.03,
+            shake_angle_rad: 20f64.to_radians(),
+            shake_frequency_hz: 2.0,
+            shake_time_s: 2.0,
+            min_rise_m: 0.08,
+            max_slip_m: 0.02,
+            max_slip_angle_rad: 20f64.to_radians(),
+            min_gap_fraction: 0.10,
+            finger_friction: 1.0,
+            table_friction: 1.0,
+            friction_override: None,
+            finger_mass_kg: Some(0.1),
+        }
+    }
+}
+
+impl TrialParams {
+    /// Checks that every field is in range: rates, speeds and forces positive, times,
+    /// distances, angles and frictions finite and ≥ 0, at least one substep.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidParams`] naming the first field out of range.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let positive = [
+            ("dt_s", self.dt_s),
+            ("length_unit_m", self.length_unit_m),
+            (
+                "contact_natural_frequency_hz",
+                self.contact_natural_frequency_hz,
+            ),
+            ("approach_speed_m_s", self.approach_speed_m_s),
+            ("closing_speed_m_s", self.closing_speed_m_s),
+            ("grip_force_n", self.grip_force_n),
+            ("lift_speed_m_s", self.lift_speed_m_s),
+            ("shake_frequency_hz", self.shake_frequency_hz),
+        ];
+        for (field, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SimError::InvalidParams {
+                    field,
+                    reason: format!("must be positive, got {v}"),
+                });
+            }
+        }
+        let non_negative = [
+            ("settle_window_s", self.settle_window_s),
+            ("max_settle_time_s", self.max_settle_time_s),
+            ("pregrasp_distance_m", self.pregrasp_distance_m),
+            ("opening_margin_m", self.opening_margin_m),
+            ("max_close_time_s", self.max_close_time_s),
+            ("lift_height_m", self.lift_height_m),
+            ("hold_time_s", self.hold_time_s),
+            ("shake_time_s", self.shake_time_s),
+            ("shake_amplitude_m", self.shake_amplitude_m),
+            ("shake_angle_rad", self.shake_angle_rad),
+            ("finger_friction", self.finger_friction),
+            ("table_friction", self.table_friction),
+            ("friction_override", self.friction_override.unwrap_or(0.0)),
+            ("finger_mass_kg", self.finger_mass_kg.unwrap_or(0.0)),
+        ];
+        for (field, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SimError::InvalidParams {
+                    field,
+                    reason: format!("must be finite and ≥ 0, got {v}"),
+                });
+            }
+        }
+        if self.substeps == 0 {
+            return Err(SimError::InvalidParams {
+                field: "substeps",
+                reason: "must be at least 1".into(),
+            });
+        }
+        if self.finger_mass_kg == Some(0.0) {
+            return Err(SimError::InvalidParams {
+                field: "finger_mass_kg",
+                reason: "must be positive".into(),
+            });
+        }
+        Ok(())
+    }
+}

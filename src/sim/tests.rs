@@ -1,0 +1,118 @@
+//! Unit tests of the trial internals: the profile helpers, the NaN check, input errors,
+//! multi-part objects and the f32 ↔ f64 pose conversion.
+
+use rapier3d::prelude::Vector;
+
+use crate::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
+use crate::planner::{Grasp, GraspError};
+use crate::sim::fixtures::{box_object, cup_object};
+use crate::sim::trial::{smoothstep, steps_for};
+use crate::sim::world::{Sim, from_pose, to_pose};
+use crate::sim::{Gripper, Phase, SimError, TrialParams, run_trial};
+
+#[test]
+fn smoothstep_ends_and_steps() {
+    assert_eq!(smoothstep(0.0), 0.0);
+    assert_eq!(smoothstep(1.0), 1.0);
+    assert!((smoothstep(0.5) - 0.5).abs() < 1e-12);
+    assert_eq!(steps_for(0.5, 1.0 / 240.0), 120);
+}
+
+#[test]
+fn a_nan_state_is_an_error_naming_the_step() {
+    let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+    let params = TrialParams::default();
+    let mut sim = Sim::new(&object, &Isometry3::identity(), &params).expect("valid object");
+    for _ in 0..3 {
+        sim.step(Phase::Settle).expect("finite while untouched");
+    }
+    sim.world.bodies[sim.object].set_linvel(Vector::new(f32::NAN, 0.0, 0.0), true);
+    match sim.step(Phase::Settle) {
+        Err(SimError::NonFinite { step, phase, body }) => {
+            assert_eq!((step, phase, body), (3, Phase::Settle, "object"));
+        }
+        other => panic!("expected NonFinite, got {other:?}"),
+    }
+}
+
+#[test]
+fn bad_inputs_are_errors_not_outcomes() {
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
+    let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+    let mut g: Grasp = serde_json::from_value(serde_json::json!({
+        "schema": "pcagrasp.grasp/1", "status": "ok", "failure": null, "frame": "world",
+        "position": [0.0, 0.0, 0.06], "approach": [0.0, 1.0, 0.0], "closing": [0.0, 2.0, 0.0],
+        "width": 0.06, "xoy_angle": 0.0, "xoz_dz": 0.0, "object_frame": null,
+        "camera": [0.0, -0.6, 0.3], "points": 10, "millis": 1.0
+    }))
+    .expect("valid JSON");
+    let p = TrialParams::default();
+    let id = Isometry3::identity();
+    let err = run_trial(&object, &id, &g, &gripper, &p).expect_err("closing ∥ approach");
+    assert!(
+        matches!(
+            err,
+            SimError::InvalidGrasp(GraspError {
+                field: "closing",
+                ..
+            })
+        ),
+        "{err}"
+    );
+    g.closing = Some([1.0, 0.0, 0.0]);
+    g.position = None;
+    let err = run_trial(&object, &id, &g, &gripper, &p).expect_err("no position");
+    assert!(
+        matches!(
+            err,
+            SimError::InvalidGrasp(GraspError {
+                field: "position",
+                ..
+            })
+        ),
+        "{err}"
+    );
+    g.position = Some([0.0, 0.0, 0.06]);
+    let mut flat = object.clone();
+    flat.convex_parts = vec![vec![Point3::origin(); 4]];
+    let err = run_trial(&flat, &id, &g, &gripper, &p).expect_err("degenerate part");
+    assert!(matches!(err, SimError::InvalidObject { .. }), "{err}");
+    let bad = TrialParams {
+        dt_s: 0.0,
+        ..Default::default()
+    };
+    let err = run_trial(&object, &id, &g, &gripper, &bad).expect_err("dt 0");
+    assert!(
+        matches!(err, SimError::InvalidParams { field: "dt_s", .. }),
+        "{err}"
+    );
+}
+
+#[test]
+fn several_parts_make_one_body_of_the_given_mass() {
+    let cup = cup_object(0.04, 0.09, 0.004, 16, 0.15, 0.6);
+    assert_eq!(cup.convex_parts.len(), 17);
+    let sim = Sim::new(&cup, &Isometry3::identity(), &TrialParams::default()).expect("cup");
+    assert_eq!(sim.object_colliders.len(), 17);
+    let body = &sim.world.bodies[sim.object];
+    assert!(
+        (body.mass() as f64 - 0.15).abs() < 1e-4,
+        "mass {}",
+        body.mass()
+    );
+    // Hollow: the centre of mass is low (bottom disc plus walls), on the axis.
+    let com = body.center_of_mass();
+    assert!(com.x.abs() < 1e-4 && com.y.abs() < 1e-4, "{com:?}");
+    assert!(com.z > 0.0 && com.z < 0.045, "{com:?}");
+}
+
+#[test]
+fn pose_conversion_round_trips() {
+    let iso = Isometry3::from_parts(
+        Vector3::new(0.1, -0.2, 0.3).into(),
+        UnitQuaternion::from_euler_angles(0.3, -0.5, 1.1),
+    );
+    let back = from_pose(&to_pose(&iso));
+    assert!((back.translation.vector - iso.translation.vector).norm() < 1e-6);
+    assert!(back.rotation.angle_to(&iso.rotation) < 1e-6);
+}

@@ -1,0 +1,305 @@
+//! The rapier world of one trial: a fixed table (top at z = 0), the object as one dynamic
+//! body with a convex collider per part, stepping with the NaN check, and what the object
+//! touches. The gripper is added by [`hand`](super::hand).
+//!
+//! rapier 0.36 works in glam `f32` ([`Pose`], [`Vector`]); the trial works in nalgebra `f64`
+//! ([`crate::geom`]). [`to_pose`], [`from_pose`] and [`to_vec`] are the only crossings.
+
+use rapier3d::prelude::*;
+
+use crate::geom::{Isometry3, UnitQuaternion, Vector3};
+use crate::objects::ObjectModel;
+use crate::sim::error::SimError;
+use crate::sim::hand::{Grip, Hand};
+use crate::sim::outcome::Phase;
+use crate::sim::params::TrialParams;
+
+/// A pose as rapier's `f32` [`Pose`] (rounded; the quaternion renormalised).
+pub(super) fn to_pose(iso: &Isometry3) -> Pose {
+    let t = iso.translation.vector;
+    let q = iso.rotation.quaternion();
+    Pose::from_parts(
+        Vector::new(t.x as f32, t.y as f32, t.z as f32),
+        Rotation::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32).normalize(),
+    )
+}
+
+/// A rapier [`Pose`] as `f64`.
+pub(super) fn from_pose(p: &Pose) -> Isometry3 {
+    let t = p.translation;
+    let q = p.rotation;
+    Isometry3::from_parts(
+        Vector3::new(t.x as f64, t.y as f64, t.z as f64).into(),
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            q.w as f64, q.x as f64, q.y as f64, q.z as f64,
+        )),
+    )
+}
+
+/// A rapier [`Vector`] as `f64`.
+pub(super) fn to_vec(v: Vector) -> Vector3 {
+    Vector3::new(v.x as f64, v.y as f64, v.z as f64)
+}
+
+/// The world of one trial and what the trial has measured in it so far.
+pub(super) struct Sim {
+    pub(super) world: PhysicsWorld,
+    pub(super) table_collider: ColliderHandle,
+    /// The object's body.
+    pub(super) object: RigidBodyHandle,
+    /// Its colliders, one per convex part.
+    pub(super) object_colliders: Vec<ColliderHandle>,
+    /// Steps taken.
+    pub(super) steps: u64,
+    /// Simulated time, seconds.
+    pub(super) time_s: f64,
+    /// Deepest interpenetration of the object with anything so far, metres.
+    pub(super) max_penetration_m: f64,
+    /// Deepest interpenetration of a finger with the object so far, metres.
+    pub(super) max_finger_penetration_m: f64,
+    /// Bodies besides the object and the table, with the name a NaN error gives them.
+    pub(super) extra_bodies: Vec<(RigidBodyHandle, &'static str)>,
+}
+
+// Per-finger loops index parallel arrays at once.
+#[allow(clippy::needless_range_loop)]
+impl Sim {
+    /// The world with the table and `object` placed at `world_from_body`, not yet stepped.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidObject`] for an object without parts or volume, or with a bad mass
+    /// or friction.
+    pub(super) fn new(
+        object: &ObjectModel,
+        world_from_body: &Isometry3,
+        p: &TrialParams,
+    ) -> Result<Sim, SimError> {
+        let bad = |reason: String| SimError::InvalidObject {
+            object: object.name.clone(),
+            reason,
+        };
+        if object.convex_parts.is_empty() {
+            return Err(bad("no convex parts".into()));
+        }
+        if !(object.mass_kg.is_finite() && object.mass_kg > 0.0) {
+            return Err(bad(format!(
+                "mass_kg must be positive, got {}",
+                object.mass_kg
+            )));
+        }
+        let friction = p.friction_override.unwrap_or(object.friction);
+        if !(friction.is_finite() && friction >= 0.0) {
+            return Err(bad(format!(
+                "friction must be finite and ≥ 0, got {friction}"
+            )));
+        }
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        let ip = &mut world.integration_parameters;
+        ip.dt = p.dt_s as f32;
+        ip.num_solver_iterations = p.substeps;
+        ip.length_unit = p.length_unit_m as f32;
+        ip.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
+
+        // Table: top at z = 0.
+        let (_, table_collider) = world.insert(
+            RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, -0.05)),
+            ColliderBuilder::cuboid(1.0, 1.0, 0.05)
+                .friction(p.table_friction as f32)
+                .friction_combine_rule(CoefficientCombineRule::Min),
+        );
+
+        // Object: one body, one convex hull per part, mass split by volume.
+        let mut shapes = Vec::with_capacity(object.convex_parts.len());
+        for (i, part) in object.convex_parts.iter().enumerate() {
+            let pts: Vec<Vector> = part
+                .iter()
+                .map(|q| Vector::new(q.x as f32, q.y as f32, q.z as f32))
+                .collect();
+            if pts.iter().any(|v| !v.is_finite()) {
+                return Err(bad(format!("convex part {i} has a non-finite point")));
+            }
+            let shape = SharedShape::convex_hull(&pts).ok_or_else(|| {
+                bad(format!(
+                    "convex part {i} ({} points) is degenerate",
+                    pts.len()
+                ))
+            })?;
+            let volume = shape.mass_properties(1.0).mass();
+            if volume.is_nan() || volume <= 0.0 {
+                return Err(bad(format!("convex part {i} has no volume")));
+            }
+            shapes.push((shape, volume));
+        }
+        let total_volume: f32 = shapes.iter().map(|(_, v)| *v).sum();
+        let density = object.mass_kg as f32 / total_volume;
+        let body = RigidBodyBuilder::dynamic()
+            .pose(to_pose(world_from_body))
+            .can_sleep(false)
+            .build();
+        let object_h = world.bodies.insert(body);
+        let mut object_colliders = Vec::new();
+        for (shape, _) in shapes {
+            let c = ColliderBuilder::new(shape)
+                .density(density)
+                .friction(friction as f32)
+                .friction_combine_rule(CoefficientCombineRule::Min);
+            object_colliders.push(world.insert_collider(c, Some(object_h)));
+        }
+        Ok(Sim {
+            world,
+            table_collider,
+            object: object_h,
+            object_colliders,
+            steps: 0,
+            time_s: 0.0,
+            max_penetration_m: 0.0,
+            max_finger_penetration_m: 0.0,
+            extra_bodies: Vec::new(),
+        })
+    }
+
+    /// One physics step, then the NaN check of every body state (ours, and rapier's
+    /// quarantine report).
+    pub(super) fn step(&mut self, phase: Phase) -> Result<(), SimError> {
+        self.world.step();
+        // rapier 0.36 neutralises a non-finite body itself (resets and disables it, the
+        // "quarantine"): that is a NaN for us too.
+        let q = self.world.quarantine();
+        if let Some(&h) = q.bodies().first() {
+            let body = if h == self.object {
+                "object"
+            } else {
+                self.extra_bodies
+                    .iter()
+                    .find(|(b, _)| *b == h)
+                    .map_or("table", |(_, name)| *name)
+            };
+            return Err(SimError::NonFinite {
+                step: self.steps,
+                phase,
+                body,
+            });
+        }
+        if !q.colliders().is_empty() {
+            return Err(SimError::NonFinite {
+                step: self.steps,
+                phase,
+                body: "collider",
+            });
+        }
+        let check = |b: &RigidBody| {
+            b.position().translation.is_finite()
+                && b.position().rotation.is_finite()
+                && b.linvel().is_finite()
+                && b.angvel().is_finite()
+        };
+        if !check(&self.world.bodies[self.object]) {
+            return Err(SimError::NonFinite {
+                step: self.steps,
+                phase,
+                body: "object",
+            });
+        }
+        for &(h, name) in &self.extra_bodies {
+            if !check(&self.world.bodies[h]) {
+                return Err(SimError::NonFinite {
+                    step: self.steps,
+                    phase,
+                    body: name,
+                });
+            }
+        }
+        self.steps += 1;
+        self.time_s = self.steps as f64 * self.world.integration_parameters.dt as f64;
+        Ok(())
+    }
+
+    /// One control tick: send the mocap toward `world_from_palm` (if given), update the grip
+    /// (if given), [`step`](Sim::step), then record the penetrations of the step.
+    pub(super) fn tick(
+        &mut self,
+        hand: &Hand,
+        phase: Phase,
+        world_from_palm: Option<&Isometry3>,
+        grip: Option<&mut Grip>,
+    ) -> Result<(), SimError> {
+        if let Some(target) = world_from_palm {
+            self.drive_mocap(hand, target);
+        }
+        if let Some(grip) = grip {
+            self.squeeze(hand, grip);
+        }
+        self.step(phase)?;
+        self.observe(hand);
+        Ok(())
+    }
+
+    /// Whether each finger is in active contact with the object.
+    pub(super) fn touching(&self, hand: &Hand) -> [bool; 2] {
+        let mut t = [false; 2];
+        for &oc in &self.object_colliders {
+            for pair in self.world.narrow_phase.contact_pairs_with(oc) {
+                if !pair.has_any_active_contact() {
+                    continue;
+                }
+                let other = if pair.collider1 == oc {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                for k in 0..2 {
+                    if hand.finger_colliders[k].contains(&other) {
+                        t[k] = true;
+                    }
+                }
+            }
+        }
+        t
+    }
+
+    /// Normal force of each finger on the object over the last step, newtons.
+    pub(super) fn finger_forces(&self, hand: &Hand) -> [f64; 2] {
+        let mut f = [0.0; 2];
+        for &oc in &self.object_colliders {
+            for pair in self.world.narrow_phase.contact_pairs_with(oc) {
+                let other = if pair.collider1 == oc {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                for k in 0..2 {
+                    if hand.finger_colliders[k].contains(&other) {
+                        f[k] += pair.total_impulse_magnitude() as f64 / hand.dt_s;
+                    }
+                }
+            }
+        }
+        f
+    }
+
+    /// Records the deepest penetration of this step.
+    fn observe(&mut self, hand: &Hand) {
+        for &oc in &self.object_colliders {
+            for pair in self.world.narrow_phase.contact_pairs_with(oc) {
+                let other = if pair.collider1 == oc {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                let is_finger = hand.finger_colliders.iter().any(|f| f.contains(&other));
+                for m in pair.manifolds() {
+                    for pt in &m.points {
+                        let depth = -(pt.dist as f64);
+                        if depth > self.max_penetration_m {
+                            self.max_penetration_m = depth;
+                        }
+                        if is_finger && depth > self.max_finger_penetration_m {
+                            self.max_finger_penetration_m = depth;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
