@@ -163,6 +163,11 @@ impl Sim {
     /// quarantine report).
     pub(super) fn step(&mut self, phase: Phase) -> Result<(), SimError> {
         self.world.step();
+        let non_finite = |body: &'static str| SimError::NonFinite {
+            step: self.steps,
+            phase,
+            body,
+        };
         // rapier 0.36 neutralises a non-finite body itself (resets and disables it, the
         // "quarantine"): that is a NaN for us too.
         let q = self.world.quarantine();
@@ -175,18 +180,10 @@ impl Sim {
                     .find(|(b, _)| *b == h)
                     .map_or("table", |(_, name)| *name)
             };
-            return Err(SimError::NonFinite {
-                step: self.steps,
-                phase,
-                body,
-            });
+            return Err(non_finite(body));
         }
         if !q.colliders().is_empty() {
-            return Err(SimError::NonFinite {
-                step: self.steps,
-                phase,
-                body: "collider",
-            });
+            return Err(non_finite("collider"));
         }
         let check = |b: &RigidBody| {
             b.position().translation.is_finite()
@@ -195,19 +192,11 @@ impl Sim {
                 && b.angvel().is_finite()
         };
         if !check(&self.world.bodies[self.object]) {
-            return Err(SimError::NonFinite {
-                step: self.steps,
-                phase,
-                body: "object",
-            });
+            return Err(non_finite("object"));
         }
         for &(h, name) in &self.extra_bodies {
             if !check(&self.world.bodies[h]) {
-                return Err(SimError::NonFinite {
-                    step: self.steps,
-                    phase,
-                    body: name,
-                });
+                return Err(non_finite(name));
             }
         }
         self.steps += 1;
@@ -235,23 +224,34 @@ impl Sim {
         Ok(())
     }
 
+    /// Every contact pair of an object collider, with the collider on the other side, in
+    /// the narrow phase's order.
+    fn object_contacts(&self) -> impl Iterator<Item = (&ContactPair, ColliderHandle)> {
+        self.object_colliders.iter().flat_map(move |&oc| {
+            self.world
+                .narrow_phase
+                .contact_pairs_with(oc)
+                .map(move |pair| {
+                    let other = if pair.collider1 == oc {
+                        pair.collider2
+                    } else {
+                        pair.collider1
+                    };
+                    (pair, other)
+                })
+        })
+    }
+
     /// Whether each finger is in active contact with the object.
     pub(super) fn touching(&self, hand: &Hand) -> [bool; 2] {
         let mut t = [false; 2];
-        for &oc in &self.object_colliders {
-            for pair in self.world.narrow_phase.contact_pairs_with(oc) {
-                if !pair.has_any_active_contact() {
-                    continue;
-                }
-                let other = if pair.collider1 == oc {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
-                for k in 0..2 {
-                    if hand.finger_colliders[k].contains(&other) {
-                        t[k] = true;
-                    }
+        for (pair, other) in self.object_contacts() {
+            if !pair.has_any_active_contact() {
+                continue;
+            }
+            for k in 0..2 {
+                if hand.finger_colliders[k].contains(&other) {
+                    t[k] = true;
                 }
             }
         }
@@ -261,45 +261,35 @@ impl Sim {
     /// Normal force of each finger on the object over the last step, newtons.
     pub(super) fn finger_forces(&self, hand: &Hand) -> [f64; 2] {
         let mut f = [0.0; 2];
-        for &oc in &self.object_colliders {
-            for pair in self.world.narrow_phase.contact_pairs_with(oc) {
-                let other = if pair.collider1 == oc {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
-                for k in 0..2 {
-                    if hand.finger_colliders[k].contains(&other) {
-                        f[k] += pair.total_impulse_magnitude() as f64 / hand.dt_s;
-                    }
+        for (pair, other) in self.object_contacts() {
+            for k in 0..2 {
+                if hand.finger_colliders[k].contains(&other) {
+                    f[k] += pair.total_impulse_magnitude() as f64 / hand.dt_s;
                 }
             }
         }
         f
     }
 
-    /// Records the deepest penetration of this step.
+    /// Records the deepest penetrations of this step.
     fn observe(&mut self, hand: &Hand) {
-        for &oc in &self.object_colliders {
-            for pair in self.world.narrow_phase.contact_pairs_with(oc) {
-                let other = if pair.collider1 == oc {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
-                let is_finger = hand.finger_colliders.iter().any(|f| f.contains(&other));
-                for m in pair.manifolds() {
-                    for pt in &m.points {
-                        let depth = -(pt.dist as f64);
-                        if depth > self.max_penetration_m {
-                            self.max_penetration_m = depth;
-                        }
-                        if is_finger && depth > self.max_finger_penetration_m {
-                            self.max_finger_penetration_m = depth;
-                        }
+        let mut deepest = self.max_penetration_m;
+        let mut deepest_finger = self.max_finger_penetration_m;
+        for (pair, other) in self.object_contacts() {
+            let is_finger = hand.finger_colliders.iter().any(|f| f.contains(&other));
+            for m in pair.manifolds() {
+                for pt in &m.points {
+                    let depth = -(pt.dist as f64);
+                    if depth > deepest {
+                        deepest = depth;
+                    }
+                    if is_finger && depth > deepest_finger {
+                        deepest_finger = depth;
                     }
                 }
             }
         }
+        self.max_penetration_m = deepest;
+        self.max_finger_penetration_m = deepest_finger;
     }
 }
