@@ -17,7 +17,7 @@
 //! 3. **Approach**: the mocap moves 5 cm along `approach` (smooth-step profile) while
 //!    position motors hold the fingers open.
 //! 4. **Close**: both fingers track one common joint target with stiff force-based
-//!    position motors (the URDF `<mimic>` recreated as a single actuator, see [`hand`](super::hand)); the
+//!    position motors (the URDF `<mimic>` recreated as a single actuator, `sim::hand`); the
 //!    target closes at the closing speed (capped by the URDF `velocity`) but never below
 //!    mean(q) − F/k, so each finger squeezes with at most F = min(`grip_force_n`, URDF
 //!    effort). Closing ends when both fingers have stalled for 0.05 s, are shut, or after
@@ -35,8 +35,8 @@
 //! Deterministic: rapier without its `parallel` feature, fixed steps, no RNG; the same inputs
 //! give a bit-identical [`TrialOutcome`] except `wall_ms`.
 //!
-//! [`run_trial`] is this list, one function per phase; [`world`](super::world) and
-//! [`hand`](super::hand) hold the rapier side.
+//! [`run_trial`] is this list, one function per phase; the private `sim::world` and
+//! `sim::hand` hold the rapier side.
 
 use std::collections::VecDeque;
 use std::f64::consts::PI;
