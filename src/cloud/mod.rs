@@ -6,7 +6,7 @@ pub mod filter;
 pub mod io;
 pub mod synthetic;
 
-use std::path::PathBuf;
+pub use io::CloudError;
 
 use crate::geom::{Isometry3, Point3, Vector3};
 
@@ -120,45 +120,4 @@ impl Cloud {
             }
         }
     }
-}
-
-/// Errors reading, writing or validating point clouds.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum CloudError {
-    /// The file could not be opened, read or written.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The OS error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The file is not a well-formed cloud of its format.
-    #[error("{path}: {message}")]
-    Malformed {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong, with the line or field where known.
-        message: String,
-    },
-    /// The file's extension names no format we read or write.
-    #[error("{path}: unknown point-cloud format (expected .pcd, .ply or .xyz)")]
-    UnknownFormat {
-        /// The file.
-        path: PathBuf,
-    },
-    /// A cloud handed to the library holds a NaN or infinite coordinate.
-    #[error("point {index} is not finite: ({x}, {y}, {z})")]
-    NonFinite {
-        /// Index of the first bad point.
-        index: usize,
-        /// Its coordinates.
-        x: f64,
-        /// Its coordinates.
-        y: f64,
-        /// Its coordinates.
-        z: f64,
-    },
 }

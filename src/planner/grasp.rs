@@ -212,12 +212,14 @@ impl Grasp {
     }
 }
 
-/// Why a grasp JSON file cannot be used; names the file.
+/// Why a grasp JSON file cannot be used; names the file. The OS error and the
+/// field error are [`source`](std::error::Error::source)s, not repeated in the
+/// message, so `{:#}` (anyhow's chain, as the binary prints errors) shows each once.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum GraspFileError {
     /// The file could not be read.
-    #[error("{}: cannot read: {source}", file.display())]
+    #[error("{}: cannot read", file.display())]
     Io {
         /// The grasp file.
         file: PathBuf,
@@ -235,7 +237,7 @@ pub enum GraspFileError {
         message: String,
     },
     /// A field has a value the contract does not allow.
-    #[error("{}: {source}", file.display())]
+    #[error("{}", file.display())]
     Invalid {
         /// The grasp file.
         file: PathBuf,
@@ -328,5 +330,17 @@ mod tests {
         assert!(text.contains(r#""frame":"camera""#), "{text}");
         let err = serde_json::from_str::<Grasp>(&text.replace(r#""camera","#, r#""moon","#));
         assert!(err.is_err());
+    }
+
+    /// The binary prints errors as anyhow's `{:#}` chain (`pcagrasp execute
+    /// missing.json`): the OS message must appear once.
+    #[test]
+    fn missing_grasp_file_names_the_os_error_once() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let path = dir.path().join("missing.json");
+        let err = read_grasp(&path).expect_err("no such file");
+        let shown = format!("{:#}", anyhow::Error::from(err));
+        let os_message = std::fs::read(&path).expect_err("no such file").to_string();
+        assert_eq!(shown.matches(&os_message).count(), 1, "{shown:?}");
     }
 }

@@ -56,15 +56,18 @@
 //! pure Rust, bounds-checked). The hand-written parsers have a cargo-fuzz
 //! target in `fuzz/` and a proptest over random and mutated bytes.
 
+mod error;
 mod pcd;
 mod ply;
+mod text;
 mod xyz;
 
 use std::path::Path;
 
-use super::{Cloud, CloudError, CloudFrame};
+use super::{Cloud, CloudFrame};
 use crate::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
 
+pub use error::CloudError;
 pub use pcd::{parse_pcd, write_pcd, write_pcd_with};
 pub use ply::{parse_ply, write_ply, write_ply_with};
 pub use xyz::{parse_xyz, write_xyz};
@@ -182,14 +185,6 @@ fn format_from_extension(path: &Path) -> Result<Ext, CloudError> {
     }
 }
 
-/// A [`CloudError::Malformed`] for `path`.
-pub(crate) fn malformed(path: &Path, message: impl Into<String>) -> CloudError {
-    CloudError::Malformed {
-        path: path.to_path_buf(),
-        message: message.into(),
-    }
-}
-
 /// Writes `bytes` to a temporary file beside `path`, then renames it to `path`.
 pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), CloudError> {
     crate::files::write_atomic(path, bytes).map_err(|source| CloudError::Io {
@@ -233,13 +228,6 @@ pub(crate) fn is_identity(pose: &Isometry3) -> bool {
     pose.translation.vector == Vector3::zeros() && pose.rotation.angle() == 0.0
 }
 
-/// Parses a float, naming what it is in the error.
-pub(crate) fn parse_f64(token: &str, what: impl FnOnce() -> String) -> Result<f64, String> {
-    token
-        .parse::<f64>()
-        .map_err(|_| format!("{}: {token:?} is not a number", what()))
-}
-
 /// Accumulates points, dropping and counting the non-finite ones.
 pub(crate) struct PointSink {
     pub points: Vec<Point3>,
@@ -277,57 +265,6 @@ pub(crate) fn make_cloud(
         world_from_camera,
         up_hint_in_world: None,
     }
-}
-
-/// The text of a byte-string line for messages (lossy, shortened).
-pub(crate) fn show_line(line: &[u8]) -> String {
-    let s = String::from_utf8_lossy(line);
-    let s = s.trim_end();
-    if s.chars().count() > 60 {
-        let cut: String = s.chars().take(60).collect();
-        format!("{cut}...")
-    } else {
-        s.to_string()
-    }
-}
-
-/// Splits `bytes` at the first `\n` at or after `start`: returns the line
-/// (without `\n` and a trailing `\r`) and the offset just past the `\n`
-/// (or the end of the input).
-pub(crate) fn next_line(bytes: &[u8], start: usize) -> (&[u8], usize) {
-    let rest = &bytes[start.min(bytes.len())..];
-    let (line, next) = match rest.iter().position(|&b| b == b'\n') {
-        Some(i) => (&rest[..i], start + i + 1),
-        None => (rest, bytes.len()),
-    };
-    let line = line.strip_suffix(b"\r").unwrap_or(line);
-    (line, next)
-}
-
-/// The next header line of a PCD or PLY file, as trimmed text, advancing
-/// `pos` (byte offset) and `line_no`. `end` names what closes the header,
-/// for the message when the bytes run out; `hint` is added to the message
-/// for a line that is not text.
-pub(crate) fn next_header_line<'a>(
-    bytes: &'a [u8],
-    pos: &mut usize,
-    line_no: &mut usize,
-    end: &str,
-    hint: &str,
-) -> Result<&'a str, String> {
-    if *pos >= bytes.len() {
-        return Err(format!("header ends after {line_no} lines without {end}"));
-    }
-    let (raw, next) = next_line(bytes, *pos);
-    *line_no += 1;
-    let line = std::str::from_utf8(raw).map_err(|_| {
-        format!(
-            "line {line_no} (byte offset {pos}): header line is not text{hint}: {:?}",
-            show_line(raw)
-        )
-    })?;
-    *pos = next;
-    Ok(line.trim())
 }
 
 /// A numeric type of a PCD field or PLY property.

@@ -4,12 +4,13 @@
 
 use std::path::Path;
 
+use super::error::CloudError;
+use super::text::{malformed, next_header_line, next_line, parse_f64, show_line};
 use super::{
-    Num, PcdEncoding, PointSink, ReadReport, Scalar, is_identity, make_cloud, malformed,
-    next_header_line, next_line, pose_from_viewpoint, show_line, viewpoint_of, write_atomically,
+    CloudFormat, Num, PcdEncoding, PointSink, ReadReport, Scalar, is_identity, make_cloud,
+    pose_from_viewpoint, viewpoint_of, write_atomically,
 };
-use crate::cloud::io::CloudFormat;
-use crate::cloud::{Cloud, CloudError, CloudFrame};
+use crate::cloud::{Cloud, CloudFrame};
 
 /// One `FIELDS` entry with its `SIZE`, `TYPE` and `COUNT`.
 #[derive(Debug, Clone)]
@@ -194,7 +195,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
                 }
                 let mut v = [0.0; 7];
                 for (slot, token) in v.iter_mut().zip(&values) {
-                    *slot = super::parse_f64(token, || format!("line {line_no}: VIEWPOINT"))?;
+                    *slot = parse_f64(token, || format!("line {line_no}: VIEWPOINT"))?;
                 }
                 viewpoint = Some(v);
             }

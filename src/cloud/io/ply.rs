@@ -5,11 +5,13 @@
 
 use std::path::Path;
 
+use super::error::CloudError;
+use super::text::{malformed, next_header_line, next_line, parse_f64, show_line};
 use super::{
-    CloudFormat, Num, PlyEncoding, PointSink, ReadReport, Scalar, make_cloud, malformed,
-    next_header_line, next_line, pose_from_viewpoint, show_line, viewpoint_of, write_atomically,
+    CloudFormat, Num, PlyEncoding, PointSink, ReadReport, Scalar, make_cloud, pose_from_viewpoint,
+    viewpoint_of, write_atomically,
 };
-use crate::cloud::{Cloud, CloudError, CloudFrame};
+use crate::cloud::{Cloud, CloudFrame};
 use crate::geom::Isometry3;
 
 /// A property of an element.
@@ -140,7 +142,7 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
                     }
                     let mut v = [0.0; 7];
                     for (slot, token) in v.iter_mut().zip(&vals) {
-                        *slot = super::parse_f64(token, || {
+                        *slot = parse_f64(token, || {
                             format!("line {line_no}: {VIEWPOINT_COMMENT}")
                         })?;
                     }

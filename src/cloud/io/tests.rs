@@ -662,3 +662,16 @@ mod fuzz_like {
         }
     }
 }
+
+/// The binary prints errors as anyhow's `{:#}` chain (`pcagrasp plan
+/// missing.pcd`): the OS message must appear once, after the file name.
+#[test]
+fn missing_file_names_the_os_error_once() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = dir.path().join("missing.pcd");
+    let err = read_cloud(&path).expect_err("no such file");
+    let shown = format!("{:#}", anyhow::Error::from(err));
+    let os_message = std::fs::read(&path).expect_err("no such file").to_string();
+    assert_eq!(shown.matches(&os_message).count(), 1, "{shown:?}");
+    assert!(shown.starts_with(&path.display().to_string()), "{shown:?}");
+}

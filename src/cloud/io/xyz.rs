@@ -5,10 +5,10 @@
 
 use std::path::Path;
 
-use super::{
-    CloudFormat, PointSink, ReadReport, make_cloud, malformed, next_line, write_atomically,
-};
-use crate::cloud::{Cloud, CloudError, CloudFrame};
+use super::error::CloudError;
+use super::text::{malformed, next_line};
+use super::{CloudFormat, PointSink, ReadReport, make_cloud, write_atomically};
+use crate::cloud::{Cloud, CloudFrame};
 
 /// Parses XYZ text held in `bytes`; `path` is only used in messages.
 ///
