@@ -1,14 +1,19 @@
 //! The whole single-view pipeline on a sensor cloud: step 1 filtering
 //! ([`crate::cloud::filter`]), step 2 (to the world frame) and steps 3–7
-//! ([`plan_object`]).
+//! ([`plan_object`](super::plan_object)).
 
+use std::borrow::Cow;
 use std::time::Instant;
 
+use super::error::PlanError;
 use super::grasp::{ClusterJson, PlaneJson};
-use super::{PlanError, PlanOutcome, PlannerParams, plan_object};
-use crate::cloud::Cloud;
+use super::params::PlannerParams;
+use super::steps::{check_camera, check_points, check_up, plan_checked};
+use super::trace::PlanOutcome;
 use crate::cloud::filter::{FilterOutput, filter_scene};
-use crate::geom::Vector3;
+use crate::cloud::{Cloud, CloudFrame};
+use crate::geom::{Point3, Vector3};
+use crate::report::millis_since;
 
 /// Plan a grasp on a single-view cloud (paper Sec. II.B, steps 1–7).
 ///
@@ -45,29 +50,16 @@ use crate::geom::Vector3;
 /// ```
 pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanError> {
     let start = Instant::now();
+    // The input is checked here, once; the filters keep only finite points
+    // and the steps after them check nothing again.
     params.validate()?;
-    if let Some(index) = cloud
-        .points
-        .iter()
-        .position(|p| !p.coords.iter().all(|c| c.is_finite()))
-    {
-        return Err(PlanError::NonFinite { index });
-    }
+    check_points(&cloud.points)?;
     let world_from_camera = cloud.world_from_camera_or_identity();
-    if !world_from_camera
-        .translation
-        .vector
-        .iter()
-        .all(|c| c.is_finite())
-    {
-        return Err(PlanError::BadVector {
-            name: "camera_in_world",
-        });
-    }
+    check_camera(&world_from_camera.translation.vector)?;
     // Step 2; a world-frame cloud is used in place, not copied.
-    let points_in_world: std::borrow::Cow<'_, [crate::geom::Point3]> = match cloud.frame {
-        crate::cloud::CloudFrame::World => std::borrow::Cow::Borrowed(&cloud.points),
-        crate::cloud::CloudFrame::Camera => std::borrow::Cow::Owned(cloud.points_in_world()),
+    let points_in_world: Cow<'_, [Point3]> = match cloud.frame {
+        CloudFrame::World => Cow::Borrowed(&cloud.points),
+        CloudFrame::Camera => Cow::Owned(cloud.points_in_world()),
     };
     let camera_in_world = cloud.camera_in_world();
     let view_axis_in_world = world_from_camera * Vector3::z();
@@ -82,7 +74,14 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
         Some(fit) => fit.plane.normal,
         None => cloud.up_in_world(),
     };
-    let mut outcome = plan_object(&filtered.object, &camera_in_world, &up_in_world, params)?;
+    check_up(&up_in_world)?;
+    let mut outcome = plan_checked(
+        &filtered.object,
+        &camera_in_world,
+        &up_in_world,
+        params,
+        start,
+    );
     let grasp = &mut outcome.grasp;
     let mut stages = filtered.stages.clone();
     stages.append(&mut grasp.stages);
@@ -92,7 +91,7 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
         normal: fit.plane.normal.into(),
         offset: fit.plane.offset_m,
     });
-    grasp.millis = start.elapsed().as_secs_f64() * 1e3;
+    grasp.millis = millis_since(start);
     outcome.filter = Some(filtered);
     Ok(outcome)
 }

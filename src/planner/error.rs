@@ -1,0 +1,45 @@
+//! [`PlanError`]: bad input to the planner (never a planning failure, which
+//! is a `no_grasp` grasp).
+
+use super::params::PlannerParams;
+
+/// Bad input to the planner. A grasp that cannot be found is not an error:
+/// it is a [`Grasp`] with `status: no_grasp`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// A point has a NaN or infinite coordinate.
+    #[error("point {index} is not finite")]
+    NonFinite {
+        /// Index of the first bad point.
+        index: usize,
+    },
+    /// The camera position or up vector is not finite, or up is zero.
+    #[error("{name} is not a finite{} vector", if *.name == "up_in_world" { " non-zero" } else { "" })]
+    BadVector {
+        /// `camera_in_world` or `up_in_world`.
+        name: &'static str,
+    },
+    /// A parameter is out of range or does not parse.
+    #[error("planner parameter {field}: {message}")]
+    InvalidParams {
+        /// The field.
+        field: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+    /// A `filter.*` parameter's value does not parse or is refused.
+    #[error("planner parameter {key}: {message}")]
+    InvalidParam {
+        /// The key given.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// `--param` named a key that [`PlannerParams`] does not have.
+    #[error("unknown planner parameter {key:?} (known: {}, and filter.<distance|voxel|plane|cluster>.<field>)", PlannerParams::KEYS.join(", "))]
+    UnknownParam {
+        /// The key given.
+        key: String,
+    },
+}
