@@ -237,11 +237,20 @@ fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
     let outcome =
         planner::plan(&cloud, &params).with_context(|| format!("{}", args.cloud.display()))?;
     if let Some(dir) = &args.plot {
-        let written = plot::write_plan_svgs(dir, &outcome, &cloud.world_from_camera_or_identity())
-            .with_context(|| format!("--plot {}", dir.display()))?;
-        eprintln!("wrote {} pictures into {}", written.len(), dir.display());
+        let svgs = plot::plan_svgs(&outcome, &cloud.world_from_camera_or_identity());
+        write_svgs(dir, &svgs).with_context(|| format!("--plot {}", dir.display()))?;
+        eprintln!("wrote {} pictures into {}", svgs.len(), dir.display());
     }
     print_grasp(&outcome.grasp)
+}
+
+/// Write `svgs` into `dir` (created if missing), each whole or not at all.
+fn write_svgs(dir: &std::path::Path, svgs: &[plot::Svg]) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    for svg in svgs {
+        pcagrasp::files::write_atomic(&dir.join(svg.file_name), svg.text.as_bytes())?;
+    }
+    Ok(())
 }
 
 fn cmd_objects(args: ObjectsArgs) -> anyhow::Result<ExitCode> {

@@ -247,6 +247,21 @@ fn non_finite_input_is_an_error() {
     ));
 }
 
+/// The pictures of `trace` written into `dir`, as `plan --plot` writes them.
+fn write_svgs(
+    dir: &std::path::Path,
+    trace: &pcagrasp::planner::PlanTrace,
+) -> Vec<std::path::PathBuf> {
+    plot::trace_svgs(trace)
+        .into_iter()
+        .map(|svg| {
+            let path = dir.join(svg.file_name);
+            pcagrasp::files::write_atomic(&path, svg.text.as_bytes()).unwrap();
+            path
+        })
+        .collect()
+}
+
 #[test]
 fn plots_are_written() {
     let points = bottle_points(0.004);
@@ -258,7 +273,7 @@ fn plots_are_written() {
     )
     .unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let files = plot::write_svgs(dir.path(), &out.trace).unwrap();
+    let files = write_svgs(dir.path(), &out.trace);
     assert_eq!(files.len(), 6);
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap();
@@ -278,10 +293,7 @@ fn plots_are_written() {
         &PlannerParams::default(),
     )
     .unwrap();
-    assert_eq!(
-        plot::write_svgs(dir.path(), &failed.trace).unwrap().len(),
-        6
-    );
+    assert_eq!(write_svgs(dir.path(), &failed.trace).len(), 6);
 }
 
 fn rigid_motion() -> impl Strategy<Value = Isometry3> {

@@ -6,10 +6,11 @@
 //! metres; the last one plots the XOY angle against the candidate index.
 
 use std::fmt::Write as _;
-use std::io;
-use std::path::{Path, PathBuf};
 
-use super::PlanTrace;
+use super::grasp::Grasp;
+use super::trace::{PlanOutcome, PlanTrace};
+use crate::cloud::filter::FilterOutput;
+use crate::geom::{Isometry3, Point3};
 
 const W: f64 = 480.0;
 const H: f64 = 640.0;
@@ -121,23 +122,32 @@ fn crossings(svg: &mut String, f: &Frame, trace: &PlanTrace, graspable_only: boo
     svg.push('\n');
 }
 
-fn finish(dir: &Path, name: &str, mut svg: String, out: &mut Vec<PathBuf>) -> io::Result<()> {
-    svg.push_str("</svg>\n");
-    let path = dir.join(name);
-    crate::files::write_atomic(&path, svg.as_bytes())?;
-    out.push(path);
-    Ok(())
+/// One picture: the file name it is meant for and its SVG text. The caller
+/// writes it (e.g. with [`crate::files::write_atomic`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Svg {
+    /// File name, without a folder (`1_projected.svg`, ...).
+    pub file_name: &'static str,
+    /// The whole SVG document.
+    pub text: String,
 }
 
-/// Write the pictures of `trace` into `dir` (created if missing), each to a
-/// temporary name then renamed, and return their paths:
+/// Closes `svg` and adds it to `out` under `file_name`.
+fn finish(file_name: &'static str, mut svg: String, out: &mut Vec<Svg>) {
+    svg.push_str("</svg>\n");
+    out.push(Svg {
+        file_name,
+        text: svg,
+    });
+}
+
+/// The pictures of `trace`, in this order:
 /// `1_projected.svg` (Fig. 2 e), `2_concave_hull.svg` (f),
 /// `3_crossings.svg` (g: leftmost/rightmost crossings, blue graspable, red
 /// too wide), `4_graspable_zone.svg` (h), `5_grasp.svg` (i: chosen window,
 /// fitted side lines, contact points) and `6_xoy_balance.svg` (Fig. 6: XOY
 /// angle against the search index, with the limit).
-pub fn write_svgs(dir: &Path, trace: &PlanTrace) -> io::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
+pub fn trace_svgs(trace: &PlanTrace) -> Vec<Svg> {
     let f = Frame::new(trace);
     let mut out = Vec::new();
     let failure = trace
@@ -157,7 +167,7 @@ pub fn write_svgs(dir: &Path, trace: &PlanTrace) -> io::Result<Vec<PathBuf>> {
     );
     points(&mut svg, &f, trace, "#444", 1.0);
     scale_bar(&mut svg, &f);
-    finish(dir, "1_projected.svg", svg, &mut out)?;
+    finish("1_projected.svg", svg, &mut out);
 
     let mut svg = String::new();
     header(
@@ -173,7 +183,7 @@ pub fn write_svgs(dir: &Path, trace: &PlanTrace) -> io::Result<Vec<PathBuf>> {
     points(&mut svg, &f, trace, "#bbb", 1.0);
     hull(&mut svg, &f, trace, "#d62728");
     scale_bar(&mut svg, &f);
-    finish(dir, "2_concave_hull.svg", svg, &mut out)?;
+    finish("2_concave_hull.svg", svg, &mut out);
 
     let mut svg = String::new();
     header(
@@ -185,7 +195,7 @@ pub fn write_svgs(dir: &Path, trace: &PlanTrace) -> io::Result<Vec<PathBuf>> {
     hull(&mut svg, &f, trace, "#ccc");
     crossings(&mut svg, &f, trace, false);
     scale_bar(&mut svg, &f);
-    finish(dir, "3_crossings.svg", svg, &mut out)?;
+    finish("3_crossings.svg", svg, &mut out);
 
     let mut svg = String::new();
     header(
@@ -200,7 +210,7 @@ pub fn write_svgs(dir: &Path, trace: &PlanTrace) -> io::Result<Vec<PathBuf>> {
     points(&mut svg, &f, trace, "#ddd", 1.0);
     crossings(&mut svg, &f, trace, true);
     scale_bar(&mut svg, &f);
-    finish(dir, "4_graspable_zone.svg", svg, &mut out)?;
+    finish("4_graspable_zone.svg", svg, &mut out);
 
     let mut svg = String::new();
     let title = match trace.chosen.and_then(|i| trace.candidates.get(i)) {
@@ -260,10 +270,10 @@ pub fn write_svgs(dir: &Path, trace: &PlanTrace) -> io::Result<Vec<PathBuf>> {
         );
     }
     scale_bar(&mut svg, &f);
-    finish(dir, "5_grasp.svg", svg, &mut out)?;
+    finish("5_grasp.svg", svg, &mut out);
 
-    finish(dir, "6_xoy_balance.svg", balance_chart(trace), &mut out)?;
-    Ok(out)
+    finish("6_xoy_balance.svg", balance_chart(trace), &mut out);
+    out
 }
 
 /// Figure 6: XOY angle of every candidate against its search index.
@@ -355,38 +365,28 @@ fn balance_chart(trace: &PlanTrace) -> String {
     svg
 }
 
-/// Write every picture of a [`super::plan`] run into `dir`: `0_scene.svg`
-/// (step 1: what was left after the table removal, as the camera saw it,
-/// each Euclidean cluster in its own colour, the chosen object outlined and
-/// the grasp marked) when the run filtered a scene, then those of
-/// [`write_svgs`].
-pub fn write_plan_svgs(
-    dir: &Path,
-    outcome: &super::PlanOutcome,
-    world_from_camera: &crate::geom::Isometry3,
-) -> io::Result<Vec<PathBuf>> {
-    std::fs::create_dir_all(dir)?;
+/// Every picture of a [`plan`](super::plan) run: `0_scene.svg` (step 1: what
+/// was left after the table removal, as the camera saw it, each Euclidean
+/// cluster in its own colour, the chosen object outlined and the grasp
+/// marked) when the run filtered a scene, then those of [`trace_svgs`].
+pub fn plan_svgs(outcome: &PlanOutcome, world_from_camera: &Isometry3) -> Vec<Svg> {
     let mut out = Vec::new();
     if let Some(filter) = &outcome.filter {
         let svg = scene_svg(filter, &outcome.grasp, world_from_camera);
-        finish(dir, "0_scene.svg", svg, &mut out)?;
+        finish("0_scene.svg", svg, &mut out);
     }
-    out.extend(write_svgs(dir, &outcome.trace)?);
-    Ok(out)
+    out.extend(trace_svgs(&outcome.trace));
+    out
 }
 
 /// The step 1 picture: points after the table removal, projected like the
 /// camera image (x right, y down), coloured by cluster.
-fn scene_svg(
-    filter: &crate::cloud::filter::FilterOutput,
-    grasp: &super::Grasp,
-    world_from_camera: &crate::geom::Isometry3,
-) -> String {
+fn scene_svg(filter: &FilterOutput, grasp: &Grasp, world_from_camera: &Isometry3) -> String {
     const PALETTE: [&str; 6] = [
         "#1f77b4", "#2ca02c", "#9467bd", "#8c564b", "#e377c2", "#17becf",
     ];
     let camera_from_world = world_from_camera.inverse();
-    let project = |p: &crate::geom::Point3| {
+    let project = |p: &Point3| {
         let q = camera_from_world * p;
         (q.z > 1e-6).then(|| (q.x / q.z, q.y / q.z))
     };
@@ -466,7 +466,7 @@ fn scene_svg(
     }
     svg.push('\n');
     if let Some(position) = grasp.position {
-        let p = crate::geom::Point3::new(position[0], position[1], position[2]);
+        let p = Point3::new(position[0], position[1], position[2]);
         if let Some(uv) = project(&p) {
             let (x, y) = px(uv);
             let _ = write!(
