@@ -6,6 +6,9 @@ use std::collections::HashMap;
 
 use crate::geom::{Point3, Vector3};
 
+/// "No cell" (a non-finite point) or "no component yet" in the `u32` tables.
+const NONE: u32 = u32::MAX;
+
 /// Euclidean clustering and the choice of the object (paper step 1).
 ///
 /// Defaults for the 5 mm voxel grid: neighbouring voxel centroids on a
@@ -112,7 +115,6 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
     if !(tolerance > 0.0 && tolerance.is_finite()) || points.is_empty() {
         return Vec::new();
     }
-    const NONE: u32 = u32::MAX;
     const MAX_CELL: f64 = (1u64 << 40) as f64;
     let finite = |p: &Point3| p.coords.iter().all(|v| v.is_finite());
     let inverse = 1.0 / (tolerance / 3f64.sqrt() * (1.0 - 1e-3));
@@ -188,23 +190,7 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
 
     // Members of each cell, compressed rows, ascending point index.
     let num_cells = cell_keys.len();
-    let mut start = vec![0usize; num_cells + 1];
-    for &c in &cell_of {
-        if c != NONE {
-            start[c as usize + 1] += 1;
-        }
-    }
-    for c in 0..num_cells {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut members = vec![0u32; start[num_cells]];
-    for (i, &c) in cell_of.iter().enumerate() {
-        if c != NONE {
-            members[fill[c as usize]] = i as u32;
-            fill[c as usize] += 1;
-        }
-    }
+    let (start, members) = cell_members(&cell_of, num_cells);
 
     // Union find over cells: each unordered pair of cells within reach is
     // visited once (offsets lexicographically after zero).
@@ -228,30 +214,27 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
         .partition(|o| o.iter().all(|d| d.abs() <= 1));
     let tolerance_sq = tolerance * tolerance;
     let mut parent: Vec<u32> = (0..num_cells as u32).collect();
-    for (c, key) in [&near, &far]
-        .into_iter()
-        .flat_map(|offsets| cell_keys.iter().enumerate().map(move |ck| (offsets, ck)))
-        .map(|(offsets, (c, key))| (c, (key, offsets)))
-    {
-        let (key, offsets) = key;
-        let own = &members[start[c]..start[c + 1]];
-        for o in offsets {
-            let probe = [key[0] + o[0], key[1] + o[1], key[2] + o[2]];
-            let Some(d) = lookup(&probe) else { continue };
-            let (rc, rd) = (find(&mut parent, c as u32), find(&mut parent, d));
-            if rc == rd {
-                continue;
-            }
-            let other = &members[start[d as usize]..start[d as usize + 1]];
-            let touching = own.iter().any(|&i| {
-                let p = points[i as usize];
-                other
-                    .iter()
-                    .any(|&j| (points[j as usize] - p).norm_squared() <= tolerance_sq)
-            });
-            if touching {
-                let (a, b) = (rc.min(rd), rc.max(rd));
-                parent[b as usize] = a;
+    for offsets in [&near, &far] {
+        for (c, key) in cell_keys.iter().enumerate() {
+            let own = &members[start[c]..start[c + 1]];
+            for o in offsets {
+                let probe = [key[0] + o[0], key[1] + o[1], key[2] + o[2]];
+                let Some(d) = lookup(&probe) else { continue };
+                let (rc, rd) = (find(&mut parent, c as u32), find(&mut parent, d));
+                if rc == rd {
+                    continue;
+                }
+                let other = &members[start[d as usize]..start[d as usize + 1]];
+                let touching = own.iter().any(|&i| {
+                    let p = points[i as usize];
+                    other
+                        .iter()
+                        .any(|&j| (points[j as usize] - p).norm_squared() <= tolerance_sq)
+                });
+                if touching {
+                    let (a, b) = (rc.min(rd), rc.max(rd));
+                    parent[b as usize] = a;
+                }
             }
         }
     }
@@ -279,6 +262,30 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
     clusters
 }
 
+/// The points of each cell as compressed rows: cell `c` holds
+/// `members[start[c]..start[c + 1]]`, point indices ascending. `cell_of` gives
+/// each point's cell ([`NONE`] for a non-finite point).
+fn cell_members(cell_of: &[u32], num_cells: usize) -> (Vec<usize>, Vec<u32>) {
+    let mut start = vec![0usize; num_cells + 1];
+    for &c in cell_of {
+        if c != NONE {
+            start[c as usize + 1] += 1;
+        }
+    }
+    for c in 0..num_cells {
+        start[c + 1] += start[c];
+    }
+    let mut fill = start.clone();
+    let mut members = vec![0u32; start[num_cells]];
+    for (i, &c) in cell_of.iter().enumerate() {
+        if c != NONE {
+            members[fill[c as usize]] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+    (start, members)
+}
+
 /// [`euclidean_clusters`] by a breadth-first flood fill over a hash grid of
 /// tolerance-wide cells (the 27 cells around a point's cell): the fallback
 /// for coordinates beyond 2^40 cells, and the reference the fast path is
@@ -288,7 +295,6 @@ fn euclidean_clusters_flood(points: &[Point3], params: &ClusterParams) -> Vec<Cl
     if !(tolerance > 0.0 && tolerance.is_finite()) || points.is_empty() {
         return Vec::new();
     }
-    const NONE: u32 = u32::MAX;
     let n = points.len();
     let finite = |p: &Point3| p.coords.iter().all(|v| v.is_finite());
 
@@ -309,25 +315,9 @@ fn euclidean_clusters_flood(points: &[Point3], params: &ClusterParams) -> Vec<Cl
         })
         .collect();
 
-    // Members of each cell, compressed rows.
+    // Members of each cell, compressed rows, ascending point index.
     let num_cells = cell_keys.len();
-    let mut start = vec![0usize; num_cells + 1];
-    for &c in &cell_of {
-        if c != NONE {
-            start[c as usize + 1] += 1;
-        }
-    }
-    for c in 0..num_cells {
-        start[c + 1] += start[c];
-    }
-    let mut fill = start.clone();
-    let mut members = vec![0u32; start[num_cells]];
-    for (i, &c) in cell_of.iter().enumerate() {
-        if c != NONE {
-            members[fill[c as usize]] = i as u32;
-            fill[c as usize] += 1;
-        }
-    }
+    let (start, members) = cell_members(&cell_of, num_cells);
 
     // Neighbouring cells (including itself) of every cell, compressed rows.
     let mut neighbour_start = Vec::with_capacity(num_cells + 1);

@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use super::error::CloudError;
-use super::text::{malformed, next_header_line, next_line, parse_f64, show_line};
+use super::text::{malformed, next_header_line, next_line, parse_f64, show_line, xyz_columns};
 use super::{
     CloudFormat, Num, PlyEncoding, PointSink, ReadReport, Scalar, make_cloud, pose_from_viewpoint,
     viewpoint_of, write_atomically,
@@ -142,9 +142,8 @@ fn parse_header(bytes: &[u8]) -> Result<Header, String> {
                     }
                     let mut v = [0.0; 7];
                     for (slot, token) in v.iter_mut().zip(&vals) {
-                        *slot = parse_f64(token, || {
-                            format!("line {line_no}: {VIEWPOINT_COMMENT}")
-                        })?;
+                        *slot =
+                            parse_f64(token, || format!("line {line_no}: {VIEWPOINT_COMMENT}"))?;
                     }
                     world_from_camera =
                         Some(pose_from_viewpoint(v).map_err(|m| format!("line {line_no}: {m}"))?);
@@ -377,16 +376,7 @@ fn read_ascii(bytes: &[u8], h: &Header) -> Result<(PointSink, usize), String> {
         };
         let line =
             std::str::from_utf8(raw).map_err(|_| format!("line {ln}: data line is not text"))?;
-        let mut tok = [""; 3];
-        let mut n = 0;
-        for (k, t) in line.split_ascii_whitespace().enumerate() {
-            for a in 0..3 {
-                if xyz[a] == k {
-                    tok[a] = t;
-                }
-            }
-            n = k + 1;
-        }
+        let (tok, n) = xyz_columns(line, xyz);
         if n != nprops {
             return Err(format!(
                 "line {ln}: vertex {item} has {n} values, expected {nprops}"

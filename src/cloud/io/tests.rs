@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::pcd::encode_pcd;
+use super::pcd::write::{encode_pcd, lzf_literal_stream};
 use super::ply::encode_ply;
 use super::*;
 use crate::cloud::{Cloud, CloudError, CloudFrame};
@@ -155,7 +155,7 @@ fn pcd_compressed_with_rgba_and_organized() {
     for i in 0..4u32 {
         raw.extend_from_slice(&(i * 1000).to_le_bytes());
     }
-    let stream = lzf::compress(&raw).unwrap_or_else(|_| super::pcd::lzf_literal_stream(&raw));
+    let stream = lzf::compress(&raw).unwrap_or_else(|_| lzf_literal_stream(&raw));
     let header = "FIELDS x y z rgba\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 2\n\
                   HEIGHT 2\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 4\nDATA binary_compressed\n";
     let mut body = (stream.len() as u32).to_le_bytes().to_vec();
@@ -308,7 +308,7 @@ fn pcd_absurd_counts_fail_without_allocating() {
 fn pcd_compressed_malformed_cases() {
     let h = xyz_header(2, "binary_compressed");
     let raw = f32_body(&[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]);
-    let stream = super::pcd::lzf_literal_stream(&raw);
+    let stream = lzf_literal_stream(&raw);
     let with = |c: u32, u: u32, s: &[u8]| {
         let mut b = c.to_le_bytes().to_vec();
         b.extend_from_slice(&u.to_le_bytes());
@@ -576,7 +576,7 @@ fn lzf_literal_fallback_decodes() {
     let raw: Vec<u8> = (0..1000u32)
         .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
         .collect();
-    let stream = super::pcd::lzf_literal_stream(&raw);
+    let stream = lzf_literal_stream(&raw);
     assert_eq!(
         lzf::decompress(&stream, raw.len()).expect("valid stream"),
         raw

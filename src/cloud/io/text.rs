@@ -70,3 +70,19 @@ pub(crate) fn next_header_line<'a>(
     *pos = next;
     Ok(line.trim())
 }
+
+/// The tokens of an ascii data line at the columns of x, y and z (`""` for a
+/// column past the end), and how many whitespace-separated tokens the line has.
+pub(crate) fn xyz_columns(line: &str, columns: [usize; 3]) -> ([&str; 3], usize) {
+    let mut xyz = [""; 3];
+    let mut n = 0;
+    for (k, token) in line.split_ascii_whitespace().enumerate() {
+        for a in 0..3 {
+            if columns[a] == k {
+                xyz[a] = token;
+            }
+        }
+        n = k + 1;
+    }
+    (xyz, n)
+}
