@@ -1,7 +1,12 @@
 #![doc = include_str!("../README.md")]
 //!
-//! Data flows one way: [`objects`] → [`sensor`] → [`cloud`] → [`planner`] → [`sim`]
-//! → [`experiment`]. A module uses only those before it.
+//! # Layers
+//!
+//! [`geom`] → [`report`] → [`files`] → [`objects`] → [`cloud`] → [`sensor`] →
+//! [`planner`] → [`sim`] → [`experiment`] → `main.rs`: a module uses only
+//! those before it. Data flows objects → sensor → cloud → planner → sim →
+//! results; `cloud` comes before `sensor` because the sensor produces a
+//! [`Cloud`], and the planner never sees the simulated objects or physics.
 
 pub mod cloud;
 pub mod experiment;
