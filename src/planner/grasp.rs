@@ -289,7 +289,10 @@ mod tests {
 
     #[test]
     fn accepts_a_valid_grasp_and_names_bad_fields() {
-        assert_eq!(bad_field(&grasp([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06)), None);
+        assert_eq!(
+            bad_field(&grasp([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06)),
+            None
+        );
         // Within tolerance.
         assert_eq!(
             bad_field(&grasp([0.0, 1.0005, 0.0], [-1.0, 0.0, 0.0005], 0.06)),
