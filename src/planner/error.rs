@@ -4,7 +4,7 @@
 use super::params::PlannerParams;
 
 /// Bad input to the planner. A grasp that cannot be found is not an error:
-/// it is a [`Grasp`] with `status: no_grasp`.
+/// it is a [`Grasp`](super::Grasp) with `status: no_grasp`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum PlanError {

@@ -141,13 +141,13 @@ fn run_steps(
     trace: &mut PlanTrace,
     stages: &mut Vec<StageReport>,
 ) -> Result<(), FailureReason> {
-    let pca = record(stages, pca_step(points_in_world, params, trace))?;
-    let frame_step = object_frame_step(points_in_world, &pca, camera_in_world, up_in_world, trace);
-    record(stages, frame_step)?;
-    record(stages, concave_hull_step(params, trace))?;
-    record(stages, graspable_zone_step(params, trace))?;
-    stages.push(xoy_balance_step(params, trace));
-    stages.push(xoz_balance_step(params, trace));
+    let pca = record(stages, pca_step(points_in_world, params, trace))?; // eq. (1)–(2)
+    let frame = object_frame_step(points_in_world, &pca, camera_in_world, up_in_world, trace);
+    record(stages, frame)?; // eq. (3)
+    record(stages, concave_hull_step(params, trace))?; // step 4
+    record(stages, graspable_zone_step(params, trace))?; // step 5, eq. (4)
+    stages.push(xoy_balance_step(params, trace)); // step 6, eq. (5)
+    stages.push(xoz_balance_step(params, trace)); // step 7, eq. (9)–(10)
     record(stages, select_step(params, trace))
 }
 
