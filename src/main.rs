@@ -1,4 +1,4 @@
-//! `pcagrasp`: command-line front end. clap + anyhow only; the work is in the library.
+//! `pcagrasp`: command-line front end. clap + anyhow only: parse, call the library, print.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use pcagrasp::cloud::io::read_cloud;
 use pcagrasp::geom::Point3;
 use pcagrasp::planner::{self, GraspStatus, PlannerParams, plot};
+use pcagrasp::sensor::{NoiseModel, RigKind};
 
 /// Fast two-finger grasp planning on partial point clouds (Lei, Chen & Wisse 2017).
 #[derive(Parser, Debug)]
@@ -28,6 +29,8 @@ enum Command {
     /// List the objects in objects/ with their sizes, or export their meshes.
     Objects(ObjectsArgs),
     /// Ray-cast an object on the table with a simulated depth camera; write the cloud.
+    ///
+    /// Exit 1, writing nothing, when a camera returns no point (e.g. inside the object).
     Scan(ScanArgs),
     /// Scan, plan and execute in physics; print the grasp and the outcome.
     Grasp(GraspArgs),
@@ -44,8 +47,8 @@ struct PlanArgs {
     cloud: PathBuf,
     /// Camera position X,Y,Z in the cloud's world frame, metres (default: the
     /// PCD VIEWPOINT, else the origin: a camera-frame cloud).
-    #[arg(long, value_name = "X,Y,Z")]
-    camera: Option<String>,
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_xyz)]
+    camera: Option<Point3>,
     /// Widest finger opening, metres.
     #[arg(long, value_name = "M")]
     gripper_range: Option<f64>,
@@ -67,32 +70,50 @@ struct ObjectsArgs {
     dir: PathBuf,
 }
 
+/// `--noise`: which depth noise the simulated camera applies.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum NoiseArg {
+    /// Structured light (Nguyen, Izadi & Lovell 2012): axial σ growing with depth², lateral
+    /// σ, grazing dropout.
+    Default,
+    /// Exact depths.
+    None,
+}
+
+impl NoiseArg {
+    fn model(self) -> NoiseModel {
+        match self {
+            NoiseArg::Default => NoiseModel::kinect(),
+            NoiseArg::None => NoiseModel::None,
+        }
+    }
+}
+
 #[derive(clap::Args, Debug)]
 struct ScanArgs {
     /// The object file (objects/*.toml).
     object: PathBuf,
     /// Camera position X,Y,Z in the world, metres (default: 0.6 m from the looked-at point,
     /// 35° above the horizontal, on the world +X side: an eye-in-hand view).
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    camera: Option<String>,
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_xyz)]
+    camera: Option<Point3>,
     /// Point the camera looks at, X,Y,Z in the world, metres (default: the centre of the
     /// object's bounding box; the dual rig's head camera looks at it too).
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
-    look_at: Option<String>,
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_xyz)]
+    look_at: Option<Point3>,
     /// Camera rig: `single` (one eye-in-hand camera) or `dual` (a fixed head camera 1.35 m
     /// high, 0.7 m behind along −X, plus the hand camera; paper Sec. V). `dual` writes
     /// OUT_head, OUT_hand (camera frames) and OUT_fused (world frame).
-    #[arg(long, default_value = "single", value_name = "RIG")]
-    rig: String,
-    /// Depth noise: `default` (structured light, Nguyen, Izadi & Lovell 2012: axial σ growing
-    /// with depth², lateral σ, grazing dropout) or `none` (exact depths).
-    #[arg(long, default_value = "default", value_name = "MODEL")]
-    noise: String,
+    #[arg(long, value_enum, default_value_t = RigKind::Single, value_name = "RIG")]
+    rig: RigKind,
+    /// Depth noise.
+    #[arg(long, value_enum, default_value_t = NoiseArg::Default, value_name = "MODEL")]
+    noise: NoiseArg,
     /// Seed of the noise (same seed, same files).
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Output cloud, .ply or .pcd (camera frame; PCD VIEWPOINT / PLY comment = world_from_camera).
-    #[arg(short = 'o', long = "output")]
+    #[arg(short = 'o', long = "output", value_parser = parse_cloud_output)]
     output: PathBuf,
 }
 
@@ -101,11 +122,11 @@ struct GraspArgs {
     /// The object file (objects/*.toml).
     object: PathBuf,
     /// Camera position X,Y,Z in the world, metres.
-    #[arg(long, value_name = "X,Y,Z")]
-    camera: Option<String>,
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = parse_xyz)]
+    camera: Option<Point3>,
     /// Camera rig.
-    #[arg(long, default_value = "single")]
-    rig: String,
+    #[arg(long, value_enum, default_value_t = RigKind::Single)]
+    rig: RigKind,
     /// Seed of the sensor noise (and of the viewpoints for --trials).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -135,8 +156,7 @@ struct ExperimentArgs {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
+    let result = match Cli::parse().command {
         Command::Demo => cmd_demo(),
         Command::Plan(args) => cmd_plan(args),
         Command::Objects(args) => cmd_objects(args),
@@ -145,38 +165,49 @@ fn main() -> ExitCode {
         Command::Execute(args) => cmd_execute(args),
         Command::Experiment(args) => cmd_experiment(args),
     };
-    match result {
-        Ok(code) => code,
-        Err(err) => {
-            eprintln!("pcagrasp: {err:#}");
-            ExitCode::from(2)
-        }
+    result.unwrap_or_else(|err| {
+        eprintln!("pcagrasp: {err:#}");
+        ExitCode::from(2)
+    })
+}
+
+/// `X,Y,Z` in metres (three finite numbers).
+fn parse_xyz(text: &str) -> Result<Point3, String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let [x, y, z] = parts.as_slice() else {
+        return Err("expected X,Y,Z (three numbers, metres)".into());
+    };
+    let num = |s: &str| match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(format!("{s:?} is not finite")),
+        Err(_) => Err(format!("{s:?} is not a number")),
+    };
+    Ok(Point3::new(num(x)?, num(y)?, num(z)?))
+}
+
+/// A `.pcd` or `.ply` path (the formats `scan` writes).
+fn parse_cloud_output(text: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(text);
+    let ext = path.extension().and_then(|e| e.to_str());
+    match ext.map(str::to_ascii_lowercase).as_deref() {
+        Some("pcd" | "ply") => Ok(path),
+        _ => Err(format!("{text} must end in .pcd or .ply")),
     }
 }
 
-/// `X,Y,Z` in metres, for the `flag` named in the error.
-fn parse_xyz(flag: &str, text: &str) -> anyhow::Result<Point3> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let [x, y, z] = parts.as_slice() else {
-        anyhow::bail!("{flag} {text:?}: expected X,Y,Z (three numbers, metres)");
-    };
-    let num = |s: &str| -> anyhow::Result<f64> {
-        let v: f64 = s
-            .parse()
-            .with_context(|| format!("{flag} {text:?}: {s:?} is not a number"))?;
-        anyhow::ensure!(v.is_finite(), "{flag} {text:?}: {s:?} is not finite");
-        Ok(v)
-    };
-    Ok(Point3::new(num(x)?, num(y)?, num(z)?))
+/// Exit 0 when `ok`, else 1 (no grasp, a failed trial, an empty scan).
+fn exit_code(ok: bool) -> ExitCode {
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
 }
 
 /// Print the grasp JSON on stdout; exit 0 with a grasp, 1 without.
 fn print_grasp(grasp: &pcagrasp::Grasp) -> anyhow::Result<ExitCode> {
     println!("{}", serde_json::to_string_pretty(grasp)?);
-    Ok(match grasp.status {
-        GraspStatus::Ok => ExitCode::SUCCESS,
-        GraspStatus::NoGrasp => ExitCode::from(1),
-    })
+    Ok(exit_code(grasp.status == GraspStatus::Ok))
 }
 
 fn cmd_demo() -> anyhow::Result<ExitCode> {
@@ -221,8 +252,8 @@ fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
         cloud.len(),
         report.num_non_finite
     );
-    if let Some(text) = &args.camera {
-        cloud = cloud.with_camera_at(parse_xyz("--camera", text)?);
+    if let Some(camera) = args.camera {
+        cloud = cloud.with_camera_at(camera);
     }
     let mut params = PlannerParams::default();
     if let Some(range) = args.gripper_range {
@@ -245,32 +276,17 @@ fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn cmd_objects(args: ObjectsArgs) -> anyhow::Result<ExitCode> {
-    use anyhow::Context;
-    let objects = pcagrasp::objects::load_objects_dir(&args.dir)?;
-    println!(
-        "{:<22} {:<11} {:>22} {:>8} {:>8} {:>7} {:>9}",
-        "name", "kind", "size x × y × z (mm)", "mass_kg", "friction", "convex", "triangles"
-    );
-    for (file, model) in &objects {
-        let kind = pcagrasp::objects::ObjectSpec::load(file)?.kind;
-        let e = model.extents_m() * 1000.0;
-        let size = format!("{:.1} × {:.1} × {:.1}", e.x, e.y, e.z);
-        println!(
-            "{:<22} {:<11} {:>22} {:>8.3} {:>8.2} {:>7} {:>9}",
-            model.name,
-            format!("{kind:?}").to_lowercase(),
-            size,
-            model.mass_kg,
-            model.friction,
-            model.convex_parts.len(),
-            model.num_triangles()
-        );
+    use pcagrasp::objects::{ObjectEntry, load_objects_dir, write_obj};
+    let objects = load_objects_dir(&args.dir)?;
+    println!("{}", ObjectEntry::table_header());
+    for entry in &objects {
+        println!("{}", entry.table_row());
     }
     if let Some(dir) = &args.export {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        for (_, model) in &objects {
-            let path = dir.join(format!("{}.obj", model.name));
-            pcagrasp::objects::write_obj(&path, model)?;
+        for entry in &objects {
+            let path = dir.join(format!("{}.obj", entry.model.name));
+            write_obj(&path, &entry.model)?;
             println!("wrote {}", path.display());
         }
     }
@@ -278,159 +294,80 @@ fn cmd_objects(args: ObjectsArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn cmd_scan(args: ScanArgs) -> anyhow::Result<ExitCode> {
-    use pcagrasp::sensor::{NoiseModel, ObjectScan, ScanParams};
-    let camera_in_world = args
-        .camera
-        .as_deref()
-        .map(|t| parse_xyz("--camera", t))
-        .transpose()?;
-    let look_at_in_world = args
-        .look_at
-        .as_deref()
-        .map(|t| parse_xyz("--look-at", t))
-        .transpose()?;
-    let rig = parse_rig(&args.rig)?;
-    let noise = match args.noise.as_str() {
-        "none" => NoiseModel::None,
-        "default" => NoiseModel::kinect(),
-        other => anyhow::bail!("--noise: expected `none` or `default`, got `{other}`"),
-    };
-    let ext = args
-        .output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    if !matches!(ext.as_deref(), Some("pcd" | "ply")) {
-        anyhow::bail!(
-            "-o/--output: {} must end in .pcd or .ply",
-            args.output.display()
-        );
-    }
+    use pcagrasp::sensor::{ScanParams, scan_object, scan_view};
     let model = pcagrasp::objects::load_object(&args.object)?;
     let params = ScanParams {
-        camera_in_world,
-        look_at_in_world,
-        rig,
-        noise,
+        camera_in_world: args.camera,
+        look_at_in_world: args.look_at,
+        rig: args.rig,
+        noise: args.noise.model(),
         seed: args.seed,
         ..ScanParams::default()
     };
-    let (eye, target) = pcagrasp::sensor::scan_view(&model, &params);
-    let scan = pcagrasp::sensor::scan_object(&model, &params)
+    let (eye, target) = scan_view(&model, &params);
+    let scan = scan_object(&model, &params)
         .with_context(|| format!("scanning {}", args.object.display()))?;
-    let clouds = match &scan {
-        ObjectScan::Single(cloud) => vec![(args.output.clone(), cloud)],
-        ObjectScan::Dual(dual) => vec![
-            (with_suffix(&args.output, "head"), &dual.head),
-            (with_suffix(&args.output, "hand"), &dual.hand),
-            (with_suffix(&args.output, "fused"), &dual.fused_in_world),
-        ],
-    };
     eprintln!(
-        "scan: {} ({rig:?} rig, camera at {:.3},{:.3},{:.3} looking at {:.3},{:.3},{:.3})",
-        model.name, eye.x, eye.y, eye.z, target.x, target.y, target.z
+        "scan: {} ({:?} rig, camera at {:.3},{:.3},{:.3} looking at {:.3},{:.3},{:.3})",
+        model.name, args.rig, eye.x, eye.y, eye.z, target.x, target.y, target.z
     );
-    for (path, cloud) in clouds {
+    if let Some(camera) = scan.empty_camera() {
+        eprintln!(
+            "pcagrasp: scan: the {camera} camera returned no points (inside the object, or \
+             seeing nothing within its depth range); nothing written"
+        );
+        return Ok(exit_code(false));
+    }
+    for (path, cloud) in scan.named_clouds(&args.output) {
         pcagrasp::cloud::io::write_cloud(&path, cloud)?;
         eprintln!("wrote {} ({} points)", path.display(), cloud.len());
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// `dir/scene.pcd` + `head` -> `dir/scene_head.pcd` (the dual rig's output names).
-fn with_suffix(path: &std::path::Path, suffix: &str) -> PathBuf {
-    let stem = path
-        .file_stem()
-        .map(|s| s.to_string_lossy())
-        .unwrap_or_default();
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy())
-        .unwrap_or_default();
-    path.with_file_name(format!("{stem}_{suffix}.{ext}"))
-}
-
-/// `--rig single|dual`.
-fn parse_rig(text: &str) -> anyhow::Result<pcagrasp::sensor::RigKind> {
-    match text {
-        "single" => Ok(pcagrasp::sensor::RigKind::Single),
-        "dual" => Ok(pcagrasp::sensor::RigKind::Dual),
-        other => anyhow::bail!("--rig: expected `single` or `dual`, got `{other}`"),
-    }
-}
-
 fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
-    use anyhow::Context;
-    use pcagrasp::experiment::{RigKind, grasp_trial, stats};
-    let rig: RigKind = args
-        .rig
-        .parse()
-        .map_err(|e: String| anyhow::anyhow!("--rig: {e}"))?;
+    use pcagrasp::experiment::{GraspTrials, run_grasp_trials};
+    use pcagrasp::sim::{Gripper, TrialParams};
     anyhow::ensure!(args.trials >= 1, "--trials: must be at least 1");
-    let eye = args
-        .camera
-        .as_deref()
-        .map(|c| parse_xyz("--camera", c))
-        .transpose()?;
     let object = pcagrasp::objects::load_object(&args.object)?;
-    let gripper = pcagrasp::sim::Gripper::from_urdf(pcagrasp::sim::Gripper::default_urdf_path())?;
-    let noise = pcagrasp::sensor::NoiseModel::kinect();
-    let params = pcagrasp::sim::TrialParams::default();
-    let mut outputs = Vec::with_capacity(args.trials);
-    let mut successes = 0;
-    for k in 0..args.trials {
-        let r = grasp_trial(&object, eye, rig, &noise, args.seed, k, &gripper, &params)
-            .with_context(|| format!("{}: trial {k}", args.object.display()))?;
-        successes += usize::from(r.outcome.success);
-        outputs.push(serde_json::json!({ "grasp": r.grasp, "outcome": r.outcome }));
-    }
-    let json = if args.trials == 1 {
-        outputs.pop().expect("one trial ran")
-    } else {
-        serde_json::Value::Array(outputs)
-    };
-    println!("{}", serde_json::to_string_pretty(&json)?);
-    if args.trials > 1 {
-        let (lo, hi) =
-            stats::wilson_interval(successes, args.trials, stats::Z_95).expect("trials ≥ 1");
-        eprintln!(
-            "{}: {successes}/{} trials succeeded ({:.1} %, 95 % Wilson {:.1}–{:.1} %)",
-            object.name,
-            args.trials,
-            100.0 * successes as f64 / args.trials as f64,
-            100.0 * lo,
-            100.0 * hi
-        );
-    }
-    Ok(if successes == args.trials {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path())?;
+    let report = run_grasp_trials(&GraspTrials {
+        object: &object,
+        camera_in_world: args.camera,
+        rig: args.rig,
+        noise: NoiseModel::kinect(),
+        seed: args.seed,
+        num_trials: args.trials,
+        gripper: &gripper,
+        trial: TrialParams::default(),
     })
+    .with_context(|| args.object.display().to_string())?;
+    println!("{}", serde_json::to_string_pretty(&report.to_json())?);
+    if let Some(line) = report.summary_line() {
+        eprintln!("{line}");
+    }
+    Ok(exit_code(report.all_succeeded()))
 }
 
 fn cmd_execute(args: ExecuteArgs) -> anyhow::Result<ExitCode> {
+    use pcagrasp::sim::{Gripper, TrialParams, run_trial};
     let object = pcagrasp::objects::load_object(&args.object)?;
     let grasp = pcagrasp::planner::read_grasp(&args.grasp)?;
-    let gripper = pcagrasp::sim::Gripper::from_urdf(pcagrasp::sim::Gripper::default_urdf_path())?;
-    let outcome = pcagrasp::sim::run_trial(
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path())?;
+    let world_from_body = pcagrasp::geom::Isometry3::identity();
+    let outcome = run_trial(
         &object,
-        &pcagrasp::geom::Isometry3::identity(),
+        &world_from_body,
         &grasp,
         &gripper,
-        &pcagrasp::sim::TrialParams::default(),
+        &TrialParams::default(),
     )?;
     println!("{}", serde_json::to_string_pretty(&outcome)?);
-    Ok(if outcome.success {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    Ok(exit_code(outcome.success))
 }
 
 fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
-    use anyhow::Context;
-    use pcagrasp::experiment::{Experiment, run_experiment_on, write_results};
+    use pcagrasp::experiment::{Experiment, ResultFiles, run_experiment_on};
     let exp = Experiment::load(&args.config)?;
     let out = args
         .out
@@ -442,12 +379,11 @@ fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
         exp.viewpoints_per_object
     );
     let results = run_experiment_on(&exp, args.threads)?;
-    for path in write_results(&out, &exp, &results)? {
+    let files = ResultFiles::new(&exp, &results)?;
+    for path in files.write_into(&out)? {
         eprintln!("wrote {}", path.display());
     }
-    let summary = std::fs::read_to_string(out.join("summary.md"))
-        .with_context(|| format!("reading back {}", out.join("summary.md").display()))?;
-    print!("{summary}");
+    print!("{}", files.summary_md());
     eprintln!("{:.1} s", results.wall_s);
     Ok(ExitCode::SUCCESS)
 }

@@ -1,4 +1,4 @@
-//! Stage boundary sim → experiment (issue 4, parts 3 and 5): a tiny experiment runs and
+//! Stage boundary sim → experiment: a tiny experiment runs and
 //! writes the CSV it should, byte-identically on 1 and 2 threads; a misspelt key is an
 //! error naming the file and the field; `pcagrasp execute` runs a hand-written grasp.
 
@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use pcagrasp::experiment::output::TRIALS_COLUMNS;
+use pcagrasp::experiment::TRIALS_COLUMNS;
 use pcagrasp::experiment::{Experiment, ExperimentError, run_experiment_on, write_results};
 
 fn repo(path: &str) -> PathBuf {

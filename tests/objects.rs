@@ -1,5 +1,4 @@
-//! Objects stage boundary (issue 3 parts 1, 2 and the bad-file tests of
-//! part 6): every file in objects/ loads and stands on the table as
+//! Objects stage boundary: every file in objects/ loads and stands on the table as
 //! scene.md says, tessellation within 0.5 mm, volumes, convex pieces, errors
 //! that name the file and field, OBJ export, determinism.
 
@@ -18,7 +17,11 @@ fn objects_dir() -> PathBuf {
 }
 
 fn all() -> Vec<(PathBuf, ObjectModel)> {
-    load_objects_dir(&objects_dir()).expect("every object file loads")
+    load_objects_dir(&objects_dir())
+        .expect("every object file loads")
+        .into_iter()
+        .map(|e| (e.file, e.model))
+        .collect()
 }
 
 /// Frustum-sum volume of a radius profile, m³ (written again here, apart

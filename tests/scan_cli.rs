@@ -1,5 +1,5 @@
-//! `pcagrasp scan` and `pcagrasp objects --export` from the command line (issue 3, part 5):
-//! the binary is run on the real object files, its files read back with `cloud::io`.
+//! `pcagrasp scan` and `pcagrasp objects --export` from the command line: the binary is run
+//! on the real object files, its files read back with `cloud::io`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -247,6 +247,36 @@ fn bad_flags_exit_2_naming_the_flag() {
 }
 
 #[test]
+fn a_camera_inside_the_object_exits_1_and_writes_nothing() {
+    // Inside the 6.5 cm bottle every wall is nearer than the 0.35 m minimum depth.
+    let bottle = object("water_bottle");
+    for rig in ["single", "dual"] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("inside.pcd");
+        let run = pcagrasp(&[
+            "scan",
+            path_str(&bottle),
+            "--rig",
+            rig,
+            "--camera",
+            "0,0,0.1",
+            "--look-at",
+            "0,0,0.2",
+            "-o",
+            path_str(&out),
+        ]);
+        assert_eq!(run.status.code(), Some(1), "{rig}: {}", stderr(&run));
+        assert!(
+            stderr(&run).contains("no points"),
+            "{rig}: {}",
+            stderr(&run)
+        );
+        let written: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert!(written.is_empty(), "{rig}: wrote {written:?}");
+    }
+}
+
+#[test]
 fn bad_object_files_exit_2_naming_the_file_and_field() {
     let dir = tempfile::tempdir().unwrap();
     let good = std::fs::read_to_string(object("water_bottle")).unwrap();
@@ -283,7 +313,7 @@ fn objects_export_writes_one_obj_per_object() {
     assert!(run.status.success(), "{}", stderr(&run));
     let models = pcagrasp::objects::load_objects_dir(Path::new(objects_dir)).unwrap();
     assert!(models.len() >= 10);
-    for (_, model) in &models {
+    for model in models.iter().map(|e| &e.model) {
         let path = dir.path().join(format!("{}.obj", model.name));
         let text =
             std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));

@@ -26,31 +26,13 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::sensor::{
+    DEFAULT_MAX_VIEW_DISTANCE_M, DEFAULT_MAX_VIEW_ELEVATION_DEG, DEFAULT_MIN_VIEW_DISTANCE_M,
+    DEFAULT_MIN_VIEW_ELEVATION_DEG, RigKind, ViewpointSampler,
+};
 use crate::sim::TrialParams;
 
-use super::ExperimentError;
-
-/// Which camera rig scans the object (paper Secs. II–IV: single; Sec. V: dual).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RigKind {
-    /// One eye-in-hand camera at the viewpoint, looking at the object.
-    #[default]
-    Single,
-    /// The default head camera plus a hand camera at the viewpoint; their clouds fused.
-    Dual,
-}
-
-impl std::str::FromStr for RigKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "single" => Ok(RigKind::Single),
-            "dual" => Ok(RigKind::Dual),
-            other => Err(format!("unknown rig `{other}` (expected single or dual)")),
-        }
-    }
-}
+use super::error::ExperimentError;
 
 /// `objects = "all"` or a list of object files.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -62,7 +44,8 @@ pub enum RawObjects {
     List(Vec<PathBuf>),
 }
 
-/// The `[viewpoints]` table as written (degrees).
+/// The `[viewpoints]` table as written (degrees); validated into the sensor's
+/// [`ViewpointSampler`] (radians), whose defaults these are.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RawViewpoints {
@@ -79,10 +62,10 @@ pub struct RawViewpoints {
 impl Default for RawViewpoints {
     fn default() -> Self {
         RawViewpoints {
-            min_distance_m: 0.5,
-            max_distance_m: 0.8,
-            min_elevation_deg: 20.0,
-            max_elevation_deg: 60.0,
+            min_distance_m: DEFAULT_MIN_VIEW_DISTANCE_M,
+            max_distance_m: DEFAULT_MAX_VIEW_DISTANCE_M,
+            min_elevation_deg: DEFAULT_MIN_VIEW_ELEVATION_DEG,
+            max_elevation_deg: DEFAULT_MAX_VIEW_ELEVATION_DEG,
         }
     }
 }
@@ -165,19 +148,6 @@ impl RawExperiment {
         })?;
         Self::from_toml_str(&text, file)
     }
-}
-
-/// The camera sampler, validated (radians).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ViewpointSampler {
-    /// Nearest camera distance from the object's bounding-box centre, metres.
-    pub min_distance_m: f64,
-    /// Farthest camera distance, metres.
-    pub max_distance_m: f64,
-    /// Lowest elevation above the horizontal, radians.
-    pub min_elevation_rad: f64,
-    /// Highest elevation, radians.
-    pub max_elevation_rad: f64,
 }
 
 /// A validated experiment: what to run, paths resolved.

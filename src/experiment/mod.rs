@@ -1,5 +1,5 @@
 //! Experiments (`experiments/*.toml`) that test the paper's claims in physics, into
-//! `results/<name>/` (issue 4, part 5: "What we learn").
+//! `results/<name>/`.
 //!
 //! The paper (Lei, Chen & Wisse 2017) judges a grasp by its force-balance figures, the XOY
 //! angle between the fitted side lines (step 6, eq. 5) and the XOZ ΔZ of the contact
@@ -12,102 +12,28 @@
 //! - [`config`]: [`RawExperiment`] (the file, `deny_unknown_fields`) → `TryFrom` →
 //!   [`Experiment`] (validated, radians, paths resolved).
 //! - [`runner`]: [`run_experiment`] (rayon over scans, results sorted by (object, viewpoint,
-//!   friction): the same files whatever the thread count) and [`grasp_trial`] (the CLI's
-//!   `grasp`).
-//! - [`output`]: the result files ([`write_results`]), each written through a temporary
-//!   file and a rename.
-//! - [`stats`]: Wilson interval and Spearman ρ, by hand.
+//!   friction): the same files whatever the thread count) and [`run_grasp_trials`] (the
+//!   CLI's `grasp`), both through [`scan_and_plan`] and the sensor's
+//!   [`scan_object_in`](crate::sensor::scan_object_in).
+//! - [`tables`] and [`summary`]: the result files as text (pure functions of the results).
+//! - [`write`]: the result folder ([`write_results`]), each file written through a
+//!   temporary file and a rename, with the git revision in `metadata.json`.
+//! - [`stats`]: Wilson interval and Spearman ρ (its p-value from `statrs`' Student t).
 
 pub mod config;
-pub mod output;
+mod error;
 pub mod runner;
 pub mod stats;
+pub mod summary;
+pub mod tables;
+pub mod write;
 
-use std::path::PathBuf;
-
-pub use config::{Experiment, RawExperiment, RigKind, ViewpointSampler};
-pub use output::write_results;
+pub use config::{Experiment, RawExperiment};
+pub use error::ExperimentError;
 pub use runner::{
-    ExperimentResults, ScanPlan, TrialRecord, TrialTiming, grasp_trial, look_target,
-    run_experiment, run_experiment_on, scan_and_plan, trial_seed, viewpoint_for,
+    ExperimentResults, GraspTrials, GraspTrialsReport, ScanPlan, ScanRequest, TrialRecord,
+    TrialTiming, run_experiment, run_experiment_on, run_grasp_trials, scan_and_plan, trial_seed,
+    viewpoint_for,
 };
-
-/// Why an experiment could not be run or written. Outcomes (no grasp, dropped, unreachable)
-/// are records, never errors.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ExperimentError {
-    /// A file could not be read or written.
-    #[error("{file}: {source}")]
-    Io {
-        /// The file.
-        file: PathBuf,
-        /// The OS error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The experiment file is not valid TOML for [`RawExperiment`] (a misspelt key is an
-    /// unknown field): toml's message names the line and the key.
-    #[error("{file}: {message}")]
-    Parse {
-        /// The experiment file.
-        file: PathBuf,
-        /// The parser's message.
-        message: String,
-    },
-    /// A field of the experiment file has a value out of range.
-    #[error("{file}: field `{field}`: {reason}")]
-    Invalid {
-        /// The experiment file.
-        file: PathBuf,
-        /// The field, as a TOML path (`viewpoints.min_distance_m`, `objects[2]`).
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
-    /// An object file does not load.
-    #[error(transparent)]
-    Object(#[from] crate::objects::ObjectError),
-    /// The gripper URDF does not load.
-    #[error(transparent)]
-    Gripper(#[from] crate::sim::GripperLoadError),
-    /// The simulated sensor refused its input.
-    #[error("object {object}, viewpoint {viewpoint}: sensor: {source}")]
-    Sensor {
-        /// Object name.
-        object: String,
-        /// Viewpoint index.
-        viewpoint: usize,
-        /// The sensor's error.
-        #[source]
-        source: crate::sensor::SensorError,
-    },
-    /// The planner refused its input (not "no grasp", which is a result).
-    #[error("object {object}, viewpoint {viewpoint}: planner: {source}")]
-    Plan {
-        /// Object name.
-        object: String,
-        /// Viewpoint index.
-        viewpoint: usize,
-        /// The planner's error.
-        #[source]
-        source: crate::planner::PlanError,
-    },
-    /// The physics trial could not run (bad grasp fields, NaN).
-    #[error("object {object}, viewpoint {viewpoint}: physics: {source}")]
-    Sim {
-        /// Object name.
-        object: String,
-        /// Viewpoint index.
-        viewpoint: usize,
-        /// The simulator's error.
-        #[source]
-        source: crate::sim::SimError,
-    },
-    /// The worker threads could not start.
-    #[error("worker threads: {0}")]
-    Threads(String),
-    /// A CSV could not be formatted.
-    #[error("writing CSV: {0}")]
-    Csv(String),
-}
+pub use tables::TRIALS_COLUMNS;
+pub use write::{ResultFiles, write_results};

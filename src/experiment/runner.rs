@@ -5,47 +5,43 @@
 //! ([`viewpoint_for`]) and the sensor noise are drawn. Trials run under rayon and are sorted by
 //! (object, viewpoint, friction) afterwards, so the records (and the CSV) do not depend on the
 //! thread count. Only [`TrialTiming`] is wall time.
+//!
+//! Scanning is the sensor's [`scan_object_in`] (the same as `pcagrasp scan`): the cameras
+//! look at the object's bounding-box centre ([`look_target`]), the dual rig's head camera too.
 
 use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::cloud::Cloud;
 use crate::geom::{Isometry3, Point3};
 use crate::objects::ObjectModel;
 use crate::planner::{Grasp, PlannerParams};
+use crate::report::millis_since;
 use crate::sensor::{
-    DepthCamera, DualRig, HeadCameraParams, Intrinsics, NoiseModel, RayScene, Scene, SingleRig,
-    ViewpointParams, random_viewpoints,
+    NoiseModel, RayScene, RigKind, ScanParams, Scene, ViewpointSampler, look_target,
+    random_viewpoints, scan_object_in, splitmix64_finalize,
 };
 use crate::sim::{Gripper, TrialOutcome, TrialParams, run_trial};
 
-use super::{Experiment, ExperimentError, RigKind, ViewpointSampler};
+use super::config::Experiment;
+use super::error::ExperimentError;
+use super::stats::{Z_95, wilson_interval};
 
-/// SplitMix64 finaliser (Steele, Lea & Flood 2014), a bijective 64-bit mixer.
-fn mix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+/// One SplitMix64 step (Steele, Lea & Flood 2014): add the golden-ratio increment, then
+/// the finaliser.
+fn splitmix64(z: u64) -> u64 {
+    splitmix64_finalize(z.wrapping_add(0x9e37_79b9_7f4a_7c15))
 }
 
 /// The seed of trial (`object_index`, `viewpoint`) under `base_seed`: a SplitMix64 hash of
 /// the three, so trials are independent of each other and of the run order.
 pub fn trial_seed(base_seed: u64, object_index: usize, viewpoint: usize) -> u64 {
-    mix64(mix64(mix64(base_seed) ^ object_index as u64) ^ viewpoint as u64)
+    splitmix64(splitmix64(splitmix64(base_seed) ^ object_index as u64) ^ viewpoint as u64)
 }
 
 /// The noise seed of a scan, derived from its trial seed (the viewpoint uses the seed itself).
 fn noise_seed(seed: u64) -> u64 {
-    mix64(seed ^ 0x6e6f_6973_655f_7365)
-}
-
-/// The point cameras look at: the centre of the object's bounding box, world frame (the
-/// object stands at the origin, `world_from_body` = identity), metres.
-pub fn look_target(object: &ObjectModel) -> Point3 {
-    let (lo, hi) = object.bounding_box();
-    nalgebra::center(&lo, &hi)
+    splitmix64(seed ^ 0x6e6f_6973_655f_7365)
 }
 
 /// The camera position of trial `seed` around `target`: one draw of
@@ -59,14 +55,7 @@ pub fn viewpoint_for(
     target: Point3,
     sampler: &ViewpointSampler,
 ) -> Result<Point3, ExperimentError> {
-    let params = ViewpointParams {
-        target_in_world: target,
-        min_distance_m: sampler.min_distance_m,
-        max_distance_m: sampler.max_distance_m,
-        min_elevation_rad: sampler.min_elevation_rad,
-        max_elevation_rad: sampler.max_elevation_rad,
-    };
-    let eye = random_viewpoints(seed, 1, &params)
+    let eye = random_viewpoints(seed, 1, target, sampler)
         .map_err(|source| ExperimentError::Sensor {
             object: String::new(),
             viewpoint: 0,
@@ -77,16 +66,25 @@ pub fn viewpoint_for(
     Ok(eye)
 }
 
-/// The default viewpoint sampler of the `grasp` command and the experiment files
-/// (0.5–0.8 m, 20–60° elevation).
-pub fn default_sampler() -> ViewpointSampler {
-    let d = ViewpointParams::default();
-    ViewpointSampler {
-        min_distance_m: d.min_distance_m,
-        max_distance_m: d.max_distance_m,
-        min_elevation_rad: d.min_elevation_rad,
-        max_elevation_rad: d.max_elevation_rad,
-    }
+/// One scan and plan of an object standing at the origin.
+#[derive(Debug, Clone, Copy)]
+pub struct ScanRequest<'a> {
+    /// The object (its name goes into errors; cameras look at its bounding-box centre).
+    pub object: &'a ObjectModel,
+    /// The object's ray-casting scene (table and object), built once per object.
+    pub scene: &'a RayScene,
+    /// Viewpoint index, for errors.
+    pub viewpoint: usize,
+    /// The (hand) camera's position, world frame, metres.
+    pub camera_in_world: Point3,
+    /// Single eye-in-hand camera or head + hand (paper Sec. V).
+    pub rig: RigKind,
+    /// Depth noise.
+    pub noise: NoiseModel,
+    /// The trial seed; the sensor noise is drawn from a hash of it.
+    pub seed: u64,
+    /// The planner's parameters (gripper fields from the URDF).
+    pub planner: &'a PlannerParams,
 }
 
 /// What one scan and plan gave.
@@ -104,78 +102,50 @@ pub struct ScanPlan {
     pub plan_ms: f64,
 }
 
-/// Scans `scene` (built from the object at the origin) from a camera at `eye` looking at
-/// `target` with `rig`, then plans on the cloud.
+/// Scans `req.scene` with the sensor's [`scan_object_in`] (camera at `req.camera_in_world`
+/// looking at the object's bounding-box centre), then plans on the cloud with
+/// [`crate::planner::plan`] (step 1 filtering, step 2 to the world frame, steps 3–7).
 ///
-/// Single rig: one camera at `eye`, its camera-frame cloud. Dual rig (paper Sec. V): the
-/// default head camera plus a hand camera at `eye`, their clouds fused in the world frame.
+/// Single rig: one camera, its camera-frame cloud. Dual rig (paper Sec. V): the head camera
+/// plus the hand camera, their clouds fused in the world frame.
 ///
 /// # Errors
 /// [`ExperimentError::Sensor`] or [`ExperimentError::Plan`] (bad input, never "no grasp").
-#[allow(clippy::too_many_arguments)]
-pub fn scan_and_plan(
-    scene: &RayScene,
-    object_name: &str,
-    viewpoint: usize,
-    eye: Point3,
-    target: Point3,
-    rig: RigKind,
-    noise: &NoiseModel,
-    seed: u64,
-    planner: &PlannerParams,
-) -> Result<ScanPlan, ExperimentError> {
-    let sensor_err = |source| ExperimentError::Sensor {
-        object: object_name.to_string(),
-        viewpoint,
-        source,
-    };
+pub fn scan_and_plan(req: &ScanRequest<'_>) -> Result<ScanPlan, ExperimentError> {
+    let name = || req.object.name.clone();
     let t = Instant::now();
-    let (cloud, scanned_points) = match rig {
-        RigKind::Single => {
-            let camera =
-                DepthCamera::look_at(eye, target, Intrinsics::default()).map_err(sensor_err)?;
-            let cloud = SingleRig { camera }
-                .scan(scene, noise, noise_seed(seed))
-                .map_err(sensor_err)?;
-            let n = cloud.len();
-            (cloud, n)
-        }
-        RigKind::Dual => {
-            let rig = DualRig::looking_at(
-                &HeadCameraParams::default(),
-                eye,
-                target,
-                Intrinsics::default(),
-            )
-            .map_err(sensor_err)?;
-            let scan = rig
-                .scan(scene, noise, noise_seed(seed))
-                .map_err(sensor_err)?;
-            let n = scan.fused_in_world.len();
-            (scan.fused_in_world, n)
-        }
+    let params = ScanParams {
+        camera_in_world: Some(req.camera_in_world),
+        rig: req.rig,
+        noise: req.noise,
+        seed: noise_seed(req.seed),
+        ..ScanParams::default()
     };
-    let scan_ms = t.elapsed().as_secs_f64() * 1e3;
-    let t = Instant::now();
-    let grasp = plan_cloud(&cloud, planner).map_err(|source| ExperimentError::Plan {
-        object: object_name.to_string(),
-        viewpoint,
-        source,
+    let scan = scan_object_in(req.scene, req.object, &params).map_err(|source| {
+        ExperimentError::Sensor {
+            object: name(),
+            viewpoint: req.viewpoint,
+            source,
+        }
     })?;
-    let plan_ms = t.elapsed().as_secs_f64() * 1e3;
+    let cloud = scan.planning_cloud();
+    let scan_ms = millis_since(t);
+    let t = Instant::now();
+    let grasp = crate::planner::plan(cloud, req.planner)
+        .map_err(|source| ExperimentError::Plan {
+            object: name(),
+            viewpoint: req.viewpoint,
+            source,
+        })?
+        .grasp;
+    let plan_ms = millis_since(t);
     Ok(ScanPlan {
         camera_in_world: cloud.camera_in_world(),
         grasp,
-        scanned_points,
+        scanned_points: cloud.len(),
         scan_ms,
         plan_ms,
     })
-}
-
-/// Scene → plan on one cloud: [`crate::planner::plan`] (step 1 filtering, step 2 to the
-/// world frame, steps 3–7).
-fn plan_cloud(cloud: &Cloud, params: &PlannerParams) -> Result<Grasp, crate::planner::PlanError> {
-    Ok(crate::planner::plan(cloud, params)?.grasp)
 }
 
 /// Wall times of one trial, milliseconds (not deterministic; kept out of `trials.csv`).
@@ -234,6 +204,17 @@ pub struct ExperimentResults {
     pub wall_s: f64,
 }
 
+/// The ray-casting scene of `object` standing on the default table at the origin.
+fn scene_of(object: &ObjectModel) -> Result<RayScene, ExperimentError> {
+    RayScene::new(&Scene::table_and_object(object.clone())).map_err(|source| {
+        ExperimentError::Sensor {
+            object: object.name.clone(),
+            viewpoint: 0,
+            source,
+        }
+    })
+}
+
 /// Runs the experiment on the current rayon pool (install a pool to choose the thread
 /// count): loads the objects and the gripper, then every (object, viewpoint) scan → plan →
 /// one trial per friction. The planner's gripper range and pad height come from
@@ -252,18 +233,7 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
         .iter()
         .map(|f| crate::objects::load_object(f))
         .collect::<Result<_, _>>()?;
-    let scenes: Vec<RayScene> = objects
-        .iter()
-        .map(|o| {
-            RayScene::new(&Scene::table_and_object(o.clone())).map_err(|source| {
-                ExperimentError::Sensor {
-                    object: o.name.clone(),
-                    viewpoint: 0,
-                    source,
-                }
-            })
-        })
-        .collect::<Result<_, _>>()?;
+    let scenes: Vec<RayScene> = objects.iter().map(scene_of).collect::<Result<_, _>>()?;
     let noise = if exp.noise {
         NoiseModel::kinect()
     } else {
@@ -274,17 +244,38 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
         .collect();
     let results: Vec<Result<Vec<TrialRecord>, ExperimentError>> = jobs
         .par_iter()
-        .map(|&(o, v)| {
-            run_scan(
-                exp,
-                o,
-                v,
-                &objects[o],
-                &scenes[o],
-                &noise,
-                &gripper,
-                &planner,
-            )
+        .map(|&(object_index, viewpoint)| {
+            let object = &objects[object_index];
+            let seed = trial_seed(exp.seed, object_index, viewpoint);
+            let sp = scan_and_plan(&ScanRequest {
+                object,
+                scene: &scenes[object_index],
+                viewpoint,
+                camera_in_world: viewpoint_for(seed, look_target(object), &exp.viewpoints)?,
+                rig: exp.rig,
+                noise,
+                seed,
+                planner: &planner,
+            })?;
+            let trial = Trial {
+                object_index,
+                object,
+                viewpoint,
+                seed,
+                scan: &sp,
+                gripper: &gripper,
+            };
+            exp.frictions
+                .iter()
+                .enumerate()
+                .map(|(friction_index, friction)| {
+                    let params = TrialParams {
+                        friction_override: *friction,
+                        ..exp.trial.clone()
+                    };
+                    trial.execute(friction_index, &params)
+                })
+                .collect()
         })
         .collect();
     let mut records = Vec::with_capacity(jobs.len() * exp.frictions.len());
@@ -325,147 +316,177 @@ pub fn run_experiment_on(
     pool.install(|| run_experiment(exp))
 }
 
-#[allow(clippy::too_many_arguments)]
-fn run_scan(
-    exp: &Experiment,
+/// A planned scan about to be executed in physics (once per friction).
+struct Trial<'a> {
     object_index: usize,
+    object: &'a ObjectModel,
     viewpoint: usize,
-    object: &ObjectModel,
-    scene: &RayScene,
-    noise: &NoiseModel,
-    gripper: &Gripper,
-    planner: &PlannerParams,
-) -> Result<Vec<TrialRecord>, ExperimentError> {
-    let seed = trial_seed(exp.seed, object_index, viewpoint);
-    let target = look_target(object);
-    let eye = viewpoint_for(seed, target, &exp.viewpoints)?;
-    let sp = scan_and_plan(
-        scene,
-        &object.name,
-        viewpoint,
-        eye,
-        target,
-        exp.rig,
-        noise,
-        seed,
-        planner,
-    )?;
-    exp.frictions
-        .iter()
-        .enumerate()
-        .map(|(fi, friction)| {
-            let params = TrialParams {
-                friction_override: *friction,
-                ..exp.trial.clone()
-            };
-            let (outcome, trial_ms) =
-                execute(object, &sp.grasp, gripper, &params).map_err(|source| {
-                    ExperimentError::Sim {
-                        object: object.name.clone(),
-                        viewpoint,
-                        source,
-                    }
-                })?;
-            Ok(TrialRecord {
-                object_index,
-                object: object.name.clone(),
-                viewpoint,
-                friction_index: fi,
-                friction: friction.unwrap_or(object.friction),
-                friction_swept: friction.is_some(),
-                seed,
-                camera_in_world: sp.camera_in_world.coords.into(),
-                scanned_points: sp.scanned_points,
-                grasp: sp.grasp.clone(),
-                outcome,
-                timing: TrialTiming {
-                    scan_ms: sp.scan_ms,
-                    plan_ms: sp.plan_ms,
-                    trial_ms,
-                },
-            })
-        })
-        .collect()
-}
-
-/// Runs the physics trial of `grasp` on `object` standing at the origin; returns the outcome
-/// and the wall time in milliseconds.
-fn execute(
-    object: &ObjectModel,
-    grasp: &Grasp,
-    gripper: &Gripper,
-    params: &TrialParams,
-) -> Result<(TrialOutcome, f64), crate::sim::SimError> {
-    let t = Instant::now();
-    let out = run_trial(object, &Isometry3::identity(), grasp, gripper, params)?;
-    Ok((out, t.elapsed().as_secs_f64() * 1e3))
-}
-
-/// One `pcagrasp grasp` trial: scan `object` (standing at the origin) from `eye` (or, when
-/// `None`, from the seeded viewpoint [`viewpoint_for`]`(trial_seed(seed, 0, index))` of the
-/// default sampler), plan with the gripper's planner parameters, execute.
-///
-/// # Errors
-/// As [`run_experiment`].
-#[allow(clippy::too_many_arguments)]
-pub fn grasp_trial(
-    object: &ObjectModel,
-    eye: Option<Point3>,
-    rig: RigKind,
-    noise: &NoiseModel,
     seed: u64,
-    index: usize,
-    gripper: &Gripper,
-    params: &TrialParams,
-) -> Result<TrialRecord, ExperimentError> {
-    let scene = RayScene::new(&Scene::table_and_object(object.clone())).map_err(|source| {
-        ExperimentError::Sensor {
-            object: object.name.clone(),
-            viewpoint: index,
-            source,
-        }
-    })?;
-    let planner = gripper.planner_params();
-    let trial_seed = trial_seed(seed, 0, index);
-    let target = look_target(object);
-    let eye = match eye {
-        Some(e) => e,
-        None => viewpoint_for(trial_seed, target, &default_sampler())?,
-    };
-    let sp = scan_and_plan(
-        &scene,
-        &object.name,
-        index,
-        eye,
-        target,
-        rig,
-        noise,
-        trial_seed,
-        &planner,
-    )?;
-    let (outcome, trial_ms) =
-        execute(object, &sp.grasp, gripper, params).map_err(|source| ExperimentError::Sim {
-            object: object.name.clone(),
-            viewpoint: index,
+    scan: &'a ScanPlan,
+    gripper: &'a Gripper,
+}
+
+impl Trial<'_> {
+    /// Runs the physics trial of the planned grasp on the object standing at the origin.
+    fn execute(
+        &self,
+        friction_index: usize,
+        params: &TrialParams,
+    ) -> Result<TrialRecord, ExperimentError> {
+        let t = Instant::now();
+        let sp = self.scan;
+        let outcome = run_trial(
+            self.object,
+            &Isometry3::identity(),
+            &sp.grasp,
+            self.gripper,
+            params,
+        )
+        .map_err(|source| ExperimentError::Sim {
+            object: self.object.name.clone(),
+            viewpoint: self.viewpoint,
             source,
         })?;
-    Ok(TrialRecord {
-        object_index: 0,
-        object: object.name.clone(),
-        viewpoint: index,
-        friction_index: 0,
-        friction: params.friction_override.unwrap_or(object.friction),
-        friction_swept: params.friction_override.is_some(),
-        seed: trial_seed,
-        camera_in_world: sp.camera_in_world.coords.into(),
-        scanned_points: sp.scanned_points,
-        grasp: sp.grasp,
-        outcome,
-        timing: TrialTiming {
-            scan_ms: sp.scan_ms,
-            plan_ms: sp.plan_ms,
-            trial_ms,
-        },
+        let trial_ms = millis_since(t);
+        Ok(TrialRecord {
+            object_index: self.object_index,
+            object: self.object.name.clone(),
+            viewpoint: self.viewpoint,
+            friction_index,
+            friction: params.friction_override.unwrap_or(self.object.friction),
+            friction_swept: params.friction_override.is_some(),
+            seed: self.seed,
+            camera_in_world: sp.camera_in_world.coords.into(),
+            scanned_points: sp.scanned_points,
+            grasp: sp.grasp.clone(),
+            outcome,
+            timing: TrialTiming {
+                scan_ms: sp.scan_ms,
+                plan_ms: sp.plan_ms,
+                trial_ms,
+            },
+        })
+    }
+}
+
+/// `pcagrasp grasp`: `num_trials` scan → plan → execute runs of one object standing at the
+/// origin, trial `k` with seed [`trial_seed`]`(seed, 0, k)`.
+#[derive(Debug, Clone)]
+pub struct GraspTrials<'a> {
+    /// The object.
+    pub object: &'a ObjectModel,
+    /// The (hand) camera's position, world frame, metres (default: each trial's seeded
+    /// viewpoint [`viewpoint_for`] with the default [`ViewpointSampler`]).
+    pub camera_in_world: Option<Point3>,
+    /// Camera rig.
+    pub rig: RigKind,
+    /// Depth noise.
+    pub noise: NoiseModel,
+    /// Base seed of the viewpoints and the sensor noise.
+    pub seed: u64,
+    /// Number of trials (at least 1 for a report).
+    pub num_trials: usize,
+    /// The gripper; the planner takes its [`Gripper::planner_params`].
+    pub gripper: &'a Gripper,
+    /// The physics trial's parameters.
+    pub trial: TrialParams,
+}
+
+/// What [`run_grasp_trials`] gave: one record per trial, in trial order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspTrialsReport {
+    /// Object name.
+    pub object: String,
+    /// One record per trial.
+    pub records: Vec<TrialRecord>,
+}
+
+impl GraspTrialsReport {
+    /// Successful trials.
+    pub fn num_successes(&self) -> usize {
+        self.records.iter().filter(|r| r.outcome.success).count()
+    }
+
+    /// Whether every trial succeeded (the command's exit 0).
+    pub fn all_succeeded(&self) -> bool {
+        self.num_successes() == self.records.len()
+    }
+
+    /// The command's stdout: `{"grasp": .., "outcome": ..}` for one trial, an array of them
+    /// for several.
+    pub fn to_json(&self) -> serde_json::Value {
+        let mut trials: Vec<serde_json::Value> = self
+            .records
+            .iter()
+            .map(|r| serde_json::json!({ "grasp": r.grasp, "outcome": r.outcome }))
+            .collect();
+        if trials.len() == 1 {
+            trials.pop().expect("one trial")
+        } else {
+            serde_json::Value::Array(trials)
+        }
+    }
+
+    /// For several trials, the success rate with its 95 % Wilson interval as one line
+    /// (`cup: 7/10 trials succeeded (70.0 %, 95 % Wilson 39.7–89.2 %)`); `None` for one.
+    pub fn summary_line(&self) -> Option<String> {
+        let n = self.records.len();
+        if n < 2 {
+            return None;
+        }
+        let k = self.num_successes();
+        let (lo, hi) = wilson_interval(k, n, Z_95).expect("n ≥ 2 trials, k ≤ n");
+        Some(format!(
+            "{}: {k}/{n} trials succeeded ({:.1} %, 95 % Wilson {:.1}–{:.1} %)",
+            self.object,
+            100.0 * k as f64 / n as f64,
+            100.0 * lo,
+            100.0 * hi
+        ))
+    }
+}
+
+/// Runs the trials of `req` (the scene is built once): each scans from its camera, plans
+/// with the gripper's planner parameters and executes in physics.
+///
+/// # Errors
+/// As [`run_experiment`]: a sensor, planner or simulation input error; a failed grasp is a
+/// record.
+pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, ExperimentError> {
+    let scene = scene_of(req.object)?;
+    let planner = req.gripper.planner_params();
+    let target = look_target(req.object);
+    let records = (0..req.num_trials)
+        .map(|k| {
+            let seed = trial_seed(req.seed, 0, k);
+            let camera_in_world = match req.camera_in_world {
+                Some(eye) => eye,
+                None => viewpoint_for(seed, target, &ViewpointSampler::default())?,
+            };
+            let sp = scan_and_plan(&ScanRequest {
+                object: req.object,
+                scene: &scene,
+                viewpoint: k,
+                camera_in_world,
+                rig: req.rig,
+                noise: req.noise,
+                seed,
+                planner: &planner,
+            })?;
+            Trial {
+                object_index: 0,
+                object: req.object,
+                viewpoint: k,
+                seed,
+                scan: &sp,
+                gripper: req.gripper,
+            }
+            .execute(0, &req.trial)
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(GraspTrialsReport {
+        object: req.object.name.clone(),
+        records,
     })
 }
 
@@ -474,21 +495,26 @@ mod tests {
     use super::*;
 
     #[test]
-    fn trial_seeds_differ_and_repeat() {
+    fn trial_seeds_differ_and_are_pinned() {
         let mut seen = std::collections::HashSet::new();
         for o in 0..20 {
             for v in 0..20 {
                 assert!(seen.insert(trial_seed(42, o, v)), "collision at ({o}, {v})");
-                assert_eq!(trial_seed(42, o, v), trial_seed(42, o, v));
             }
         }
         assert_ne!(trial_seed(42, 0, 1), trial_seed(42, 1, 0));
         assert_ne!(trial_seed(42, 0, 0), trial_seed(43, 0, 0));
+        // The published SplitMix64 stream seeded with 0 starts 0xe220a8397b1dcdaf.
+        assert_eq!(splitmix64(0), 0xe220_a839_7b1d_cdaf);
+        // The seed column of results/physics_validation/trials.csv (base seed 2017, first
+        // object, viewpoints 0 and 1).
+        assert_eq!(trial_seed(2017, 0, 0), 14_283_996_435_495_092_403);
+        assert_eq!(trial_seed(2017, 0, 1), 5_308_039_488_905_144_878);
     }
 
     #[test]
     fn viewpoints_lie_in_the_sampler_ranges() {
-        let s = default_sampler();
+        let s = ViewpointSampler::default();
         let target = Point3::new(0.0, 0.0, 0.1);
         for v in 0..50 {
             let eye = viewpoint_for(trial_seed(1, 0, v), target, &s).expect("valid sampler");

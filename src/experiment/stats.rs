@@ -1,9 +1,11 @@
 //! The two statistics the experiment reports: the Wilson score interval of a success rate
 //! and Spearman's rank correlation with its two-sided p-value.
 //!
-//! Written by hand: each is a few lines of a textbook formula, and the crates that have them
-//! (`statrs`, `statistical`) bring a dependency tree (statrs pulls its own nalgebra) for
-//! three functions; these are checked against hand-computed and tabulated values below.
+//! The interval and the ranks are a few lines of a textbook formula, written here; the
+//! Student t tail of the p-value is `statrs`' [`StudentsT`] (without its nalgebra feature).
+//! All are checked against hand-computed and tabulated values below.
+
+use statrs::distribution::{ContinuousCDF, StudentsT};
 
 /// The two-sided 95 % normal quantile z = Φ⁻¹(0.975).
 pub const Z_95: f64 = 1.959_963_984_540_054;
@@ -108,77 +110,14 @@ pub fn spearman(x: &[f64], y: &[f64]) -> Spearman {
     }
 }
 
-/// Two-sided p-value P(|T| ≥ |t|) of Student's t with `df` degrees of freedom:
-/// I_{df/(df+t²)}(df/2, 1/2), the regularised incomplete beta function.
+/// Two-sided p-value P(|T| ≥ |t|) = 2 P(T ≥ |t|) of Student's t with `df` > 0 degrees of
+/// freedom (the upper tail from `statrs`' [`StudentsT::sf`], accurate for small p).
 pub fn student_t_two_sided_p(t: f64, df: f64) -> f64 {
     if !t.is_finite() {
         return 0.0;
     }
-    let x = df / (df + t * t);
-    regularized_incomplete_beta(x, df / 2.0, 0.5).clamp(0.0, 1.0)
-}
-
-/// I_x(a, b) by the continued fraction of Numerical Recipes (3rd ed., Sec. 6.4, modified
-/// Lentz), using the symmetry I_x(a, b) = 1 − I_{1−x}(b, a) where it converges faster.
-fn regularized_incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if x >= 1.0 {
-        return 1.0;
-    }
-    let ln_front =
-        libm::lgamma(a + b) - libm::lgamma(a) - libm::lgamma(b) + a * x.ln() + b * (1.0 - x).ln();
-    let front = ln_front.exp();
-    if x < (a + 1.0) / (a + b + 2.0) {
-        front * beta_continued_fraction(x, a, b) / a
-    } else {
-        1.0 - front * beta_continued_fraction(1.0 - x, b, a) / b
-    }
-}
-
-fn beta_continued_fraction(x: f64, a: f64, b: f64) -> f64 {
-    const TINY: f64 = 1e-300;
-    const EPS: f64 = 1e-15;
-    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
-    let mut c = 1.0;
-    let mut d = 1.0 - qab * x / qap;
-    if d.abs() < TINY {
-        d = TINY;
-    }
-    d = 1.0 / d;
-    let mut h = d;
-    for m in 1..=300 {
-        let m = m as f64;
-        let m2 = 2.0 * m;
-        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
-        d = 1.0 + aa * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = 1.0 + aa / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        h *= d * c;
-        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
-        d = 1.0 + aa * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = 1.0 + aa / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        let del = d * c;
-        h *= del;
-        if (del - 1.0).abs() < EPS {
-            break;
-        }
-    }
-    h
+    let dist = StudentsT::new(0.0, 1.0, df).expect("df > 0: n ≥ 3 pairs give df ≥ 1");
+    (2.0 * dist.sf(t.abs())).clamp(0.0, 1.0)
 }
 
 #[cfg(test)]

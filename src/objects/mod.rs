@@ -3,7 +3,8 @@
 //! [`ObjectModel`] standing on the table (scene.md).
 //!
 //! - [`ObjectSpec`] is the file; [`ObjectSpec::build`] / [`load_object`] give the
-//!   [`ObjectModel`]; [`load_objects_dir`] loads a folder; [`write_obj`] exports.
+//!   [`ObjectModel`]; [`load_objects_dir`] loads a folder into [`ObjectEntry`]s (file, kind,
+//!   model: each file read once; `pcagrasp objects` lists them); [`write_obj`] exports.
 //! - Ray casting: revolutions and meshes are closed outward triangle meshes,
 //!   tessellated so that the mesh is within 0.5 mm of the analytic surface
 //!   ([`segment_count`], [`area_preserving_scale`]); boxes and cylinders are
@@ -101,14 +102,62 @@ pub struct ObjectModel {
 /// # }
 /// ```
 pub fn load_object(path: &Path) -> Result<ObjectModel, ObjectError> {
-    let spec = ObjectSpec::load(path)?;
-    let base_dir = path.parent().unwrap_or_else(|| Path::new("."));
-    spec.build(base_dir)
+    ObjectEntry::load(path).map(|entry| entry.model)
+}
+
+/// One object file of a folder, loaded once: its file, its kind and its model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectEntry {
+    /// The `objects/*.toml` file.
+    pub file: PathBuf,
+    /// The file's `kind`.
+    pub kind: ObjectKind,
+    /// The built model, standing on the table at the origin.
+    pub model: ObjectModel,
+}
+
+impl ObjectEntry {
+    /// Reads `file` and builds its model, as [`load_object`].
+    pub fn load(file: &Path) -> Result<ObjectEntry, ObjectError> {
+        let spec = ObjectSpec::load(file)?;
+        let base_dir = file.parent().unwrap_or_else(|| Path::new("."));
+        Ok(ObjectEntry {
+            file: file.to_path_buf(),
+            kind: spec.kind,
+            model: spec.build(base_dir)?,
+        })
+    }
+
+    /// The header of the `pcagrasp objects` table (see [`ObjectEntry::table_row`]).
+    pub fn table_header() -> String {
+        format!(
+            "{:<22} {:<11} {:>22} {:>8} {:>8} {:>7} {:>9}",
+            "name", "kind", "size x × y × z (mm)", "mass_kg", "friction", "convex", "triangles"
+        )
+    }
+
+    /// One row of the `pcagrasp objects` table: name, kind, size (millimetres), mass,
+    /// friction, convex pieces and ray-casting triangles.
+    pub fn table_row(&self) -> String {
+        let model = &self.model;
+        let e = model.extents_m() * 1000.0;
+        let size = format!("{:.1} × {:.1} × {:.1}", e.x, e.y, e.z);
+        format!(
+            "{:<22} {:<11} {:>22} {:>8.3} {:>8.2} {:>7} {:>9}",
+            model.name,
+            format!("{:?}", self.kind).to_lowercase(),
+            size,
+            model.mass_kg,
+            model.friction,
+            model.convex_parts.len(),
+            model.num_triangles()
+        )
+    }
 }
 
 /// Load every `*.toml` file directly in `dir`, sorted by file name
 /// (deterministic). The first bad file stops the load with its error.
-pub fn load_objects_dir(dir: &Path) -> Result<Vec<(PathBuf, ObjectModel)>, ObjectError> {
+pub fn load_objects_dir(dir: &Path) -> Result<Vec<ObjectEntry>, ObjectError> {
     let entries = std::fs::read_dir(dir).map_err(|source| ObjectError::Io {
         file: dir.to_path_buf(),
         source,
@@ -125,8 +174,5 @@ pub fn load_objects_dir(dir: &Path) -> Result<Vec<(PathBuf, ObjectModel)>, Objec
         }
     }
     files.sort_by(|a, b| a.file_name().cmp(&b.file_name()));
-    files
-        .into_iter()
-        .map(|f| load_object(&f).map(|m| (f, m)))
-        .collect()
+    files.iter().map(|f| ObjectEntry::load(f)).collect()
 }

@@ -11,7 +11,7 @@ use std::f64::consts::PI;
 use crate::geom::Point3;
 
 /// Largest distance from the tessellated surface to the analytic one,
-/// metres (0.5 mm, issue 3).
+/// metres (0.5 mm, README "Objects (`objects/*.toml`)").
 pub const MAX_TESSELLATION_ERROR_M: f64 = 0.0005;
 
 /// Fewest segments around a circle, whatever the radius.

@@ -1,6 +1,6 @@
 //! Pinhole depth camera, its pose, and the depth image it produces.
 
-use super::SensorError;
+use super::error::SensorError;
 use crate::cloud::Cloud;
 use crate::geom::{Isometry3, Matrix3, Point3, UnitQuaternion, Vector3};
 use nalgebra::Rotation3;

@@ -14,9 +14,10 @@
 //!   `world_from_camera`.
 //! - Rigs (paper Sec. V, eq. 7): [`SingleRig`] (eye-in-hand) and [`DualRig`] (head + hand
 //!   camera) with [`DualRig::scan`] giving each camera's cloud and the fused "big" cloud.
-//! - [`scan_object`] ([`ScanParams`]): one object on the table seen by either rig, the
-//!   command-line `pcagrasp scan`.
-//! - [`viewpoint_on_sphere`] and [`random_viewpoints`] place cameras for experiments.
+//! - [`scan_object`] / [`scan_object_in`] ([`ScanParams`], [`RigKind`]): one object on the
+//!   table seen by either rig, the command-line `pcagrasp scan` and the experiment runner.
+//! - [`look_target`] (the object's bounding-box centre: where every camera looks),
+//!   [`viewpoint_on_sphere`] and [`random_viewpoints`] ([`ViewpointSampler`]) place cameras.
 //!
 //! ```
 //! use pcagrasp::geom::{Isometry3, Point3, Vector3};
@@ -51,93 +52,36 @@
 //! [`crate::geom`] (`f64` nalgebra) types.
 
 mod camera;
+mod error;
 mod noise;
+mod primitives;
 mod raycast;
 mod render;
 mod rig;
+mod scan;
+mod scene;
+mod viewpoint;
 
 pub use camera::{DepthCamera, DepthImage, Intrinsics};
+pub use error::SensorError;
+pub(crate) use noise::splitmix64_finalize;
 pub use noise::{NoiseModel, NoiseParams};
-pub use raycast::{RayHit, RayScene, Scene, SurfaceId, TABLE_THICKNESS_M, Table};
+pub use raycast::{RayHit, RayScene, SurfaceId};
 pub use render::render_depth;
 pub use rig::{
-    DEFAULT_EE_FROM_HAND_CAMERA, DEFAULT_SCAN_DISTANCE_M, DEFAULT_SCAN_ELEVATION_DEG, DualRig,
-    DualScan, HeadCameraParams, ObjectScan, RigKind, ScanParams, SingleRig, ViewpointParams,
-    default_ee_from_hand_camera, random_viewpoints, scan_dual, scan_object, scan_view,
+    DEFAULT_EE_FROM_HAND_CAMERA, DualRig, DualScan, HeadCameraParams, SingleRig,
+    default_ee_from_hand_camera,
+};
+pub use scan::{
+    DEFAULT_SCAN_DISTANCE_M, DEFAULT_SCAN_ELEVATION_DEG, ObjectScan, RigKind, ScanParams,
+    scan_object, scan_object_in, scan_view,
+};
+pub use scene::{Scene, TABLE_THICKNESS_M, Table};
+pub use viewpoint::{
+    DEFAULT_MAX_VIEW_DISTANCE_M, DEFAULT_MAX_VIEW_ELEVATION_DEG, DEFAULT_MIN_VIEW_DISTANCE_M,
+    DEFAULT_MIN_VIEW_ELEVATION_DEG, ViewpointSampler, look_target, random_viewpoints,
     viewpoint_on_sphere,
 };
-
-/// Errors building a ray-casting scene, a camera or a rig.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum SensorError {
-    /// `look_at` was given the same point as eye and target (or a non-finite one).
-    #[error("look_at: eye {eye:?} and target {target:?} do not define a viewing direction")]
-    DegenerateLookAt {
-        /// Camera position, world frame, metres.
-        eye: [f64; 3],
-        /// Looked-at point, world frame, metres.
-        target: [f64; 3],
-    },
-    /// The intrinsics are unusable (zero size, non-positive or non-finite focal length...).
-    #[error("invalid intrinsics: {field} = {value} ({reason})")]
-    InvalidIntrinsics {
-        /// The offending field of [`Intrinsics`].
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// What is wrong.
-        reason: &'static str,
-    },
-    /// The camera's depth range or pose is unusable.
-    #[error("invalid camera: {field} = {value} ({reason})")]
-    InvalidCamera {
-        /// The offending field of [`DepthCamera`].
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// What is wrong.
-        reason: &'static str,
-    },
-    /// An object's surface cannot be ray-cast.
-    #[error("object {object} ('{name}'), surface part {part}: {reason}")]
-    InvalidSurface {
-        /// Index of the object in [`Scene::objects`].
-        object: usize,
-        /// The object's name.
-        name: String,
-        /// Index of the part in the object's `surface`.
-        part: usize,
-        /// What is wrong (index out of range, non-finite vertex, negative radius...).
-        reason: String,
-    },
-    /// The table size is unusable.
-    #[error("invalid table: size_m = {size_m:?} (both must be finite and > 0)")]
-    InvalidTable {
-        /// The given size, metres.
-        size_m: [f64; 2],
-    },
-    /// Noise parameters are out of their valid range.
-    #[error("invalid noise parameter {field} = {value} ({reason})")]
-    InvalidNoise {
-        /// The offending field of [`NoiseParams`].
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// What is wrong.
-        reason: &'static str,
-    },
-    /// Viewpoint sampling parameters are out of range.
-    #[error("invalid viewpoint parameter {field} = {value} ({reason})")]
-    InvalidViewpoint {
-        /// The offending field of [`ViewpointParams`].
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// What is wrong.
-        reason: &'static str,
-    },
-}
 
 /// Test helper: `assert!(|a − b| ≤ epsilon)` for nalgebra points and vectors (approx 0.7 of
 /// our dev-dependencies does not match nalgebra's approx 0.5).

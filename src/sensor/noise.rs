@@ -5,7 +5,7 @@ use std::f64::consts::FRAC_PI_2;
 use rand::RngCore;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::SensorError;
+use super::error::SensorError;
 
 /// Noise parameters of the Kinect model of Nguyen, Izadi & Lovell (2012), "Modeling Kinect
 /// Sensor Noise for Improved 3D Reconstruction and Tracking", 3DIMPVT, pp. 524–530:
@@ -118,9 +118,10 @@ impl NoiseModel {
     }
 }
 
-/// SplitMix64 finaliser (Steele, Lea & Flood 2014): a bijective 64-bit mixer.
+/// The SplitMix64 finaliser (Steele, Lea & Flood 2014): a bijective 64-bit mixer, the hash
+/// of every counter-based seed in the crate (pixels here, trials in the experiment runner).
 #[inline]
-fn mix64(mut z: u64) -> u64 {
+pub(crate) fn splitmix64_finalize(mut z: u64) -> u64 {
     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
     z ^ (z >> 31)
@@ -143,7 +144,9 @@ impl PixelRng {
     /// The generator of pixel `pixel` under `seed`.
     pub(crate) fn new(seed: u64, pixel: u64) -> Self {
         PixelRng {
-            key: mix64(mix64(seed ^ 0x5851_f42d_4c95_7f2d).wrapping_add(pixel)),
+            key: splitmix64_finalize(
+                splitmix64_finalize(seed ^ 0x5851_f42d_4c95_7f2d).wrapping_add(pixel),
+            ),
             counter: 0,
         }
     }
@@ -157,7 +160,7 @@ impl PixelRng {
 impl RngCore for PixelRng {
     fn next_u64(&mut self) -> u64 {
         self.counter += 1;
-        mix64(
+        splitmix64_finalize(
             self.key
                 .wrapping_add(self.counter.wrapping_mul(0x9e37_79b9_7f4a_7c15)),
         )
@@ -212,8 +215,15 @@ mod tests {
         assert!(m.abs() < 0.01, "mean {m}");
         assert!((var - 1.0).abs() < 0.01, "var {var}");
         assert!((kurtosis - 3.0).abs() < 0.05, "E[x^4] {kurtosis}");
+        // Pinned stream (rendered clouds and results/ depend on it): the first word of pixel
+        // 3 under seed 7, computed apart from this code.
+        assert_eq!(PixelRng::new(7, 3).next_u64(), 0x46d1_2616_a77e_4bb0);
+        // The finaliser of the published SplitMix64 stream seeded with 0.
+        assert_eq!(
+            splitmix64_finalize(0x9e37_79b9_7f4a_7c15),
+            0xe220_a839_7b1d_cdaf
+        );
         let first = |seed, pixel| PixelRng::new(seed, pixel).normal();
-        assert_eq!(first(7, 3), first(7, 3));
         assert_ne!(first(7, 3), first(8, 3));
         assert_ne!(first(7, 3), first(7, 4));
         // Successive draws of one pixel are uncorrelated.

@@ -2,8 +2,12 @@
 
 use rayon::prelude::*;
 
+use super::camera::{DepthCamera, DepthImage};
+use super::error::SensorError;
+use super::noise::NoiseModel;
 use super::noise::PixelRng;
-use super::{DepthCamera, DepthImage, NoiseModel, RayScene, Scene, SensorError};
+use super::raycast::RayScene;
+use super::scene::Scene;
 use crate::geom::{Point3, Vector3};
 
 /// Renders `scene` seen by `camera`: builds a [`RayScene`] (BVH) and calls

@@ -1,5 +1,5 @@
-//! The result files of an experiment (`results/<name>/`), each written to a temporary name
-//! in the folder and renamed:
+//! The result tables of an experiment as text: pure functions of [`ExperimentResults`]
+//! (the folder is written by [`super::write`]).
 //!
 //! | file | what | deterministic |
 //! |---|---|---|
@@ -7,22 +7,18 @@
 //! | `summary.csv` | per object and overall: trials, grasps planned, successes, rate, Wilson 95 % | yes |
 //! | `correlations.csv` | Spearman ρ of the paper's force-balance figures against physics | yes |
 //! | `bins.csv` | success of the executed grasps by bins of ΔZ, XOY angle and grasp height | yes |
-//! | `summary.md` | the tables people read, with the paper's claims beside ours | yes |
-//! | `metadata.json` | git revision, config echo, seed, crate versions | yes (no date) |
 //! | `timing.csv` | wall times per trial | no |
 //!
-//! Same experiment and seed give byte-identical deterministic files whatever the thread
-//! count.
+//! `summary.md` is [`super::summary`], `metadata.json` [`super::write`].
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
 
 use crate::planner::GraspStatus;
 use crate::sim::TrialStatus;
 
+use super::error::ExperimentError;
+use super::runner::{ExperimentResults, TrialRecord};
 use super::stats::{Spearman, Z_95, spearman, wilson_interval};
-use super::{Experiment, ExperimentError, ExperimentResults, TrialRecord};
 
 /// Column names of `trials.csv`, in order (snake_case, SI units in the suffix).
 pub const TRIALS_COLUMNS: [&str; 32] = [
@@ -60,15 +56,15 @@ pub const TRIALS_COLUMNS: [&str; 32] = [
     "steps",
 ];
 
-fn f6(x: f64) -> String {
+pub(crate) fn f6(x: f64) -> String {
     format!("{x:.6}")
 }
 
-fn opt6(x: Option<f64>) -> String {
+pub(crate) fn opt6(x: Option<f64>) -> String {
     x.map(f6).unwrap_or_default()
 }
 
-fn status_name(s: TrialStatus) -> &'static str {
+pub(crate) fn status_name(s: TrialStatus) -> &'static str {
     match s {
         TrialStatus::Success => "success",
         TrialStatus::Dropped => "dropped",
@@ -79,7 +75,7 @@ fn status_name(s: TrialStatus) -> &'static str {
 }
 
 /// A snake_case name of a serde enum value (`too_wide`, `no_grasp`).
-fn serde_name<T: serde::Serialize>(v: &T) -> String {
+pub(crate) fn serde_name<T: serde::Serialize>(v: &T) -> String {
     serde_json::to_value(v)
         .ok()
         .and_then(|v| v.as_str().map(str::to_string))
@@ -95,7 +91,7 @@ pub fn executed(r: &TrialRecord) -> bool {
     )
 }
 
-fn friction_label(r: &TrialRecord) -> String {
+pub(crate) fn friction_label(r: &TrialRecord) -> String {
     if r.friction_swept {
         f6(r.friction)
     } else {
@@ -398,8 +394,7 @@ pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
                 }
             }
             let rate = (n > 0).then(|| k as f64 / n as f64);
-            let wilson =
-                crate::experiment::stats::wilson_interval(k, n, crate::experiment::stats::Z_95);
+            let wilson = wilson_interval(k, n, Z_95);
             w.write_record([
                 figure.to_string(),
                 f6(low),
@@ -455,171 +450,6 @@ pub fn correlations_csv(cs: &[Correlation]) -> Result<String, ExperimentError> {
     String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
 }
 
-fn pct(x: f64) -> String {
-    format!("{:.1} %", 100.0 * x)
-}
-
-fn rho_text(s: &Spearman) -> String {
-    match (s.rho, s.p_value) {
-        (Some(r), Some(p)) => format!("ρ = {r:+.3} (n = {}, p = {p:.3})", s.n),
-        _ => format!("undefined (n = {})", s.n),
-    }
-}
-
-/// The experiment file as the regenerating command names it: `experiments/NAME.toml` when it
-/// lies in a folder called `experiments` (the repository's), else its file name (so that the
-/// text does not depend on where a temporary copy lives).
-fn command_path(file: &Path) -> String {
-    let name = file
-        .file_name()
-        .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    match file.parent().and_then(Path::file_name) {
-        Some(dir) if dir == "experiments" => format!("experiments/{name}"),
-        _ => name,
-    }
-}
-
-/// `summary.md` as text: the headline table with the paper's claims, per-object rates and
-/// the outcome counts.
-pub fn summary_md(
-    exp: &Experiment,
-    res: &ExperimentResults,
-    groups: &[GroupSummary],
-    cs: &[Correlation],
-) -> String {
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "# {}: what physics says about the paper's force-balance figures\n",
-        exp.name
-    );
-    let _ = writeln!(
-        s,
-        "Written by `pcagrasp experiment {}`; do not edit. {} objects × {} seeded viewpoints, \
-         base seed {}, rig `{}`, depth noise {}, gripper `{}` (G_r = {:.4} m, pad {:.4} m). \
-         A `no_grasp` counts as a failed trial. Correlations are over the planned grasps \
-         physics executed (success, dropped or slipped), with |ΔZ|.\n",
-        command_path(&exp.file),
-        res.object_names.len(),
-        exp.viewpoints_per_object,
-        exp.seed,
-        serde_name(&exp.rig),
-        if exp.noise { "on" } else { "off" },
-        res.gripper_name,
-        res.planner.gripper_range_m,
-        res.planner.finger_pad_height_m,
-    );
-    let mut friction_labels: Vec<&str> = groups.iter().map(|g| g.friction.as_str()).collect();
-    friction_labels.dedup();
-    for label in friction_labels {
-        let overall = groups
-            .iter()
-            .find(|g| g.friction == label && g.object == "all");
-        let Some(all) = overall else { continue };
-        if label != "object" {
-            let _ = writeln!(s, "## Friction {label}\n");
-        }
-        let find = |x: &str, y: &str| {
-            cs.iter()
-                .find(|c| c.friction == label && c.x == x && c.y == y)
-                .map(|c| rho_text(&c.spearman))
-                .unwrap_or_default()
-        };
-        let rate = |k: usize, n: usize, w: Option<(f64, f64)>| match w {
-            Some((lo, hi)) => format!(
-                "{k}/{n} = {} (95 % Wilson {}–{})",
-                pct(k as f64 / n as f64),
-                pct(lo),
-                pct(hi)
-            ),
-            None => format!("{k}/{n}"),
-        };
-        let _ = writeln!(s, "| figure | the paper's claim | ours |\n|---|---|---|");
-        let _ = writeln!(
-            s,
-            "| success rate, all trials | every final grasp executed succeeded (Figs. 13–14, \
-             Tables I–III) | {} |",
-            rate(all.successes, all.trials, all.wilson())
-        );
-        let _ = writeln!(
-            s,
-            "| success rate, planned grasps | (same) | {} |",
-            rate(all.successes, all.grasps_planned, all.planned_wilson())
-        );
-        let _ = writeln!(
-            s,
-            "| grasps planned | a grasp for every object shown (Tables I–III); four failure \
-             risks named (Sec. II.B) | {}/{} ({} unreachable at the pre-grasp pose) |",
-            all.grasps_planned, all.trials, all.unreachable
-        );
-        let _ = writeln!(
-            s,
-            "| XOY angle vs slip | the bigger the angle, the less stable (step 6) | {} |",
-            find("xoy_angle_rad", "slip_m")
-        );
-        let _ = writeln!(
-            s,
-            "| XOZ ΔZ vs rotation in the hand | large ΔZ rotates the object about Y (eq. 10) | {} |",
-            find("xoz_dz_m", "rotation_rad")
-        );
-        let _ = writeln!(
-            s,
-            "| XOZ ΔZ vs rotation about the pad axis (object Y) | (same) | {} |",
-            find("xoz_dz_m", "abs_rotation_about_pad_axis_rad")
-        );
-        let _ = writeln!(
-            s,
-            "| XOY angle vs success | smaller angle, stabler grasp | {} |",
-            find("xoy_angle_rad", "success")
-        );
-        let _ = writeln!(
-            s,
-            "| XOZ ΔZ vs success | smaller ΔZ, stabler grasp | {} |\n",
-            find("xoz_dz_m", "success")
-        );
-        let _ = writeln!(
-            s,
-            "| object | trials | planned | unreachable | successes | success rate (95 % Wilson) |\n\
-             |---|---:|---:|---:|---:|---|"
-        );
-        for g in groups.iter().filter(|g| g.friction == label) {
-            let _ = writeln!(
-                s,
-                "| {} | {} | {} | {} | {} | {} |",
-                g.object,
-                g.trials,
-                g.grasps_planned,
-                g.unreachable,
-                g.successes,
-                match g.wilson() {
-                    Some((lo, hi)) => format!(
-                        "{} ({}–{})",
-                        pct(g.success_rate().unwrap_or(0.0)),
-                        pct(lo),
-                        pct(hi)
-                    ),
-                    None => "–".into(),
-                }
-            );
-        }
-        // Outcome counts: trial status, and the planner's reasons for no grasp.
-        let mut counts: BTreeMap<String, usize> = BTreeMap::new();
-        for r in res.records.iter().filter(|r| friction_label(r) == label) {
-            let key = match r.grasp.failure {
-                Some(f) => format!("no_grasp: {}", serde_name(&f)),
-                None => status_name(r.outcome.status).to_string(),
-            };
-            *counts.entry(key).or_default() += 1;
-        }
-        let _ = writeln!(s, "\nOutcomes: {}.\n", {
-            let v: Vec<String> = counts.iter().map(|(k, n)| format!("{k} {n}")).collect();
-            v.join(", ")
-        });
-    }
-    s
-}
-
 /// `timing.csv` as text (wall times: not deterministic).
 pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -664,134 +494,6 @@ pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
         .into_inner()
         .map_err(|e| ExperimentError::Csv(e.to_string()))?;
     String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
-}
-
-/// The package versions this binary was built with, from the crate's `Cargo.lock`
-/// (rapier changes numbers between releases).
-pub fn crate_versions() -> BTreeMap<String, String> {
-    let mut out = BTreeMap::new();
-    out.insert("pcagrasp".into(), env!("CARGO_PKG_VERSION").into());
-    let lock: toml::Table = match include_str!("../../Cargo.lock").parse() {
-        Ok(t) => t,
-        Err(_) => return out,
-    };
-    let wanted = ["rapier3d", "parry3d", "rapier3d-urdf", "nalgebra", "rayon"];
-    if let Some(packages) = lock.get("package").and_then(|p| p.as_array()) {
-        for p in packages {
-            let name = p.get("name").and_then(|v| v.as_str());
-            let version = p.get("version").and_then(|v| v.as_str());
-            if let (Some(n), Some(v)) = (name, version)
-                && wanted.contains(&n)
-            {
-                out.insert(n.to_string(), v.to_string());
-            }
-        }
-    }
-    out
-}
-
-/// `git rev-parse HEAD` in `dir`, or `"unknown"`; and whether tracked files differ from it.
-fn git_revision(dir: &Path) -> (String, Option<bool>) {
-    let run = |args: &[&str]| {
-        std::process::Command::new("git")
-            .args(args)
-            .current_dir(dir)
-            .output()
-            .ok()
-            .filter(|o| o.status.success())
-            .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-    };
-    match run(&["rev-parse", "HEAD"]) {
-        Some(rev) if !rev.is_empty() => {
-            let dirty = run(&["status", "--porcelain", "--untracked-files=no"]).map(|s| {
-                // The results folder itself is being rewritten: ignore it.
-                s.lines().any(|l| !l.contains("results/"))
-            });
-            (rev, dirty)
-        }
-        _ => ("unknown".into(), None),
-    }
-}
-
-/// `metadata.json` as text: no date, no thread count, no wall time (deterministic).
-pub fn metadata_json(exp: &Experiment, res: &ExperimentResults) -> String {
-    let dir = exp
-        .file
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let (rev, dirty) = git_revision(dir);
-    let file_name = |p: &Path| {
-        p.file_name()
-            .map(|f| f.to_string_lossy().into_owned())
-            .unwrap_or_default()
-    };
-    let v = serde_json::json!({
-        "schema": "pcagrasp.experiment_metadata/1",
-        "experiment": exp.name,
-        "config_file": file_name(&exp.file),
-        "config_toml": std::fs::read_to_string(&exp.file).ok(),
-        "git_revision": rev,
-        "git_dirty": dirty,
-        "seed": exp.seed,
-        "seed_derivation": "trial seed = splitmix64 hash of (seed, object index, viewpoint index); \
-                            viewpoint drawn from it, sensor noise from a hash of it",
-        "objects": res.object_names,
-        "object_files": exp.objects.iter().map(|p| file_name(p)).collect::<Vec<_>>(),
-        "viewpoints_per_object": exp.viewpoints_per_object,
-        "viewpoint_sampler": exp.viewpoints,
-        "rig": exp.rig,
-        "noise": if exp.noise { "kinect (sensor::NoiseModel::kinect)" } else { "none" },
-        "gripper_urdf": file_name(&exp.gripper_urdf),
-        "gripper": res.gripper_name,
-        "planner_params": res.planner,
-        "trial_params": exp.trial,
-        "frictions": exp.frictions,
-        "num_trials": res.records.len(),
-        "crate_versions": crate_versions(),
-    });
-    let mut text = serde_json::to_string_pretty(&v).expect("a json! value serialises");
-    text.push('\n');
-    text
-}
-
-/// Writes `text` to `dir/name` through a temporary file in `dir` and a rename.
-///
-/// # Errors
-/// [`ExperimentError::Io`] naming the file.
-pub fn write_atomic(dir: &Path, name: &str, text: &str) -> Result<PathBuf, ExperimentError> {
-    let path = dir.join(name);
-    crate::files::write_atomic(&path, text.as_bytes()).map_err(|source| ExperimentError::Io {
-        file: path.clone(),
-        source,
-    })?;
-    Ok(path)
-}
-
-/// Writes every result file of `res` into `dir` (created if needed); returns their paths.
-///
-/// # Errors
-/// [`ExperimentError::Io`] or [`ExperimentError::Csv`].
-pub fn write_results(
-    dir: &Path,
-    exp: &Experiment,
-    res: &ExperimentResults,
-) -> Result<Vec<PathBuf>, ExperimentError> {
-    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
-        file: dir.to_path_buf(),
-        source,
-    })?;
-    let groups = summarize(res);
-    let cs = correlations(res);
-    Ok(vec![
-        write_atomic(dir, "trials.csv", &trials_csv(res)?)?,
-        write_atomic(dir, "summary.csv", &summary_csv(&groups)?)?,
-        write_atomic(dir, "correlations.csv", &correlations_csv(&cs)?)?,
-        write_atomic(dir, "bins.csv", &bins_csv(res)?)?,
-        write_atomic(dir, "summary.md", &summary_md(exp, res, &groups, &cs))?,
-        write_atomic(dir, "metadata.json", &metadata_json(exp, res))?,
-        write_atomic(dir, "timing.csv", &timing_csv(res)?)?,
-    ])
 }
 
 #[cfg(test)]
