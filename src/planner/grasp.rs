@@ -123,6 +123,50 @@ pub struct Grasp {
     /// Extra: the support plane (table) step 1 removed, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub support_plane: Option<PlaneJson>,
+    /// Extra: every view tried, in order: the real views of the viewpoint change (paper
+    /// Sec. II.C) or the virtual viewpoints of the two-camera search (Sec. V). Empty for a
+    /// single plain view.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub views: Vec<ViewReport>,
+    /// Extra: where to look next when this view gave no grasp (paper Sec. II.C), so that a
+    /// robot can move its camera there and plan again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub next_view: Option<NextView>,
+}
+
+/// Extra field `views`: one view the planner tried, in the grasp's frame. Field names and
+/// units are the contract's (`camera`, `xoy_angle`, `xoz_dz`, `width`, `position`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ViewReport {
+    /// Virtual viewpoint angle θ_i about the principal axis, measured from the hand camera
+    /// θ_0 toward the head camera (paper Sec. V.B), radians; `null` for a real camera view.
+    pub theta_rad: Option<f64>,
+    /// The sensor position (real, or the virtual viewpoint), metres.
+    pub camera: [f64; 3],
+    /// `ok` when this view produced a grasp candidate that passed its checks.
+    pub status: GraspStatus,
+    /// Why this view gave no grasp, if so.
+    pub failure: Option<FailureReason>,
+    /// XOY force balance of this view's best candidate, eq. (5), radians.
+    pub xoy_angle: Option<f64>,
+    /// XOZ force balance ΔZ of this view's best candidate, eq. (10), metres.
+    pub xoz_dz: Option<f64>,
+    /// Width of this view's best candidate, metres.
+    pub width: Option<f64>,
+    /// Centre of this view's best candidate, metres.
+    pub position: Option<[f64; 3]>,
+    /// Points the planner used at this view.
+    pub points: usize,
+}
+
+/// Extra field `next_view`: a camera pose to try next (paper Sec. II.C, eq. 6), in the
+/// grasp's frame, metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NextView {
+    /// The new sensor position.
+    pub camera: [f64; 3],
+    /// The point the camera should look at (the object's centroid).
+    pub look_at: [f64; 3],
 }
 
 /// Extra field `cluster`: the Euclidean cluster chosen as the object

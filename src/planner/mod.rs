@@ -36,7 +36,7 @@ mod trace;
 pub use error::PlanError;
 pub use grasp::{
     ClusterJson, FailureReason, GRASP_SCHEMA, Grasp, GraspError, GraspFileError, GraspFrame,
-    GraspStatus, ObjectFrameJson, PlaneJson, UNIT_TOLERANCE, read_grasp,
+    GraspStatus, NextView, ObjectFrameJson, PlaneJson, UNIT_TOLERANCE, ViewReport, read_grasp,
 };
 pub use params::PlannerParams;
 pub use pipeline::plan;

@@ -393,6 +393,8 @@ fn grasp_of(
         stages,
         cluster: None,
         support_plane: None,
+        views: Vec::new(),
+        next_view: None,
     };
     let chosen = trace.chosen.and_then(|i| trace.candidates.get(i));
     if let (None, Some(c), Some(frame)) = (trace.failure, chosen, trace.frame) {
