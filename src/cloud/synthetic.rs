@@ -6,6 +6,10 @@
 //! the camera (self-occlusion is ignored, which is exact for convex shapes),
 //! and noise is Gaussian along the viewing ray, like a depth sensor's.
 //! For ray-cast views use the `sensor` module.
+//!
+//! [`demo_scene`] and what it is built from are always compiled (`pcagrasp demo` uses
+//! them); `box_view`, used only by tests and benches, needs the `fixtures` feature
+//! (on for this crate's own tests, benches and doc tests, see Cargo.toml).
 // `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
@@ -119,6 +123,7 @@ pub fn revolved_view(
 /// standing on the table with its footprint centred on the world origin
 /// (x, y in ±size/2, z in [0, size_z]), seen from `camera_in_world`; spacing,
 /// noise and seed as in [`revolved_view`]. The bottom face is never seen.
+#[cfg(any(test, feature = "fixtures"))]
 pub fn box_view(
     size_m: [f64; 3],
     camera_in_world: &Point3,

@@ -1,6 +1,10 @@
 //! Hand-built objects for tests and benches: a box, a cylinder and a cup-like hollow, as
 //! [`ObjectModel`]s standing on the table in their body frame (lowest point z = 0, footprint
 //! centred on x = y = 0, scene.md). Real objects come from `objects/*.toml`.
+//!
+//! Physics only: each has convex collider parts and no ray-casting surface. Compiled for
+//! this crate's unit tests and with the `fixtures` feature (on for the integration tests and
+//! benches through the dev-dependency on the crate itself in Cargo.toml).
 
 use std::f64::consts::PI;
 

@@ -10,6 +10,7 @@
 pub mod gripper;
 
 pub use gripper::{FingerJoint, Gripper, GripperLoadError};
+#[cfg(any(test, feature = "fixtures"))]
 pub mod fixtures;
 pub mod trial;
 
