@@ -1,17 +1,14 @@
-//! Reading the real scans (`../shared/data/clouds`, or `PCAGRASP_DATA_DIR`):
+//! Reading the real scans (`../shared/data/clouds`, or `$PCAGRASP_DATA_DIR/clouds`):
 //! parsing from bytes already in memory, and `read_cloud` from the file.
 //! `cargo bench --bench cloud_io`
 
-use std::path::{Path, PathBuf};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use pcagrasp::cloud::io::{parse_pcd, read_cloud};
-
-fn data_dir() -> PathBuf {
-    std::env::var_os("PCAGRASP_DATA_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data")))
-}
 
 fn bench_read(c: &mut Criterion) {
     for name in [
@@ -20,7 +17,7 @@ fn bench_read(c: &mut Criterion) {
         "milk.pcd",
         "table_mug.pcd",
     ] {
-        let path = data_dir().join("clouds").join(name);
+        let path = common::shared_cloud(name);
         let bytes = std::fs::read(&path).expect("shared/data/clouds");
         c.bench_function(&format!("parse_pcd/{name}"), |b| {
             b.iter(|| parse_pcd(std::hint::black_box(&bytes), Path::new(name)).expect("reads"))

@@ -1,5 +1,5 @@
-//! Paper step 1 on a synthetic table scene of ~200 000 world points
-//! (issue 2, part 8): a 1.2 × 0.8 m table top (180 000 points, σ = 1 mm)
+//! Paper step 1 (filtering, README "The planner") on a synthetic table scene
+//! of ~200 000 world points (README "Speed"): a 1.2 × 0.8 m table top (180 000 points, σ = 1 mm)
 //! and a bottle-sized cylinder (20 000 points on its visible half), seen
 //! from 0.6 m above and 0.7 m in front of the table.
 //!

@@ -1,4 +1,4 @@
-//! Issue 2, part 8 "Speed": filtering + planning (file reading excluded) on
+//! README "Speed": filtering + planning (file reading excluded) on
 //! synthetic single-view table scenes of ~200 000 points (a 1.2 × 0.8 m table
 //! and one object), the object scaled so that about 1 358 / 7 059 / 9 801 /
 //! 11 214 / 19 583 of its points survive filtering (the paper's Table IV

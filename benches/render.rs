@@ -1,5 +1,6 @@
 //! Depth rendering speed: one 640 × 480 frame of a ~16k-triangle mesh bottle on the table,
-//! camera 0.6 m away (issue 3, part 7: target ≥ 25 Mrays/s on the 2-core machine).
+//! camera 0.6 m away (README "Render speed": target ≥ 25 Mrays/s, 12 ms a frame, on the
+//! 2-core machine).
 
 use std::f64::consts::TAU;
 

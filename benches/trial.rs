@@ -1,10 +1,12 @@
-//! One full physics trial (issue 4, part 6): the centred side grasp of a 6 x 6 x 12 cm,
-//! 0.3 kg box with our URDF gripper and the default protocol (about 5.5 s simulated).
-//! Target: under 30 ms of wall time on the 2-core machine.
+//! One full physics trial (README "Physics trial protocol"): the centred side grasp of a
+//! 6 x 6 x 12 cm, 0.3 kg box with our URDF gripper and the default protocol (about 5.5 s
+//! simulated). Target: under 30 ms of wall time on the 2-core machine.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use pcagrasp::geom::Isometry3;
-use pcagrasp::planner::Grasp;
 use pcagrasp::sim::fixtures::box_object;
 use pcagrasp::sim::{Gripper, TrialParams, TrialStatus, run_trial};
 
@@ -33,13 +35,7 @@ fn cpu_and_wall_ms(n: u32, mut f: impl FnMut()) -> (f64, Option<f64>) {
 fn bench_trial(c: &mut Criterion) {
     let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("our gripper loads");
     let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
-    let grasp: Grasp = serde_json::from_value(serde_json::json!({
-        "schema": "pcagrasp.grasp/1", "status": "ok", "failure": null, "frame": "world",
-        "position": [0.0, 0.0, 0.06], "approach": [0.0, 1.0, 0.0], "closing": [-1.0, 0.0, 0.0],
-        "width": 0.06, "xoy_angle": 0.0, "xoz_dz": 0.0, "object_frame": null,
-        "camera": [0.0, -0.6, 0.3], "points": 1000, "millis": 1.0
-    }))
-    .expect("valid grasp JSON");
+    let grasp = common::contract_grasp([0.0, 0.0, 0.06], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
     let params = TrialParams::default();
     let first =
         run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &params).expect("trial runs");

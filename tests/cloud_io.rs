@@ -2,33 +2,17 @@
 //! reads with the counts and boxes of `shared/data/PROVENANCE.md`, writers
 //! round-trip through real files, and bad files fail with the file's name.
 
-use std::path::{Path, PathBuf};
+mod common;
 
+use std::path::Path;
+
+use common::{shared_cloud as cloud_path, shared_data_dir as data_dir};
 use pcagrasp::cloud::io::{
     CloudFormat, PcdEncoding, PlyEncoding, Scalar, parse_pcd, read_cloud, write_cloud, write_pcd,
     write_pcd_with, write_ply, write_ply_with,
 };
 use pcagrasp::cloud::{Cloud, CloudError, CloudFrame};
 use pcagrasp::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
-
-/// `shared/data` beside the repository (as CI lays it out), or the folder in
-/// `PCAGRASP_DATA_DIR` when the checkout lives elsewhere (a git worktree).
-fn data_dir() -> PathBuf {
-    if let Some(dir) = std::env::var_os("PCAGRASP_DATA_DIR") {
-        return PathBuf::from(dir);
-    }
-    let dir = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data"));
-    assert!(
-        dir.is_dir(),
-        "{} not found: lay shared/ beside the repo or set PCAGRASP_DATA_DIR",
-        dir.display()
-    );
-    dir
-}
-
-fn cloud_path(name: &str) -> PathBuf {
-    data_dir().join("clouds").join(name)
-}
 
 /// Axis-aligned box of a cloud: (min, max), metres.
 fn bounding_box(cloud: &Cloud) -> ([f64; 3], [f64; 3]) {

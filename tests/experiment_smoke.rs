@@ -1,18 +1,18 @@
-//! Stage boundary sim → experiment (issue 4, parts 3 and 5): a tiny experiment runs and
-//! writes the CSV it should, byte-identically on 1 and 2 threads; a misspelt key is an
-//! error naming the file and the field; `pcagrasp execute` runs a hand-written grasp.
+//! Stage boundary sim → experiment (README "What physics says about the paper's
+//! force-balance figures"): a tiny experiment runs and writes the CSV it should,
+//! byte-identically on 1 and 2 threads; a misspelt key is an error naming the file and the
+//! field, from the library and from `pcagrasp experiment`.
 
 use std::collections::BTreeMap;
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
+
+use common::{repo_path as repo, run_pcagrasp};
 
 use pcagrasp::experiment::output::TRIALS_COLUMNS;
 use pcagrasp::experiment::{Experiment, ExperimentError, run_experiment_on, write_results};
-
-fn repo(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(path)
-}
 
 /// 2 objects × 2 viewpoints, short hold and shake (physics of a few simulated seconds).
 fn tiny_config(dir: &Path) -> PathBuf {
@@ -209,72 +209,11 @@ fn misspelt_key_names_file_and_field() {
     assert!(text.contains(&file.display().to_string()), "{text}");
     assert!(text.contains("min_distanse_m"), "{text}");
     // The CLI reports it and exits 2.
-    let out = Command::new(env!("CARGO_BIN_EXE_pcagrasp"))
-        .arg("experiment")
-        .arg(&file)
-        .output()
-        .expect("binary runs");
+    let out = run_pcagrasp([Path::new("experiment"), file.as_path()]);
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         stderr.contains("min_distanse_m") && stderr.contains("typo.toml"),
         "{stderr}"
     );
-}
-
-fn grasp_json(approach: [f64; 3]) -> String {
-    // A side grasp across the oatmeal box's 6.5 cm side, at mid-height (the box is
-    // 6.5 × 14 × 19 cm, standing centred on the origin).
-    serde_json::json!({
-        "schema": "pcagrasp.grasp/1", "status": "ok", "failure": null, "frame": "world",
-        "position": [0.0, 0.0, 0.095], "approach": approach, "closing": [-1.0, 0.0, 0.0],
-        "width": 0.065, "xoy_angle": 0.0, "xoz_dz": 0.0, "object_frame": null,
-        "camera": [0.0, -0.6, 0.3], "points": 1000, "millis": 1.0
-    })
-    .to_string()
-}
-
-fn execute(grasp: &str) -> std::process::Output {
-    let dir = tempfile::tempdir().expect("temp dir");
-    let file = dir.path().join("grasp.json");
-    std::fs::write(&file, grasp).expect("write");
-    Command::new(env!("CARGO_BIN_EXE_pcagrasp"))
-        .arg("execute")
-        .arg(repo("objects/oatmeal_box.toml"))
-        .arg(&file)
-        .output()
-        .expect("binary runs")
-}
-
-#[test]
-fn execute_centred_box_grasp_succeeds() {
-    let out = execute(&grasp_json([0.0, 1.0, 0.0]));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let outcome: pcagrasp::sim::TrialOutcome =
-        serde_json::from_str(&stdout).expect("stdout is a TrialOutcome");
-    assert!(outcome.success, "{}", outcome.reason);
-    assert!(outcome.rise_m.expect("measured") > 0.08);
-}
-
-#[test]
-fn execute_non_unit_approach_exits_2() {
-    let out = execute(&grasp_json([0.0, 1.5, 0.0]));
-    assert_eq!(out.status.code(), Some(2));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        stderr.contains("approach") && stderr.contains("unit"),
-        "{stderr}"
-    );
-    assert!(out.stdout.is_empty());
-    // Not orthogonal: `closing` is named.
-    let tilted = grasp_json([0.0, 1.0, 0.0]).replace("[-1.0,0.0,0.0]", "[-0.8,0.6,0.0]");
-    let out = execute(&tilted);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("closing"));
 }

@@ -1,21 +1,20 @@
-//! Objects stage boundary (issue 3 parts 1, 2 and the bad-file tests of
-//! part 6): every file in objects/ loads and stands on the table as
-//! scene.md says, tessellation within 0.5 mm, volumes, convex pieces, errors
-//! that name the file and field, OBJ export, determinism.
+//! Objects stage boundary (README "Objects (`objects/*.toml`)"): every file in
+//! objects/ loads and stands on the table as scene.md says, tessellation within
+//! 0.5 mm, volumes, convex pieces, errors that name the file and field, OBJ
+//! export, determinism.
+
+mod common;
 
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
+use common::{objects_dir, run_pcagrasp};
 use pcagrasp::geom::Point3;
 use pcagrasp::objects::revolution::{count_bad_edges, distance_to_polyline, signed_volume};
 use pcagrasp::objects::{
     MAX_TESSELLATION_ERROR_M, ObjectKind, ObjectModel, ObjectSpec, PartShape, SurfacePart,
     load_object, load_objects_dir, write_obj,
 };
-
-fn objects_dir() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/objects"))
-}
 
 fn all() -> Vec<(PathBuf, ObjectModel)> {
     load_objects_dir(&objects_dir()).expect("every object file loads")
@@ -173,7 +172,7 @@ fn paper_object_sizes_are_the_real_products() {
             .map(|(_, m)| m.extents_m() * 1000.0)
             .expect("present")
     };
-    // 500 ml water bottle: 6.5 cm × 21 cm (issue 3), within the polygon's 1 mm.
+    // 500 ml water bottle: 6.5 cm × 21 cm (objects/water_bottle.toml), within the polygon's 1 mm.
     let w = size("water_bottle");
     assert!(
         (w.x - 65.0).abs() < 1.0 && (w.y - 65.0).abs() < 1.0 && (w.z - 210.0).abs() < 1e-6,
@@ -288,7 +287,7 @@ fn inside_hull(h: &(Vec<Point3>, Vec<[u32; 3]>), p: &Point3) -> bool {
 }
 
 fn model(name: &str) -> ObjectModel {
-    load_object(&objects_dir().join(format!("{name}.toml"))).expect("loads")
+    load_object(&common::object_file(name)).expect("loads")
 }
 
 #[test]
@@ -600,10 +599,25 @@ fn export_writes_an_obj_that_reads_back() {
     assert!(leftovers.is_empty());
 }
 
+/// The folder loader and the one-file loader give the same models whatever the order and
+/// the thread, and equal models export to the same OBJ bytes.
 #[test]
 fn loading_and_export_are_deterministic() {
     let a = all();
-    let b = all();
+    // The same files loaded one by one, last first, on another thread.
+    let files: Vec<PathBuf> = a.iter().rev().map(|(file, _)| file.clone()).collect();
+    let mut b: Vec<(PathBuf, ObjectModel)> = std::thread::spawn(move || {
+        files
+            .into_iter()
+            .map(|file| {
+                let model = load_object(&file).expect("loads");
+                (file, model)
+            })
+            .collect()
+    })
+    .join()
+    .expect("the loader thread finishes");
+    b.reverse();
     assert_eq!(a, b);
     let tmp = tempfile::tempdir().expect("tempdir");
     let (p1, p2) = (tmp.path().join("a.obj"), tmp.path().join("b.obj"));
@@ -618,13 +632,13 @@ fn loading_and_export_are_deterministic() {
 #[test]
 fn cli_lists_objects_and_exports() {
     let tmp = tempfile::tempdir().expect("tempdir");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_pcagrasp"))
-        .args(["objects", "--dir"])
-        .arg(objects_dir())
-        .arg("--export")
-        .arg(tmp.path())
-        .output()
-        .expect("runs");
+    let out = run_pcagrasp([
+        Path::new("objects"),
+        Path::new("--dir"),
+        objects_dir().as_path(),
+        Path::new("--export"),
+        tmp.path(),
+    ]);
     assert!(
         out.status.success(),
         "{}",
@@ -638,11 +652,7 @@ fn cli_lists_objects_and_exports() {
     assert!(tmp.path().join("wine_glass.obj").is_file());
     let bad = tempfile::tempdir().expect("tempdir");
     write(bad.path(), "x.toml", "name = \"x\"\n");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_pcagrasp"))
-        .args(["objects", "--dir"])
-        .arg(bad.path())
-        .output()
-        .expect("runs");
+    let out = run_pcagrasp([Path::new("objects"), Path::new("--dir"), bad.path()]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("x.toml"));
 }

@@ -1,6 +1,6 @@
-//! Issue 2, "Bad input": each case gives a clear typed error or a typed
-//! `no_grasp` from the whole pipeline ([`plan`]) and from the reader, never a
-//! panic.
+//! Bad input to the whole pipeline ([`plan`]) and to the cloud reader: each
+//! case gives a clear typed error or a typed `no_grasp` (the failure reasons of
+//! the paper's risks 1–4, README "The planner"), never a panic.
 
 use pcagrasp::cloud::Cloud;
 use pcagrasp::cloud::io::read_cloud;

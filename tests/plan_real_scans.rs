@@ -1,19 +1,14 @@
-//! Issue 2, part 7: the planner on the real scans of `../shared/data/clouds`
-//! (PCL and GPD test data; see that folder's PROVENANCE.md), through the
-//! library and through the `pcagrasp plan` command.
+//! The planner on the real scans of `../shared/data/clouds` (PCL and GPD test
+//! data; see that folder's PROVENANCE.md), through the library and through the
+//! `pcagrasp plan` command: README "On the real scans" (its table is what these
+//! tests print with `--nocapture`), plus `pcagrasp demo` (README "Quick start").
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
+use common::shared_cloud as scan;
 use pcagrasp::cloud::io::read_cloud;
 use pcagrasp::geom::{Point3, Vector3};
 use pcagrasp::planner::{FailureReason, Grasp, GraspStatus, PlanOutcome, PlannerParams, plan};
-
-fn scan(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/data/clouds")
-        .join(name)
-}
 
 fn plan_file(name: &str, params: &PlannerParams) -> PlanOutcome {
     let (cloud, _) = read_cloud(&scan(name)).expect("the shared scans read");
@@ -29,7 +24,7 @@ fn v(a: [f64; 3]) -> Vector3 {
 #[test]
 fn every_shared_cloud_gives_a_grasp_or_a_typed_failure() {
     let mut names: Vec<String> = std::fs::read_dir(scan(""))
-        .expect("../shared/data/clouds is laid beside the repo")
+        .expect("the shared clouds folder reads")
         .filter_map(|e| e.ok())
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".pcd"))
@@ -186,11 +181,9 @@ fn milk_scene_chooses_the_milk_carton() {
     );
 }
 
+/// `pcagrasp ARGS...`: exit code, stdout, stderr.
 fn pcagrasp(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_pcagrasp"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
+    let out = common::run_pcagrasp(args);
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),

@@ -1,8 +1,13 @@
-//! `pcagrasp scan` and `pcagrasp objects --export` from the command line (issue 3, part 5):
-//! the binary is run on the real object files, its files read back with `cloud::io`.
+//! `pcagrasp scan` and `pcagrasp objects --export` from the command line (README "Running
+//! `scan`" and "Rigs"): the binary is run on the real object files, its files read back
+//! with `cloud::io`, and `scan` then `plan` is a full single-view run.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use std::path::Path;
+use std::process::Output;
+
+use common::{object_file as object, objects_dir};
 
 use parry3d::query::PointQuery;
 use pcagrasp::cloud::CloudFrame;
@@ -10,15 +15,8 @@ use pcagrasp::cloud::io::read_cloud;
 use pcagrasp::geom::Point3;
 use pcagrasp::objects::{ObjectModel, load_object};
 
-fn object(name: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/objects")).join(format!("{name}.toml"))
-}
-
 fn pcagrasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_pcagrasp"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
+    common::run_pcagrasp(args)
 }
 
 fn stderr(out: &Output) -> String {
@@ -143,24 +141,29 @@ fn dual_rig_writes_head_hand_and_fused_clouds() {
 #[test]
 fn same_seed_gives_byte_identical_files() {
     let dir = tempfile::tempdir().unwrap();
-    let run = |name: &str, seed: &str| {
+    // Each run is its own process; `threads` sets rayon's pool size (the renderer's rows).
+    let run = |name: &str, seed: &str, threads: &str| {
         let out = dir.path().join(name);
-        let r = pcagrasp(&[
-            "scan",
-            object("water_bottle").to_str().unwrap(),
-            "--camera",
-            "0.45,0.2,0.4",
-            "--seed",
-            seed,
-            "-o",
-            path_str(&out),
-        ]);
+        let r = common::pcagrasp_command()
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                "scan",
+                object("water_bottle").to_str().unwrap(),
+                "--camera",
+                "0.45,0.2,0.4",
+                "--seed",
+                seed,
+                "-o",
+                path_str(&out),
+            ])
+            .output()
+            .expect("the binary runs");
         assert!(r.status.success(), "{}", stderr(&r));
         std::fs::read(&out).unwrap()
     };
-    let a = run("a.pcd", "7");
-    let b = run("b.pcd", "7");
-    let c = run("c.pcd", "8");
+    let a = run("a.pcd", "7", "2");
+    let b = run("b.pcd", "7", "1");
+    let c = run("c.pcd", "8", "2");
     // A camera on the −X side (a negative first coordinate is a value, not a flag).
     let e = dir.path().join("e.pcd");
     let r = pcagrasp(&[
@@ -179,7 +182,7 @@ fn same_seed_gives_byte_identical_files() {
         (eye - Point3::new(-0.45, -0.2, 0.4)).norm() < 1e-6,
         "eye {eye}"
     );
-    assert!(a == b, "same seed, different bytes");
+    assert!(a == b, "same seed, different bytes (2 threads vs 1)");
     assert!(a != c, "different seeds gave the same noisy cloud");
     // PLY output works and carries the pose too.
     let ply = dir.path().join("d.ply");
@@ -272,16 +275,16 @@ fn bad_object_files_exit_2_naming_the_file_and_field() {
 #[test]
 fn objects_export_writes_one_obj_per_object() {
     let dir = tempfile::tempdir().unwrap();
-    let objects_dir = concat!(env!("CARGO_MANIFEST_DIR"), "/objects");
+    let objects_dir = objects_dir();
     let run = pcagrasp(&[
         "objects",
         "--dir",
-        objects_dir,
+        path_str(&objects_dir),
         "--export",
         path_str(dir.path()),
     ]);
     assert!(run.status.success(), "{}", stderr(&run));
-    let models = pcagrasp::objects::load_objects_dir(Path::new(objects_dir)).unwrap();
+    let models = pcagrasp::objects::load_objects_dir(&objects_dir).unwrap();
     assert!(models.len() >= 10);
     for (_, model) in &models {
         let path = dir.path().join(format!("{}.obj", model.name));
@@ -371,9 +374,8 @@ fn scan_then_plan_grasps_the_oatmeal_box_across_its_thin_side() {
 
 #[test]
 fn dual_rig_fused_cloud_plans_the_water_bottle() {
-    // Noiseless: with the default noise the head camera's far table (1.3–1.6 m, σ_z ≈ 3–5 mm)
-    // puts enough table points beyond the filter's 5 mm margin below the plane that the
-    // support test keeps the table (reported; see README "Rigs").
+    // Noiseless here; the noisy dual rig (head camera's table 1.3–1.6 m away, σ_z ≈ 3–5 mm)
+    // is tests/sensor_to_plan.rs (README "Rigs").
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("scene.pcd");
     let object_file = object("water_bottle");

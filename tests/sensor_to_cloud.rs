@@ -555,12 +555,23 @@ fn same_seed_same_cloud_one_or_many_threads() -> Result<(), Box<dyn std::error::
     let many = render(4, 42)?;
     assert!(one == many, "1 thread and 4 threads differ");
     assert!(one != render(4, 43)?, "seeds 42 and 43 give the same image");
-    // The cloud is the image back-projected: same image, same cloud.
+    // The cloud is the image back-projected: a scene built again from its parts (the
+    // `render_depth` function builds its own BVH) gives the same cloud, with one point per
+    // valid pixel at that pixel's depth (camera-frame z), in row-major order.
     let img = scene.render_depth(&cam, &noise, 42)?;
+    let cloud = img.to_cloud(&cam)?;
     assert_eq!(
-        img.to_cloud(&cam)?,
-        scene.render_depth(&cam, &noise, 42)?.to_cloud(&cam)?
+        cloud,
+        render_depth(&two_object_scene(), &cam, &noise, 42)?.to_cloud(&cam)?
     );
+    let depths: Vec<f64> = img
+        .depth_m
+        .iter()
+        .filter(|d| d.is_finite())
+        .map(|d| f64::from(*d))
+        .collect();
+    assert_eq!(cloud.len(), depths.len());
+    assert!(cloud.points.iter().zip(&depths).all(|(p, d)| p.z == *d));
     Ok(())
 }
 

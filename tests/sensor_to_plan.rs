@@ -4,7 +4,7 @@
 //! Regression: the support test once kept such a table (noise and the
 //! table's front edge voted "object face"), and the table became the object.
 
-use std::path::Path;
+mod common;
 
 use pcagrasp::objects::load_object;
 use pcagrasp::planner::{GraspStatus, PlannerParams, plan};
@@ -12,9 +12,7 @@ use pcagrasp::sensor::{ObjectScan, RigKind, ScanParams, scan_object};
 
 #[test]
 fn noisy_dual_rig_removes_the_far_table_and_grasps_the_bottle() {
-    let bottle =
-        load_object(&Path::new(env!("CARGO_MANIFEST_DIR")).join("objects/water_bottle.toml"))
-            .expect("the bottle loads");
+    let bottle = load_object(&common::object_file("water_bottle")).expect("the bottle loads");
     for seed in 0..3 {
         let params = ScanParams {
             rig: RigKind::Dual,

@@ -1,43 +1,25 @@
-//! Stage boundary planner → sim: hand-built grasps in the contract's JSON executed on
-//! hand-built objects (issue 4, part 4).
+//! The physics trial protocol (README "Physics trial protocol"): grasps written by hand in
+//! the contract's JSON (`../shared/contracts/grasp-json.md`) executed on hand-built objects
+//! by [`run_trial`] and by `pcagrasp execute`: success, drops, refusals, unreachable
+//! pre-grasps, determinism, and an outcome unchanged by moving the whole scene.
 
+mod common;
+
+use common::{contract_grasp as grasp, contract_grasp_json, object_file, repo_path};
 use pcagrasp::geom::Isometry3;
 use pcagrasp::planner::Grasp;
 use pcagrasp::sim::fixtures::{box_object, cup_object, cylinder_object};
 use pcagrasp::sim::{Gripper, TrialOutcome, TrialParams, TrialStatus, run_trial};
-use serde_json::json;
 
 fn our_gripper() -> Gripper {
     Gripper::from_urdf(Gripper::default_urdf_path()).expect("our gripper loads")
 }
 
 fn franka() -> Gripper {
-    Gripper::from_urdf(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/objects/grippers/franka_panda_hand/panda_hand.urdf"
+    Gripper::from_urdf(repo_path(
+        "objects/grippers/franka_panda_hand/panda_hand.urdf",
     ))
     .expect("Franka hand loads")
-}
-
-/// A grasp in the contract's JSON, parsed like any other tool's output.
-fn grasp(position: [f64; 3], approach: [f64; 3], closing: [f64; 3], width: f64) -> Grasp {
-    serde_json::from_value(json!({
-        "schema": "pcagrasp.grasp/1",
-        "status": "ok",
-        "failure": null,
-        "frame": "world",
-        "position": position,
-        "approach": approach,
-        "closing": closing,
-        "width": width,
-        "xoy_angle": 0.0,
-        "xoz_dz": 0.0,
-        "object_frame": null,
-        "camera": [0.0, -0.6, 0.3],
-        "points": 1000,
-        "millis": 1.0
-    }))
-    .expect("valid grasp JSON")
 }
 
 /// Side grasp of the 6 x 6 x 12 cm box at mid-height, from the camera's side (-y).
@@ -110,11 +92,26 @@ fn zero_friction_fails() {
     assert!(out.rise_m.expect("measured") < 0.08);
 }
 
+/// Equal inputs reached by different routes give a bit-identical outcome (README "Physics
+/// trial protocol": only `wall_ms` differs): the second run uses a gripper loaded again
+/// from its URDF, the grasp after a JSON round trip, on another thread, after the first
+/// gripper has run a different trial.
 #[test]
 fn same_inputs_same_outcome() {
     let gripper = our_gripper();
     let mut a = run(&gripper, &centred_box_grasp(), &TrialParams::default());
-    let mut b = run(&gripper, &centred_box_grasp(), &TrialParams::default());
+    let above = grasp([0.0, 0.0, 0.17], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+    assert_eq!(
+        run(&gripper, &above, &TrialParams::default()).status,
+        TrialStatus::Dropped
+    );
+    let json = serde_json::to_string(&centred_box_grasp()).expect("grasp serialises");
+    let mut b = std::thread::spawn(move || {
+        let round_tripped: Grasp = serde_json::from_str(&json).expect("grasp parses");
+        run(&our_gripper(), &round_tripped, &TrialParams::default())
+    })
+    .join()
+    .expect("the second trial runs");
     a.wall_ms = 0.0;
     b.wall_ms = 0.0;
     assert_eq!(a, b);
@@ -196,6 +193,56 @@ fn fall_off_time_only_when_it_was_held() {
     let out = run(&our_gripper(), &centred_box_grasp(), &slippery);
     let t = out.fall_off_time_s.expect("it fell");
     assert!((0.0..0.5 + 0.2 + 0.2 + 1e-9).contains(&t), "{t}");
+}
+
+/// A side grasp across the oatmeal box's 6.5 cm side, at mid-height (the box is
+/// 6.5 × 14 × 19 cm, standing centred on the origin), in the contract's JSON.
+fn oatmeal_box_grasp_json(approach: [f64; 3], closing: [f64; 3]) -> String {
+    contract_grasp_json([0.0, 0.0, 0.095], approach, closing, 0.065).to_string()
+}
+
+/// `pcagrasp execute objects/oatmeal_box.toml GRASP.json`.
+fn execute(grasp: &str) -> std::process::Output {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let file = dir.path().join("grasp.json");
+    std::fs::write(&file, grasp).expect("write");
+    common::run_pcagrasp([
+        std::path::Path::new("execute"),
+        object_file("oatmeal_box").as_path(),
+        file.as_path(),
+    ])
+}
+
+#[test]
+fn execute_centred_box_grasp_succeeds() {
+    let out = execute(&oatmeal_box_grasp_json([0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let outcome: TrialOutcome = serde_json::from_str(&stdout).expect("stdout is a TrialOutcome");
+    assert!(outcome.success, "{}", outcome.reason);
+    assert!(outcome.rise_m.expect("measured") > 0.08);
+}
+
+#[test]
+fn execute_non_unit_approach_exits_2() {
+    let out = execute(&oatmeal_box_grasp_json([0.0, 1.5, 0.0], [-1.0, 0.0, 0.0]));
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("approach") && stderr.contains("unit"),
+        "{stderr}"
+    );
+    assert!(out.stdout.is_empty());
+    // Not orthogonal: `closing` is named.
+    let tilted = oatmeal_box_grasp_json([0.0, 1.0, 0.0], [-0.8, 0.6, 0.0]);
+    let out = execute(&tilted);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("closing"));
 }
 
 mod shift {

@@ -1,5 +1,5 @@
-//! Synthetic single-view table scenes for `benches/plan_scene.rs` (issue 2,
-//! part 8): a 1.2 × 0.8 m table top (z = 0, world frame, metres) with one object at the
+//! Synthetic single-view table scenes for `benches/plan_scene.rs` (README
+//! "Speed"): a 1.2 × 0.8 m table top (z = 0, world frame, metres) with one object at the
 //! origin, the whole cloud about 200 000 points, the object scaled so that
 //! about 1 358 / 7 059 / 9 801 / 11 214 / 19 583 of its points survive
 //! [`filter_scene`] (the sizes of the paper's Table IV).
