@@ -13,6 +13,7 @@
 //! ([`crate::geom`]) and the contract's [`Grasp`](crate::planner::Grasp).
 
 pub mod error;
+#[cfg(any(test, feature = "fixtures"))]
 pub mod fixtures;
 mod grasp_pose;
 pub mod gripper;
