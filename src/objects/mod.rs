@@ -34,6 +34,7 @@ pub mod mesh;
 mod model;
 pub mod revolution;
 mod spec;
+mod validate;
 
 pub use error::ObjectError;
 pub use model::write_obj;

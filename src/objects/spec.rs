@@ -6,14 +6,14 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::error::ObjectError;
-use super::mesh::{read_mesh, split_closed_runs, up_rotation};
+use super::mesh::{split_closed_runs, up_rotation};
 use super::revolution::{
-    Cavity, MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges,
-    segment_count, signed_volume,
+    MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges, segment_count,
+    signed_volume,
 };
+use super::validate::Validator;
 use super::{ObjectModel, SurfacePart};
-use crate::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
-use nalgebra::Translation3;
+use crate::geom::{Isometry3, Point3, Vector3};
 
 /// Highest friction coefficient accepted (rubber on rubber is about 1–2;
 /// anything above 5 is a typo).
@@ -60,7 +60,7 @@ pub enum PartShape {
 }
 
 impl PartShape {
-    fn name(self) -> &'static str {
+    pub(super) fn name(self) -> &'static str {
         match self {
             PartShape::Box => "box",
             PartShape::Cylinder => "cylinder",
@@ -328,7 +328,7 @@ impl ObjectSpec {
 }
 
 /// Surface and convex parts of a solid of revolution placed by `body_from_part`.
-fn revolution_parts(
+pub(super) fn revolution_parts(
     shape: &Revolution,
     body_from_part: &Isometry3,
 ) -> (Vec<SurfacePart>, Vec<Vec<Point3>>) {
@@ -349,7 +349,10 @@ fn revolution_parts(
     )
 }
 
-fn box_parts(size: &[f64; 3], body_from_part: &Isometry3) -> (Vec<SurfacePart>, Vec<Vec<Point3>>) {
+pub(super) fn box_parts(
+    size: &[f64; 3],
+    body_from_part: &Isometry3,
+) -> (Vec<SurfacePart>, Vec<Vec<Point3>>) {
     let half = Vector3::new(size[0], size[1], size[2]) / 2.0;
     let corners = super::model::cuboid_corners(&half)
         .iter()
@@ -364,7 +367,7 @@ fn box_parts(size: &[f64; 3], body_from_part: &Isometry3) -> (Vec<SurfacePart>, 
     )
 }
 
-fn cylinder_parts(
+pub(super) fn cylinder_parts(
     radius: f64,
     height: f64,
     body_from_part: &Isometry3,
@@ -387,244 +390,4 @@ fn cylinder_parts(
         }],
         vec![points],
     )
-}
-
-/// Checks with the file name at hand.
-struct Validator<'a> {
-    file: &'a Path,
-}
-
-impl Validator<'_> {
-    fn invalid(&self, field: &str, value: f64, reason: &str) -> ObjectError {
-        ObjectError::InvalidValue {
-            file: self.file.to_path_buf(),
-            field: field.into(),
-            value,
-            reason: reason.into(),
-        }
-    }
-
-    fn unexpected(&self, field: &str, kind: &str) -> ObjectError {
-        ObjectError::UnexpectedField {
-            file: self.file.to_path_buf(),
-            field: field.into(),
-            kind: kind.into(),
-        }
-    }
-
-    fn required<'b, T>(
-        &self,
-        field: &str,
-        kind: &str,
-        value: Option<&'b T>,
-    ) -> Result<&'b T, ObjectError> {
-        value.ok_or_else(|| ObjectError::MissingField {
-            file: self.file.to_path_buf(),
-            field: field.into(),
-            kind: kind.into(),
-        })
-    }
-
-    fn positive(&self, field: &str, value: f64) -> Result<f64, ObjectError> {
-        if value > 0.0 && value.is_finite() {
-            Ok(value)
-        } else {
-            Err(self.invalid(field, value, "must be positive and finite"))
-        }
-    }
-
-    fn size(&self, field: &str, size: &[f64; 3]) -> Result<(), ObjectError> {
-        for (i, s) in size.iter().enumerate() {
-            self.positive(&format!("{field}[{i}]"), *s)?;
-        }
-        Ok(())
-    }
-
-    fn finite3(&self, field: &str, values: &[f64; 3]) -> Result<(), ObjectError> {
-        for (i, x) in values.iter().enumerate() {
-            if !x.is_finite() {
-                return Err(self.invalid(&format!("{field}[{i}]"), *x, "must be finite"));
-            }
-        }
-        Ok(())
-    }
-
-    /// `prefix` is "" for the object, "parts[i]." for a part.
-    fn revolution(
-        &self,
-        prefix: &str,
-        profile: &[[f64; 2]],
-        wall_thickness_m: Option<f64>,
-        open_top: Option<bool>,
-        cavity_floor_z_m: Option<f64>,
-    ) -> Result<Revolution, ObjectError> {
-        let field = format!("{prefix}profile_m");
-        if profile.len() < 2 {
-            return Err(self.invalid(
-                &field,
-                profile.len() as f64,
-                "needs at least 2 points [z_m, radius_m]",
-            ));
-        }
-        for (i, p) in profile.iter().enumerate() {
-            if !p[0].is_finite() {
-                return Err(self.invalid(&format!("{field}[{i}][0]"), p[0], "z must be finite"));
-            }
-            self.positive(&format!("{field}[{i}][1]"), p[1])
-                .map_err(|_| {
-                    self.invalid(
-                        &format!("{field}[{i}][1]"),
-                        p[1],
-                        "radius must be positive and finite",
-                    )
-                })?;
-            if i > 0 && p[0] <= profile[i - 1][0] {
-                return Err(ObjectError::ProfileNotIncreasing {
-                    file: self.file.to_path_buf(),
-                    field: field.clone(),
-                    index: i,
-                    z_m: p[0],
-                    previous_z_m: profile[i - 1][0],
-                });
-            }
-        }
-        let z0 = profile[0][0];
-        let z_top = profile[profile.len() - 1][0];
-        let cavity = match (wall_thickness_m, open_top) {
-            (None, None) | (None, Some(false)) => {
-                if let Some(floor) = cavity_floor_z_m {
-                    return Err(self.invalid(
-                        &format!("{prefix}cavity_floor_z_m"),
-                        floor,
-                        "needs wall_thickness_m and open_top = true",
-                    ));
-                }
-                None
-            }
-            (None, Some(true)) => {
-                return Err(ObjectError::MissingField {
-                    file: self.file.to_path_buf(),
-                    field: format!("{prefix}wall_thickness_m"),
-                    kind: "revolution with open_top = true".into(),
-                });
-            }
-            (Some(t), open) => {
-                let t_field = format!("{prefix}wall_thickness_m");
-                self.positive(&t_field, t)?;
-                if open != Some(true) {
-                    return Err(self.invalid(
-                        &t_field,
-                        t,
-                        "a hollow revolution needs open_top = true (a closed hollow is a solid for camera and fingers)",
-                    ));
-                }
-                let floor = cavity_floor_z_m.unwrap_or(z0 + t);
-                let floor_field = format!("{prefix}cavity_floor_z_m");
-                if !(floor > z0 && floor < z_top) {
-                    return Err(self.invalid(
-                        &floor_field,
-                        floor,
-                        "the cavity floor must lie strictly inside the profile's z range",
-                    ));
-                }
-                let shape = Revolution {
-                    profile: profile.to_vec(),
-                    cavity: Some(Cavity {
-                        wall_thickness_m: t,
-                        floor_z_m: floor,
-                    }),
-                };
-                for p in shape.inner_profile().expect("hollow") {
-                    if p[1] <= 0.0 {
-                        return Err(self.invalid(
-                            &t_field,
-                            t,
-                            &format!("the wall is thicker than the radius at z = {} m", p[0]),
-                        ));
-                    }
-                }
-                Some(Cavity {
-                    wall_thickness_m: t,
-                    floor_z_m: floor,
-                })
-            }
-        };
-        Ok(Revolution {
-            profile: profile.to_vec(),
-            cavity,
-        })
-    }
-
-    fn part(
-        &self,
-        i: usize,
-        part: &PartSpec,
-    ) -> Result<(Vec<SurfacePart>, Vec<Vec<Point3>>), ObjectError> {
-        let prefix = format!("parts[{i}].");
-        let kind = format!("part {}", part.shape.name());
-        let offset = part.offset_m.unwrap_or([0.0; 3]);
-        self.finite3(&format!("{prefix}offset_m"), &offset)?;
-        let rotation = part.rotation_deg.unwrap_or([0.0; 3]);
-        self.finite3(&format!("{prefix}rotation_deg"), &rotation)?;
-        let body_from_part = Isometry3::from_parts(
-            Translation3::new(offset[0], offset[1], offset[2]),
-            UnitQuaternion::from_euler_angles(
-                rotation[0].to_radians(),
-                rotation[1].to_radians(),
-                rotation[2].to_radians(),
-            ),
-        );
-        let present = [
-            ("size_m", part.size_m.is_some()),
-            ("radius_m", part.radius_m.is_some()),
-            ("height_m", part.height_m.is_some()),
-            ("profile_m", part.profile_m.is_some()),
-        ];
-        let allowed: &[&str] = match part.shape {
-            PartShape::Box => &["size_m"],
-            PartShape::Cylinder => &["radius_m", "height_m"],
-            PartShape::Revolution => &["profile_m"],
-        };
-        for (field, is_present) in present {
-            if is_present && !allowed.contains(&field) {
-                return Err(self.unexpected(&format!("{prefix}{field}"), &kind));
-            }
-        }
-        let need = |field: &str| format!("{prefix}{field}");
-        Ok(match part.shape {
-            PartShape::Box => {
-                let size = self.required(&need("size_m"), &kind, part.size_m.as_ref())?;
-                self.size(&need("size_m"), size)?;
-                box_parts(size, &body_from_part)
-            }
-            PartShape::Cylinder => {
-                let r = *self.required(&need("radius_m"), &kind, part.radius_m.as_ref())?;
-                let h = *self.required(&need("height_m"), &kind, part.height_m.as_ref())?;
-                self.positive(&need("radius_m"), r)?;
-                self.positive(&need("height_m"), h)?;
-                cylinder_parts(r, h, &body_from_part)
-            }
-            PartShape::Revolution => {
-                let profile = self.required(&need("profile_m"), &kind, part.profile_m.as_ref())?;
-                let shape = self.revolution(&prefix, profile, None, None, None)?;
-                revolution_parts(&shape, &body_from_part)
-            }
-        })
-    }
-
-    fn mesh_file(&self, field: &str, mesh: &Path) -> Result<super::mesh::RawMesh, ObjectError> {
-        if !mesh.is_file() {
-            return Err(ObjectError::MissingMesh {
-                file: self.file.to_path_buf(),
-                field: field.into(),
-                mesh: mesh.to_path_buf(),
-            });
-        }
-        read_mesh(mesh).map_err(|message| ObjectError::MalformedMesh {
-            file: self.file.to_path_buf(),
-            field: field.into(),
-            mesh: mesh.to_path_buf(),
-            message,
-        })
-    }
 }
