@@ -36,6 +36,15 @@ pub enum PlanError {
         /// What is wrong.
         message: String,
     },
+    /// A cloud of the two-camera planner (paper Sec. V) has no camera pose: both clouds must
+    /// be placed in one world frame by eq. (7) (a PCD `VIEWPOINT` other than the identity).
+    #[error(
+        "the {camera} cloud has no camera pose (world_from_camera; a PCD VIEWPOINT other than the identity): the two-camera planner needs both cameras in one world frame"
+    )]
+    UnknownCameraPose {
+        /// `head` or `hand`.
+        camera: &'static str,
+    },
     /// `--param` named a key that [`PlannerParams`] does not have.
     #[error("unknown planner parameter {key:?} (known: {}, and filter.<distance|voxel|plane|cluster>.<field>)", PlannerParams::KEYS.join(", "))]
     UnknownParam {

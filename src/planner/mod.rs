@@ -14,6 +14,9 @@
 //!    depth difference ΔZ (step 7, eq. 9–10);
 //! 6. [`select`]: candidate windows and the best one.
 //!
+//! [`plan_dual`] ([`virtual_views`]) is the paper's Sec. V: a head and a hand cloud, fused,
+//! searched from virtual viewpoints about the fused cloud's principal axis.
+//!
 //! The paper's four failure risks come back as a [`Grasp`] with
 //! `status: no_grasp` and a [`FailureReason`], never as an `Err`; `Err` is
 //! only for bad input ([`PlanError`]). [`PlannerParams`] holds the tuning,
@@ -32,6 +35,7 @@ pub mod plot;
 pub mod select;
 mod steps;
 mod trace;
+pub mod virtual_views;
 
 pub use error::PlanError;
 pub use grasp::{
@@ -42,3 +46,4 @@ pub use params::PlannerParams;
 pub use pipeline::plan;
 pub use steps::plan_object;
 pub use trace::{PlanOutcome, PlanTrace};
+pub use virtual_views::{DualPlanOutcome, VirtualViewParams, plan_dual, plan_fused};
