@@ -7,7 +7,7 @@ use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 use pcagrasp::cloud::io::read_cloud;
 use pcagrasp::geom::Point3;
-use pcagrasp::planner::{self, GraspStatus, PlannerParams, plot};
+use pcagrasp::planner::{self, GraspStatus, PlannerParams, VirtualViewParams, plot, plot_virtual};
 use pcagrasp::sensor::{NoiseModel, RigKind};
 
 /// Fast two-finger grasp planning on partial point clouds (Lei, Chen & Wisse 2017).
@@ -22,7 +22,8 @@ struct Cli {
 enum Command {
     /// Build a synthetic view of a bottle in code, plan, print the grasp and one line per step.
     Demo,
-    /// Plan a grasp on a point cloud (PCD, PLY or XYZ); print the grasp JSON.
+    /// Plan a grasp on a point cloud (PCD, PLY or XYZ), or on a head and a hand cloud (paper
+    /// Sec. V: `--head H.pcd --hand H.pcd`); print the grasp JSON.
     ///
     /// Exit 0 with a grasp, 1 with `no_grasp` (JSON still printed), 2 on bad input.
     Plan(PlanArgs),
@@ -43,11 +44,25 @@ enum Command {
 
 #[derive(clap::Args, Debug)]
 struct PlanArgs {
-    /// The cloud file (.pcd, .ply, .xyz).
-    cloud: PathBuf,
+    /// The cloud file (.pcd, .ply, .xyz); or give --head and --hand.
+    #[arg(required_unless_present_all = ["head", "hand"], conflicts_with_all = ["head", "hand"])]
+    cloud: Option<PathBuf>,
+    /// Two cameras (paper Sec. V): the head camera's cloud, its pose in the file (PCD
+    /// VIEWPOINT), as `pcagrasp scan --rig dual` writes OUT_head.pcd.
+    #[arg(long, value_name = "HEAD.pcd", requires = "hand")]
+    head: Option<PathBuf>,
+    /// Two cameras: the hand camera's cloud (OUT_hand.pcd), its pose in the file.
+    #[arg(long, value_name = "HAND.pcd", requires = "head")]
+    hand: Option<PathBuf>,
+    /// Two cameras: the step Δθ between virtual viewpoints, degrees (paper Sec. V.B).
+    #[arg(long, value_name = "D", default_value_t = pcagrasp::planner::virtual_views::DEFAULT_STEP_DEG, requires = "head")]
+    step_deg: f64,
+    /// Two cameras: plan N times (warm timing on stderr: median and min of `millis`).
+    #[arg(long, value_name = "N", default_value_t = 1, requires = "head")]
+    repeat: usize,
     /// Camera position X,Y,Z in the cloud's world frame, metres (default: the
     /// PCD VIEWPOINT, else the origin: a camera-frame cloud).
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_xyz)]
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_xyz, conflicts_with = "head")]
     camera: Option<Point3>,
     /// Widest finger opening, metres.
     #[arg(long, value_name = "M")]
@@ -133,6 +148,9 @@ struct GraspArgs {
     /// Number of trials from seeded viewpoints.
     #[arg(long, default_value_t = 1)]
     trials: usize,
+    /// `--rig dual`: the step Δθ between virtual viewpoints, degrees (paper Sec. V.B).
+    #[arg(long, value_name = "D", default_value_t = pcagrasp::planner::virtual_views::DEFAULT_STEP_DEG)]
+    step_deg: f64,
 }
 
 #[derive(clap::Args, Debug)]
@@ -244,17 +262,84 @@ fn cmd_demo() -> anyhow::Result<ExitCode> {
     print_grasp(grasp)
 }
 
-fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
-    let (mut cloud, report) = read_cloud(&args.cloud)?;
+/// Reads a cloud file and says how many points it held.
+fn read_cloud_logged(path: &std::path::Path) -> anyhow::Result<pcagrasp::cloud::Cloud> {
+    let (cloud, report) = read_cloud(path)?;
     eprintln!(
         "{}: {} points read, {} non-finite dropped",
-        args.cloud.display(),
+        path.display(),
         cloud.len(),
         report.num_non_finite
     );
+    Ok(cloud)
+}
+
+/// `--step-deg D` as the virtual-viewpoint parameters (checked by the planner).
+fn view_params(step_deg: f64) -> anyhow::Result<VirtualViewParams> {
+    let views = VirtualViewParams {
+        step_rad: step_deg.to_radians(),
+    };
+    views.validate().context("--step-deg")?;
+    Ok(views)
+}
+
+fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
+    let params = planner_params(&args)?;
+    let (Some(head), Some(hand)) = (&args.head, &args.hand) else {
+        return cmd_plan_single(&args, &params);
+    };
+    let views = view_params(args.step_deg)?;
+    anyhow::ensure!(args.repeat >= 1, "--repeat: must be at least 1");
+    let head_cloud = read_cloud_logged(head)?;
+    let hand_cloud = read_cloud_logged(hand)?;
+    let context = || format!("--head {} --hand {}", head.display(), hand.display());
+    let mut millis = Vec::with_capacity(args.repeat);
+    let mut outcome = None;
+    for _ in 0..args.repeat {
+        let out =
+            planner::plan_dual(&head_cloud, &hand_cloud, &params, &views).with_context(context)?;
+        millis.push(out.grasp.millis);
+        outcome = Some(out);
+    }
+    let outcome = outcome.expect("--repeat ≥ 1");
+    if args.repeat > 1 {
+        millis.sort_by(f64::total_cmp);
+        eprintln!(
+            "{} plans: median {:.3} ms, min {:.3} ms, max {:.3} ms (filtering of both clouds included)",
+            millis.len(),
+            millis[millis.len() / 2],
+            millis[0],
+            millis[millis.len() - 1]
+        );
+    }
+    if let Some(dir) = &args.plot {
+        let svgs = plot_virtual::dual_svgs(&outcome);
+        write_svgs(dir, &svgs).with_context(|| format!("--plot {}", dir.display()))?;
+        eprintln!("wrote {} pictures into {}", svgs.len(), dir.display());
+    }
+    print_grasp(&outcome.grasp)
+}
+
+fn cmd_plan_single(args: &PlanArgs, params: &PlannerParams) -> anyhow::Result<ExitCode> {
+    let path = args
+        .cloud
+        .as_ref()
+        .context("a cloud file, or --head and --hand")?;
+    let mut cloud = read_cloud_logged(path)?;
     if let Some(camera) = args.camera {
         cloud = cloud.with_camera_at(camera);
     }
+    let outcome = planner::plan(&cloud, params).with_context(|| format!("{}", path.display()))?;
+    if let Some(dir) = &args.plot {
+        let svgs = plot::plan_svgs(&outcome, &cloud.world_from_camera_or_identity());
+        write_svgs(dir, &svgs).with_context(|| format!("--plot {}", dir.display()))?;
+        eprintln!("wrote {} pictures into {}", svgs.len(), dir.display());
+    }
+    print_grasp(&outcome.grasp)
+}
+
+/// The planner parameters of `plan`: defaults, `--gripper-range`, then every `--param`.
+fn planner_params(args: &PlanArgs) -> anyhow::Result<PlannerParams> {
     let mut params = PlannerParams::default();
     if let Some(range) = args.gripper_range {
         params.set("gripper_range_m", &range.to_string())?;
@@ -265,14 +350,7 @@ fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("--param {kv:?}: expected KEY=VALUE"))?;
         params.set(key.trim(), value)?;
     }
-    let outcome =
-        planner::plan(&cloud, &params).with_context(|| format!("{}", args.cloud.display()))?;
-    if let Some(dir) = &args.plot {
-        let svgs = plot::plan_svgs(&outcome, &cloud.world_from_camera_or_identity());
-        write_svgs(dir, &svgs).with_context(|| format!("--plot {}", dir.display()))?;
-        eprintln!("wrote {} pictures into {}", svgs.len(), dir.display());
-    }
-    print_grasp(&outcome.grasp)
+    Ok(params)
 }
 
 /// Write `svgs` into `dir` (created if missing), each whole or not at all.
@@ -349,6 +427,7 @@ fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
         num_trials: args.trials,
         gripper: &gripper,
         trial: TrialParams::default(),
+        views: view_params(args.step_deg)?,
     })
     .with_context(|| args.object.display().to_string())?;
     println!("{}", serde_json::to_string_pretty(&report.to_json())?);

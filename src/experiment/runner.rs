@@ -15,10 +15,10 @@ use rayon::prelude::*;
 
 use crate::geom::{Isometry3, Point3};
 use crate::objects::ObjectModel;
-use crate::planner::{Grasp, PlannerParams};
+use crate::planner::{Grasp, PlannerParams, VirtualViewParams, plan_dual};
 use crate::report::millis_since;
 use crate::sensor::{
-    NoiseModel, RayScene, RigKind, ScanParams, Scene, ViewpointSampler, look_target,
+    NoiseModel, ObjectScan, RayScene, RigKind, ScanParams, Scene, ViewpointSampler, look_target,
     random_viewpoints, scan_object_in, splitmix64_finalize,
 };
 use crate::sim::{Gripper, TrialOutcome, TrialParams, run_trial};
@@ -85,6 +85,8 @@ pub struct ScanRequest<'a> {
     pub seed: u64,
     /// The planner's parameters (gripper fields from the URDF).
     pub planner: &'a PlannerParams,
+    /// The dual rig's virtual-viewpoint search (paper Sec. V.B); unused by the single rig.
+    pub views: &'a VirtualViewParams,
 }
 
 /// What one scan and plan gave.
@@ -106,8 +108,9 @@ pub struct ScanPlan {
 /// looking at the object's bounding-box centre), then plans on the cloud with
 /// [`crate::planner::plan`] (step 1 filtering, step 2 to the world frame, steps 3–7).
 ///
-/// Single rig: one camera, its camera-frame cloud. Dual rig (paper Sec. V): the head camera
-/// plus the hand camera, their clouds fused in the world frame.
+/// Single rig: one camera, its camera-frame cloud, planned by [`crate::planner::plan`]. Dual
+/// rig (paper Sec. V): the head camera plus the hand camera, planned by
+/// [`plan_dual`] (each cloud filtered, fused, virtual viewpoints, smallest ΔZ).
 ///
 /// # Errors
 /// [`ExperimentError::Sensor`] or [`ExperimentError::Plan`] (bad input, never "no grasp").
@@ -131,13 +134,18 @@ pub fn scan_and_plan(req: &ScanRequest<'_>) -> Result<ScanPlan, ExperimentError>
     let cloud = scan.planning_cloud();
     let scan_ms = millis_since(t);
     let t = Instant::now();
-    let grasp = crate::planner::plan(cloud, req.planner)
-        .map_err(|source| ExperimentError::Plan {
-            object: name(),
-            viewpoint: req.viewpoint,
-            source,
-        })?
-        .grasp;
+    let planned = match &scan {
+        ObjectScan::Single(cloud) => crate::planner::plan(cloud, req.planner).map(|o| o.grasp),
+        // Paper Sec. V: both clouds filtered, fused, searched from virtual viewpoints.
+        ObjectScan::Dual(dual) => {
+            plan_dual(&dual.head, &dual.hand, req.planner, req.views).map(|o| o.grasp)
+        }
+    };
+    let grasp = planned.map_err(|source| ExperimentError::Plan {
+        object: name(),
+        viewpoint: req.viewpoint,
+        source,
+    })?;
     let plan_ms = millis_since(t);
     Ok(ScanPlan {
         camera_in_world: cloud.camera_in_world(),
@@ -256,6 +264,7 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
                 noise,
                 seed,
                 planner: &planner,
+                views: &VirtualViewParams::default(),
             })?;
             let trial = Trial {
                 object_index,
@@ -390,6 +399,8 @@ pub struct GraspTrials<'a> {
     pub gripper: &'a Gripper,
     /// The physics trial's parameters.
     pub trial: TrialParams,
+    /// The dual rig's virtual-viewpoint search (paper Sec. V.B).
+    pub views: VirtualViewParams,
 }
 
 /// What [`run_grasp_trials`] gave: one record per trial, in trial order.
@@ -472,6 +483,7 @@ pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, Expe
                 noise: req.noise,
                 seed,
                 planner: &planner,
+                views: &req.views,
             })?;
             Trial {
                 object_index: 0,

@@ -32,6 +32,7 @@ mod params;
 pub mod pca;
 mod pipeline;
 pub mod plot;
+pub mod plot_virtual;
 pub mod select;
 mod steps;
 mod trace;
