@@ -247,10 +247,10 @@ fn simulated_dual_scan_plans_across_the_bottle() {
 fn rig_pose() -> impl Strategy<Value = (Point3, Point3)> {
     (
         0.45f64..0.9,
-        -3.14f64..3.14,
+        -std::f64::consts::PI..std::f64::consts::PI,
         0.2f64..1.1,
         0.8f64..1.5,
-        -3.14f64..3.14,
+        -std::f64::consts::PI..std::f64::consts::PI,
         0.7f64..1.3,
     )
         .prop_map(|(d, az, el, hd, haz, hel)| (camera_at(d, az, el), camera_at(hd, haz, hel)))

@@ -38,6 +38,8 @@
 //!   below `max_xoz_dz_m`. Ties in ΔZ go to the smaller XOY angle, then the lower view index.
 //! - Deviation from paper: each cloud's object is its Euclidean cluster nearest that
 //!   camera's optical axis (step 1's clustering, README); the paper's scenes hold one object.
+// `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use std::time::Instant;
 
