@@ -49,6 +49,11 @@ struct PlanArgs {
     /// PCD VIEWPOINT, else the origin: a camera-frame cloud).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_xyz)]
     camera: Option<Point3>,
+    /// Up X,Y,Z in the cloud's world frame (default: +Z when --camera is given or the cloud
+    /// has a pose, the camera's -Y for a camera-frame cloud with no pose). Fixes the
+    /// principal axis's sign and is the axis of round objects; the JSON's `up` prints it.
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_xyz)]
+    up: Option<Point3>,
     /// Widest finger opening, metres.
     #[arg(long, value_name = "M")]
     gripper_range: Option<f64>,
@@ -252,6 +257,11 @@ fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
         cloud.len(),
         report.num_non_finite
     );
+    if let Some(up) = args.up {
+        cloud = cloud
+            .with_up(up.coords)
+            .with_context(|| format!("--up {up}: must be a non-zero vector"))?;
+    }
     if let Some(camera) = args.camera {
         cloud = cloud.with_camera_at(camera);
     }

@@ -20,13 +20,32 @@ pub enum CloudFrame {
     World,
 }
 
-/// A point cloud that knows its frame and the sensor pose it came from.
+/// Where a [`Cloud`]'s "up" came from (printed in the grasp JSON as `up_source`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum UpSource {
+    /// World +Z (scene.md): the cloud's pose is known (a non-identity PCD
+    /// `VIEWPOINT`, a world-frame file, or `plan --camera`).
+    WorldZ,
+    /// The camera's −Y (image up): a camera-frame cloud with no pose at all,
+    /// whose world frame is the camera frame.
+    CameraMinusY,
+    /// Given by the user (`plan --up X,Y,Z`, [`Cloud::with_up`]).
+    Given,
+    /// The normal of the support plane step 1 removed (set by the planner,
+    /// never by a reader: the table is the better witness of up in a scan).
+    SupportPlane,
+}
+
+/// A point cloud that knows its frame, the sensor pose it came from, and up.
 ///
 /// Points are metres in [`Cloud::frame`]. `world_from_camera` is the sensor
 /// pose (paper step 2: `p_world = world_from_camera * p_camera`); it is `None`
 /// for a camera-frame cloud whose pose is unknown (a PCD file with the default
 /// identity `VIEWPOINT`, or a PLY/XYZ file), in which case the world frame is
 /// taken to be the camera frame and "up" is the camera's −Y (image up).
+/// Up is one field, [`Cloud::up_in_world`], set by the constructors from that
+/// rule and overridden by [`Cloud::with_up`] (`plan --up`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cloud {
     /// The points, metres, in `frame`. Always finite (readers drop the rest).
@@ -35,19 +54,33 @@ pub struct Cloud {
     pub frame: CloudFrame,
     /// Sensor pose in the world, if known.
     pub world_from_camera: Option<Isometry3>,
-    /// "Up" in the world frame when it is known otherwise than by the rule of
-    /// [`Cloud::up_in_world`] (set by [`Cloud::with_camera_at`]); usually `None`.
-    pub up_hint_in_world: Option<Vector3>,
+    /// "Up" in the world frame, unit: fixes the principal axis's sign
+    /// (scene.md), the level test of the table (step 1), and the axis used
+    /// when PCA's is ambiguous (`PlannerParams::axis_fallback`). World +Z when
+    /// the pose is known, the camera's −Y when it is not, or as given.
+    pub up_in_world: Vector3,
+    /// Where `up_in_world` came from.
+    pub up_source: UpSource,
+}
+
+/// Up by scene.md's rule: world +Z when the pose is known, else the camera's −Y.
+pub(crate) fn default_up(world_from_camera: Option<&Isometry3>) -> (Vector3, UpSource) {
+    match world_from_camera {
+        Some(_) => (Vector3::z(), UpSource::WorldZ),
+        None => (-Vector3::y(), UpSource::CameraMinusY),
+    }
 }
 
 impl Cloud {
     /// A camera-frame cloud with a known or unknown sensor pose.
     pub fn in_camera(points: Vec<Point3>, world_from_camera: Option<Isometry3>) -> Self {
+        let (up_in_world, up_source) = default_up(world_from_camera.as_ref());
         Cloud {
             points,
             frame: CloudFrame::Camera,
             world_from_camera,
-            up_hint_in_world: None,
+            up_in_world,
+            up_source,
         }
     }
 
@@ -57,8 +90,21 @@ impl Cloud {
             points,
             frame: CloudFrame::World,
             world_from_camera: Some(world_from_camera),
-            up_hint_in_world: None,
+            up_in_world: Vector3::z(),
+            up_source: UpSource::WorldZ,
         }
+    }
+
+    /// The same cloud with up given (`plan --up X,Y,Z`), normalised; `None`
+    /// when `up_in_world` is zero or not finite.
+    pub fn with_up(mut self, up_in_world: Vector3) -> Option<Cloud> {
+        let norm = up_in_world.norm();
+        if !(norm.is_finite() && norm > 0.0) {
+            return None;
+        }
+        self.up_in_world = up_in_world / norm;
+        self.up_source = UpSource::Given;
+        Some(self)
     }
 
     /// Number of points.
@@ -81,32 +127,37 @@ impl Cloud {
         self.world_from_camera_or_identity() * Point3::origin()
     }
 
-    /// "Up" in the world frame: world +Z when the pose is known, else the
-    /// camera's −Y (scene.md: the sign convention of the principal axis).
-    pub fn up_in_world(&self) -> Vector3 {
-        if let Some(up) = self.up_hint_in_world {
-            return up;
-        }
-        match self.world_from_camera {
-            Some(_) => Vector3::z(),
-            None => -Vector3::y(),
-        }
-    }
-
     /// The same points in the world frame, seen from a sensor moved to
-    /// `camera_in_world` (metres; the sensor's orientation is kept). This is
-    /// `plan --camera`: the points stay where they are, only P_s of eq. (3)
-    /// and the range gate's centre change. Up stays what it was.
+    /// `camera_in_world` (metres). This is `plan --camera`: the points stay
+    /// where they are, only P_s of eq. (3), the range gate's centre and the
+    /// optical axis change. A cloud with a known pose keeps its sensor's
+    /// orientation and its up. A cloud with none is declared a world-frame
+    /// cloud (scene.md: world Z up), so up becomes world +Z, and the sensor
+    /// is turned to look at the points' centroid (the optical axis picks the
+    /// object among the clusters, step 1). Up given by [`Cloud::with_up`]
+    /// is kept.
     pub fn with_camera_at(&self, camera_in_world: Point3) -> Cloud {
-        let rotation = self.world_from_camera_or_identity().rotation;
+        let points = self.points_in_world();
+        let (world_from_camera, up_in_world, up_source) = match self.world_from_camera {
+            Some(pose) => (
+                Isometry3::from_parts(camera_in_world.coords.into(), pose.rotation),
+                self.up_in_world,
+                self.up_source,
+            ),
+            None => {
+                let (up, source) = match self.up_source {
+                    UpSource::Given => (self.up_in_world, UpSource::Given),
+                    _ => (Vector3::z(), UpSource::WorldZ),
+                };
+                (look_at_centroid(&points, camera_in_world, &up), up, source)
+            }
+        };
         Cloud {
-            points: self.points_in_world(),
+            points,
             frame: CloudFrame::World,
-            world_from_camera: Some(Isometry3::from_parts(
-                camera_in_world.coords.into(),
-                rotation,
-            )),
-            up_hint_in_world: Some(self.up_in_world()),
+            world_from_camera: Some(world_from_camera),
+            up_in_world,
+            up_source,
         }
     }
 
@@ -120,4 +171,32 @@ impl Cloud {
             }
         }
     }
+}
+
+/// A camera pose at `camera_in_world` looking at the centroid of `points`
+/// (optical +Z toward it, image −Y as close to `up_in_world` as the view
+/// allows); the camera's own orientation when there is nothing to look at.
+fn look_at_centroid(
+    points: &[Point3],
+    camera_in_world: Point3,
+    up_in_world: &Vector3,
+) -> Isometry3 {
+    let translation =
+        Isometry3::translation(camera_in_world.x, camera_in_world.y, camera_in_world.z);
+    if points.is_empty() {
+        return translation;
+    }
+    let sum = points
+        .iter()
+        .fold(Vector3::zeros(), |acc, p| acc + p.coords);
+    let centroid = Point3::from(sum / points.len() as f64);
+    let view = centroid - camera_in_world;
+    // Image −Y is up: the camera's +Y is −up, projected off the view axis.
+    let down = -up_in_world;
+    let ok = view.norm() > 1e-9 && view.cross(&down).norm() > 1e-9 * view.norm();
+    if !ok || !view.iter().all(|c| c.is_finite()) {
+        return translation;
+    }
+    // face_towards: +Z toward the target, +Y as close to `up` given.
+    Isometry3::face_towards(&camera_in_world, &centroid, &down)
 }

@@ -1,13 +1,15 @@
 //! The grasp JSON of `shared/contracts/grasp-json.md` (schema `pcagrasp.grasp/1`).
 //!
 //! Field names and meanings are fixed by the contract; we only add fields
-//! (`stages`, `cluster`, `support_plane`), never change one. [`Grasp::validate`] is the one
+//! (`detail`, `up`, `up_source`, `stages`, `cluster`, `support_plane`, `views`,
+//! `next_view`) and failure names, never change one. [`Grasp::validate`] is the one
 //! rule a grasp must pass before anything executes it, whoever planned it.
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::cloud::UpSource;
 use crate::report::StageReport;
 
 /// The schema tag every grasp carries.
@@ -23,8 +25,12 @@ pub enum GraspStatus {
     NoGrasp,
 }
 
-/// Why no grasp was found: the paper's four failure risks (Sec. II.B) plus an
-/// empty cloud. These are outcomes, not errors.
+/// Why no grasp was found: the paper's four failure risks (Sec. II.B), an
+/// empty cloud, and three failures that the contract's five would mislabel
+/// (a hull that cannot be built, a graspable zone shorter than a finger pad,
+/// a cloud entirely inside the range gate's minimum). These are outcomes, not
+/// errors; the grasp's `detail` says in a sentence what to do about each.
+/// README "Failures" lists them all.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureReason {
@@ -38,6 +44,18 @@ pub enum FailureReason {
     UnbalancedXoy,
     /// Risk 4: every candidate's ΔZ above Z_dif_max (step 7).
     UnbalancedXoz,
+    /// Step 4: no concave hull could be built from the XOY projection (no
+    /// Delaunay triangle within alpha: the points are too sparse for
+    /// `hull_alpha_m`, or collinear). Not `no_principal_axis`: the axis was found.
+    NoContour,
+    /// Steps 5–6: some scanlines fit the gripper range, but never as many
+    /// consecutive ones as a finger pad is tall, so no candidate window
+    /// exists. Not `too_wide`: the object is narrow enough there, only too short.
+    ShortGraspableZone,
+    /// Step 1: every point lies nearer the camera than the range gate's
+    /// minimum: an object-only cloud in its own frame (centroid near the
+    /// origin) read with no camera pose. Pass `--camera X,Y,Z`.
+    TooNearCamera,
 }
 
 /// The frame every vector of a grasp is in (the contract's `frame` field, default `world`).
@@ -114,6 +132,20 @@ pub struct Grasp {
     pub points: usize,
     /// Wall time of planning, filtering included, milliseconds.
     pub millis: f64,
+    /// Extra: for a `no_grasp`, one sentence saying what failed in figures and
+    /// what a user can change (a parameter, `--camera`, `--up`, the gripper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub detail: Option<String>,
+    /// Extra: the unit "up" used (world frame): it fixes the principal axis's
+    /// sign (scene.md) and is the axis of round objects
+    /// (`PlannerParams::axis_fallback`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub up: Option<[f64; 3]>,
+    /// Extra: where `up` came from: `support_plane` (the removed table's
+    /// normal), `world_z`, `camera_minus_y` (a cloud with no pose) or `given`
+    /// (`plan --up`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub up_source: Option<UpSource>,
     /// Extra: per-stage timings and figures, in pipeline order.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub stages: Vec<StageReport>,

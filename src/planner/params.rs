@@ -69,6 +69,26 @@ pub struct PlannerParams {
     /// trusted, unitless (default 1.2: the axis of a square face or a sphere,
     /// λ1 ≈ λ2, swings with every noisy point; a bottle seen side-on has ≈ 7).
     pub min_eigen_ratio: f64,
+    /// Round objects (a mug with its handle, a can or cup seen from above):
+    /// when PCA is ambiguous (λ1 < `min_eigen_ratio` · λ2) and up is known (a
+    /// support plane was removed, the cloud's pose is known, or `--up` was
+    /// given), use up as the principal axis instead of failing with
+    /// `no_principal_axis` (default true).
+    /// Deviation from paper: the paper stops at risk 1; an object standing on
+    /// a table has its support normal as a natural axis, and both real mug
+    /// scans then get a grasp across the body (README "On the real scans").
+    /// `false` is the paper's step 3.
+    pub axis_fallback: bool,
+    /// When the eq. (3) view gives no grasp in steps 4–7, turn the viewpoint
+    /// (and so the closing direction) about the principal axis by up to this
+    /// angle either way, radians (default 60° = π/3); 0 is the paper's single
+    /// view. Deviation from paper: the virtual viewpoints of Sec. V (eq. 8)
+    /// applied to one view, kept within the part of the object this camera
+    /// saw; where eq. (3)'s closing direction crosses a mug's handle, a turn
+    /// closes across the body instead. The first turn that passes wins.
+    pub view_turn_max_rad: f64,
+    /// Step Δθ between the turned viewpoints, radians (default 15° = π/12).
+    pub view_turn_step_rad: f64,
     /// Step 1 filtering ([`plan`](super::plan) only;
     /// [`plan_object`](super::plan_object) takes isolated points): range gate, voxel grid, table removal, object cluster. In a
     /// TOML file these are the tables `[filter.distance]`, `[filter.voxel]`,
@@ -90,6 +110,9 @@ impl Default for PlannerParams {
             contact_band_m: 0.005,
             min_points: 10,
             min_eigen_ratio: 1.2,
+            axis_fallback: true,
+            view_turn_max_rad: std::f64::consts::FRAC_PI_3,
+            view_turn_step_rad: std::f64::consts::PI / 12.0,
             filter: FilterParams::default(),
         }
     }
@@ -97,7 +120,7 @@ impl Default for PlannerParams {
 
 impl PlannerParams {
     /// The keys [`PlannerParams::set`] accepts (the field names).
-    pub const KEYS: [&'static str; 10] = [
+    pub const KEYS: [&'static str; 13] = [
         "gripper_range_m",
         "finger_pad_height_m",
         "scan_step_m",
@@ -108,6 +131,9 @@ impl PlannerParams {
         "contact_band_m",
         "min_points",
         "min_eigen_ratio",
+        "axis_fallback",
+        "view_turn_max_rad",
+        "view_turn_step_rad",
     ];
 
     /// Set one field from text (the CLI's `--param KEY=VALUE`), then check it.
@@ -134,6 +160,18 @@ impl PlannerParams {
             "max_xoz_dz_m" => next.max_xoz_dz_m = num("max_xoz_dz_m", value)?,
             "contact_band_m" => next.contact_band_m = num("contact_band_m", value)?,
             "min_eigen_ratio" => next.min_eigen_ratio = num("min_eigen_ratio", value)?,
+            "view_turn_max_rad" => next.view_turn_max_rad = num("view_turn_max_rad", value)?,
+            "view_turn_step_rad" => next.view_turn_step_rad = num("view_turn_step_rad", value)?,
+            "axis_fallback" => {
+                next.axis_fallback =
+                    value
+                        .trim()
+                        .parse::<bool>()
+                        .map_err(|e| PlanError::InvalidParams {
+                            field: "axis_fallback",
+                            message: format!("cannot parse {value:?} as true/false: {e}"),
+                        })?
+            }
             "min_points" => {
                 next.min_points =
                     value
@@ -192,6 +230,20 @@ impl PlannerParams {
         check("max_xoz_dz_m", self.max_xoz_dz_m, 0.0, 10.0, false)?;
         check("contact_band_m", self.contact_band_m, 0.0, 10.0, false)?;
         check("min_eigen_ratio", self.min_eigen_ratio, 0.0, 1e12, false)?;
+        check(
+            "view_turn_max_rad",
+            self.view_turn_max_rad,
+            0.0,
+            std::f64::consts::PI,
+            true,
+        )?;
+        check(
+            "view_turn_step_rad",
+            self.view_turn_step_rad,
+            1e-3,
+            std::f64::consts::PI,
+            false,
+        )?;
         if self.finger_pad_height_m / self.scan_step_m > 1e5 {
             return Err(PlanError::InvalidParams {
                 field: "scan_step_m",
@@ -292,7 +344,10 @@ mod tests {
         );
         for key in PlannerParams::KEYS {
             let mut q = PlannerParams::default();
-            q.set(key, "0.01").or_else(|_| q.set(key, "10")).expect(key);
+            q.set(key, "0.01")
+                .or_else(|_| q.set(key, "10"))
+                .or_else(|_| q.set(key, "false"))
+                .expect(key);
         }
     }
 

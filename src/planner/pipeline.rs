@@ -6,12 +6,12 @@ use std::borrow::Cow;
 use std::time::Instant;
 
 use super::error::PlanError;
-use super::grasp::{ClusterJson, PlaneJson};
+use super::grasp::{ClusterJson, FailureReason, PlaneJson};
 use super::params::PlannerParams;
 use super::steps::{check_camera, check_points, check_up, plan_checked};
 use super::trace::PlanOutcome;
 use crate::cloud::filter::{FilterOutput, filter_scene};
-use crate::cloud::{Cloud, CloudFrame};
+use crate::cloud::{Cloud, CloudFrame, UpSource};
 use crate::geom::{Point3, Vector3};
 use crate::report::millis_since;
 
@@ -22,8 +22,9 @@ use crate::report::millis_since;
 /// grid, RANSAC table removal, object cluster) and the chosen object is
 /// planned on. "Up", which fixes the principal axis's sign, is the removed
 /// support plane's normal (it points to the camera's side) when a table was
-/// found, else [`Cloud::up_in_world`] (world +Z, or the camera's −Y for a
-/// cloud of unknown pose). Deviation from scene.md's "world +Z": for a real
+/// found, else [`Cloud::up_in_world`] (world +Z, the camera's −Y for a
+/// cloud of unknown pose, or as given by `--up`); the JSON's `up` and
+/// `up_source` say which. The level test of the table uses the cloud's up. Deviation from scene.md's "world +Z": for a real
 /// scan of unknown pose the table is the better witness of up, and it moves
 /// with the scene, so a rigid motion of the whole input moves the grasp
 /// with it. The two agree whenever the world's Z is up and the table level.
@@ -31,6 +32,10 @@ use crate::report::millis_since;
 /// The grasp's `millis` covers filtering and planning; `stages` lists the
 /// filter stages then the planner's; `points` counts the object's points;
 /// the extra fields `cluster` and `support_plane` say what was isolated.
+/// When step 1 leaves no object, the failure says why: `too_near_camera`
+/// when every point lies within the range gate's minimum (an object-only
+/// cloud in its own frame read with no pose: pass `--camera`), else
+/// `empty_cloud` with the stage that emptied it in `detail`.
 ///
 /// ```
 /// use pcagrasp::cloud::Cloud;
@@ -63,25 +68,37 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
     };
     let camera_in_world = cloud.camera_in_world();
     let view_axis_in_world = world_from_camera * Vector3::z();
+    check_up(&cloud.up_in_world)?;
     let filtered = filter_scene(
         &points_in_world,
         &camera_in_world,
         &view_axis_in_world,
-        Some(&cloud.up_in_world()),
+        Some(&cloud.up_in_world),
         &params.filter,
     );
-    let up_in_world = match &filtered.plane {
-        Some(fit) => fit.plane.normal,
-        None => cloud.up_in_world(),
+    let (up_in_world, up_source) = match &filtered.plane {
+        Some(fit) => (fit.plane.normal, UpSource::SupportPlane),
+        None => (cloud.up_in_world, cloud.up_source),
     };
     check_up(&up_in_world)?;
+    let up_known = up_source != UpSource::CameraMinusY;
     let mut outcome = plan_checked(
         &filtered.object,
         &camera_in_world,
         &up_in_world,
+        up_known,
         params,
         start,
     );
+    if filtered.object.is_empty() {
+        let (reason, detail) =
+            empty_object_detail(&points_in_world, &camera_in_world, &filtered, params);
+        outcome.grasp.failure = Some(reason);
+        outcome.grasp.detail = Some(detail.clone());
+        outcome.trace.failure = Some(reason);
+        outcome.trace.failure_detail = Some(detail);
+    }
+    outcome.grasp.up_source = Some(up_source);
     let grasp = &mut outcome.grasp;
     let mut stages = filtered.stages.clone();
     stages.append(&mut grasp.stages);
@@ -107,4 +124,68 @@ fn cluster_json(filtered: &FilterOutput) -> Option<ClusterJson> {
         min: cluster.min.coords.into(),
         max: cluster.max.coords.into(),
     })
+}
+
+/// Why step 1 left no object: the failure and its `detail` sentence.
+fn empty_object_detail(
+    points_in_world: &[Point3],
+    camera_in_world: &Point3,
+    filtered: &FilterOutput,
+    params: &PlannerParams,
+) -> (FailureReason, String) {
+    let gate = &params.filter.distance;
+    let c = camera_in_world;
+    if points_in_world.is_empty() {
+        return (
+            FailureReason::EmptyCloud,
+            "The cloud has no finite point.".to_owned(),
+        );
+    }
+    let min_sq = gate.min_range_m.max(0.0).powi(2);
+    let num_near = points_in_world
+        .iter()
+        .filter(|p| (*p - c).norm_squared() < min_sq)
+        .count();
+    if num_near == points_in_world.len() {
+        let detail = format!(
+            "All {} points lie within {} m of the camera at ({:.3}, {:.3}, {:.3}) m (the range \
+             gate's minimum): this is an object-only cloud in its own frame read with no camera \
+             pose; pass --camera X,Y,Z, the sensor position in the cloud's frame (and --up X,Y,Z \
+             if its up is not +Z).",
+            points_in_world.len(),
+            gate.min_range_m,
+            c.x,
+            c.y,
+            c.z
+        );
+        return (FailureReason::TooNearCamera, detail);
+    }
+    let kept = filtered.stages.first().map(|s| s.count).unwrap_or_default();
+    let detail = if kept == 0 {
+        format!(
+            "None of the {} points lies within {}..{} m of the camera at ({:.3}, {:.3}, {:.3}) m \
+             (the range gate); pass --camera X,Y,Z, or widen --param filter.distance.max_range_m.",
+            points_in_world.len(),
+            gate.min_range_m,
+            gate.max_range_m,
+            c.x,
+            c.y,
+            c.z
+        )
+    } else if filtered.remaining.is_empty() {
+        format!(
+            "Of the {kept} points the range gate kept, the support plane removal took every one: \
+             the cloud is only a table or floor; nothing stands on it."
+        )
+    } else {
+        format!(
+            "After the support plane removal {} points remained, but no cluster of at least {} \
+             points (cluster tolerance {} m): the object is too sparse; use a finer voxel grid \
+             (--param filter.voxel.voxel_size_m) or lower --param filter.cluster.min_points.",
+            filtered.remaining.len(),
+            params.filter.cluster.min_points,
+            params.filter.cluster.tolerance_m
+        )
+    };
+    (FailureReason::EmptyCloud, detail)
 }

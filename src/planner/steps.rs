@@ -7,7 +7,9 @@ use std::time::Instant;
 
 use super::concave_hull::{self, Xy};
 use super::error::PlanError;
-use super::grasp::{FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, ObjectFrameJson};
+use super::grasp::{
+    FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, ObjectFrameJson, ViewReport,
+};
 use super::object_frame::ObjectFrame;
 use super::params::PlannerParams;
 use super::pca::{self, Pca};
@@ -52,6 +54,7 @@ pub fn plan_object(
         points_in_world,
         camera_in_world,
         up_in_world,
+        true,
         params,
         start,
     ))
@@ -90,31 +93,51 @@ pub(super) fn check_up(up_in_world: &Vector3) -> Result<(), PlanError> {
     }
 }
 
+/// A failure risk that stops the plan, with the sentence for the grasp's `detail`.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Failure {
+    /// The contract's failure name.
+    pub reason: FailureReason,
+    /// What failed, in figures, and what a user can change.
+    pub detail: String,
+}
+
+impl Failure {
+    fn new(reason: FailureReason, detail: impl Into<String>) -> Failure {
+        Failure {
+            reason,
+            detail: detail.into(),
+        }
+    }
+}
+
 /// [`plan_object`] on input already checked (valid `params`, finite points,
 /// camera and up); `start` is when the caller's clock started, for `millis`.
+/// `up_known`: `up_in_world` is a witness of up (a removed table, a known pose
+/// or a given up), not the guess of a cloud with no pose; only then may it
+/// stand in for an ambiguous principal axis ([`PlannerParams::axis_fallback`]).
 pub(super) fn plan_checked(
     points_in_world: &[Point3],
     camera_in_world: &Point3,
     up_in_world: &Vector3,
+    up_known: bool,
     params: &PlannerParams,
     start: Instant,
 ) -> PlanOutcome {
-    let mut trace = PlanTrace {
-        limits: [params.max_xoy_angle_rad, params.max_xoz_dz_m],
-        contact_band_m: params.contact_band_m,
-        ..Default::default()
-    };
     let mut stages = Vec::new();
-    let result = run_steps(
+    let mut views = Vec::new();
+    let (trace, camera_used) = run_steps(
         points_in_world,
         camera_in_world,
         up_in_world,
+        up_known,
         params,
-        &mut trace,
         &mut stages,
+        &mut views,
     );
-    trace.failure = result.err();
-    let mut grasp = grasp_of(&trace, camera_in_world, points_in_world.len(), stages);
+    let mut grasp = grasp_of(&trace, &camera_used, points_in_world.len(), stages);
+    grasp.views = views;
+    grasp.up = Some((up_in_world / up_in_world.norm()).into());
     grasp.millis = millis_since(start);
     PlanOutcome {
         grasp,
@@ -123,26 +146,223 @@ pub(super) fn plan_checked(
     }
 }
 
+/// A fresh trace for one view.
+fn new_trace(params: &PlannerParams) -> PlanTrace {
+    PlanTrace {
+        limits: [params.max_xoy_angle_rad, params.max_xoz_dz_m],
+        contact_band_m: params.contact_band_m,
+        ..Default::default()
+    }
+}
+
 /// A step's report, and what it found or the failure risk that stops the plan.
-type Step<T> = (StageReport, Result<T, FailureReason>);
+type Step<T> = (StageReport, Result<T, Failure>);
 
 /// Keeps the step's report and passes on its result.
-fn record<T>(stages: &mut Vec<StageReport>, (report, result): Step<T>) -> Result<T, FailureReason> {
+fn record<T>(stages: &mut Vec<StageReport>, (report, result): Step<T>) -> Result<T, Failure> {
     stages.push(report);
     result
 }
 
-/// The steps in the paper's order; `Err` carries the failure risk that stopped them.
+/// The steps in the paper's order, then (beyond the paper) the turned views.
+/// Returns the trace of the view that gave the grasp (or of the camera's own
+/// view when none did, its failure in `trace.failure`) and the camera (real
+/// or virtual) its frame was built from.
 fn run_steps(
     points_in_world: &[Point3],
+    camera_in_world: &Point3,
+    up_in_world: &Vector3,
+    up_known: bool,
+    params: &PlannerParams,
+    stages: &mut Vec<StageReport>,
+    views: &mut Vec<ViewReport>,
+) -> (PlanTrace, Point3) {
+    let mut trace = new_trace(params);
+    let pca = pca_step(points_in_world, up_in_world, up_known, params, &mut trace);
+    let pca = match record(stages, pca) {
+        Ok(p) => p, // eq. (1)–(2)
+        Err(f) => {
+            trace.failure = Some(f.reason);
+            trace.failure_detail = Some(f.detail);
+            return (trace, *camera_in_world);
+        }
+    };
+    let axis = if trace.axis_from_up {
+        *up_in_world
+    } else {
+        pca.eigenvectors[0]
+    };
+    let result = run_view(
+        points_in_world,
+        &pca,
+        &axis,
+        camera_in_world,
+        up_in_world,
+        params,
+        &mut trace,
+        stages,
+    );
+    let Err(first) = result else {
+        return (trace, *camera_in_world);
+    };
+    trace.failure = Some(first.reason);
+    trace.failure_detail = Some(first.detail.clone());
+    // Deviation from paper: a single view gives up here. Where eq. (3)'s
+    // closing direction crosses a mug's handle or a box's diagonal, we turn
+    // it about the principal axis: the virtual viewpoints of Sec. V (eq. 8),
+    // allocated within ±view_turn_max_rad of the real camera, the part of
+    // the object this camera saw, nearest first. The first turn that passes
+    // steps 4–7 gives the grasp.
+    let turnable = !matches!(
+        first.reason,
+        FailureReason::EmptyCloud | FailureReason::NoPrincipalAxis | FailureReason::TooNearCamera
+    );
+    let thetas = turn_angles(params.view_turn_max_rad, params.view_turn_step_rad);
+    if !turnable || thetas.is_empty() {
+        return (trace, *camera_in_world);
+    }
+    let t = Instant::now();
+    let Some(frame) = trace.frame else {
+        return (trace, *camera_in_world);
+    };
+    views.push(view_report(
+        &trace,
+        0.0,
+        camera_in_world,
+        points_in_world.len(),
+    ));
+    for theta in thetas {
+        let camera = turned_camera(camera_in_world, &frame, theta);
+        let mut turned = new_trace(params);
+        turned.eigenvalues = trace.eigenvalues;
+        turned.axis_from_up = trace.axis_from_up;
+        turned.view_theta_rad = theta;
+        let mut scratch = Vec::new();
+        let result = run_view(
+            points_in_world,
+            &pca,
+            &axis,
+            &camera,
+            up_in_world,
+            params,
+            &mut turned,
+            &mut scratch,
+        );
+        if let Err(f) = &result {
+            turned.failure = Some(f.reason);
+        }
+        views.push(view_report(&turned, theta, &camera, points_in_world.len()));
+        if result.is_ok() {
+            let detail = format!(
+                "eq. (3) view failed ({}); turned the closing direction by {:.1}° about the axis (Sec. V virtual viewpoint at ({:.3}, {:.3}, {:.3}) m)",
+                serde_name(first.reason),
+                theta.to_degrees(),
+                camera.x,
+                camera.y,
+                camera.z
+            );
+            stages.push(StageReport::since("view_turn", t, views.len(), detail));
+            // Then the turned view's own steps 3–7.
+            stages.extend(scratch);
+            return (turned, camera);
+        }
+    }
+    let detail = format!(
+        "no turn within ±{:.0}° gave a grasp ({} views tried)",
+        params.view_turn_max_rad.to_degrees(),
+        views.len()
+    );
+    stages.push(StageReport::since("view_turn", t, 0, detail));
+    if let Some(d) = trace.failure_detail.as_mut() {
+        d.push_str(&format!(
+            " Turning the closing direction about the axis by up to ±{:.0}° (Sec. V virtual viewpoints) did not help either.",
+            params.view_turn_max_rad.to_degrees()
+        ));
+    }
+    (trace, *camera_in_world)
+}
+
+/// The contract's snake_case name of a failure.
+fn serde_name(reason: FailureReason) -> String {
+    serde_json::to_value(reason)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_owned))
+        .unwrap_or_default()
+}
+
+/// The turns tried after the eq. (3) view, radians: +Δθ, −Δθ, +2Δθ, −2Δθ, …
+/// up to ±`max_rad` (nearest the real camera first; empty when `max_rad` is 0).
+pub(super) fn turn_angles(max_rad: f64, step_rad: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    if !(max_rad > 0.0 && step_rad > 0.0) {
+        return out;
+    }
+    let n = ((max_rad / step_rad) + 1e-9).floor() as usize;
+    for i in 1..=n.min(360) {
+        let theta = i as f64 * step_rad;
+        out.push(theta);
+        out.push(-theta);
+    }
+    out
+}
+
+/// Eq. (8)'s virtual viewpoint V_p: the camera turned by `theta_rad` about
+/// the frame's Y axis (the principal axis) through its origin (right-handed
+/// about +Y).
+fn turned_camera(camera_in_world: &Point3, frame: &ObjectFrame, theta_rad: f64) -> Point3 {
+    let axis = nalgebra::Unit::new_normalize(frame.y_in_world);
+    let rotation = nalgebra::Rotation3::from_axis_angle(&axis, theta_rad);
+    frame.origin_in_world + rotation * (camera_in_world - frame.origin_in_world)
+}
+
+/// One entry of the grasp's `views`: a view of the turn search and its best candidate.
+fn view_report(trace: &PlanTrace, theta_rad: f64, camera: &Point3, points: usize) -> ViewReport {
+    let chosen = trace.chosen.and_then(|i| trace.candidates.get(i));
+    let ok = trace.failure.is_none() && chosen.is_some();
+    ViewReport {
+        theta_rad: Some(theta_rad),
+        camera: camera.coords.into(),
+        status: if ok {
+            GraspStatus::Ok
+        } else {
+            GraspStatus::NoGrasp
+        },
+        failure: trace.failure,
+        xoy_angle: chosen.map(|c| c.xoy_angle),
+        xoz_dz: chosen.map(|c| c.xoz_dz),
+        width: chosen.map(|c| c.width),
+        position: match (chosen, trace.frame) {
+            (Some(c), Some(f)) => Some(
+                f.to_world(&Point3::new(c.centre_x, c.centre_y(), c.depth()))
+                    .coords
+                    .into(),
+            ),
+            _ => None,
+        },
+        points,
+    }
+}
+
+/// Steps 3 (frame) to 7 for one (real or virtual) camera position.
+#[allow(clippy::too_many_arguments)]
+fn run_view(
+    points_in_world: &[Point3],
+    pca: &Pca,
+    axis_in_world: &Vector3,
     camera_in_world: &Point3,
     up_in_world: &Vector3,
     params: &PlannerParams,
     trace: &mut PlanTrace,
     stages: &mut Vec<StageReport>,
-) -> Result<(), FailureReason> {
-    let pca = record(stages, pca_step(points_in_world, params, trace))?; // eq. (1)–(2)
-    let frame = object_frame_step(points_in_world, &pca, camera_in_world, up_in_world, trace);
+) -> Result<(), Failure> {
+    let frame = object_frame_step(
+        points_in_world,
+        pca,
+        axis_in_world,
+        camera_in_world,
+        up_in_world,
+        trace,
+    );
     record(stages, frame)?; // eq. (3)
     record(stages, concave_hull_step(params, trace))?; // step 4
     record(stages, graspable_zone_step(params, trace))?; // step 5, eq. (4)
@@ -152,8 +372,17 @@ fn run_steps(
 }
 
 /// Step 3 input: the principal axis by PCA, eq. (1)–(2) (risk 1 when there is none).
+///
+/// Deviation from paper: when λ1 < min_eigen_ratio · λ2 (a mug with its
+/// handle, a can or cup seen from above: round views) and `up_known`, the
+/// axis is "up" (the removed table's normal, or the given up) instead of a
+/// `no_principal_axis`, if [`PlannerParams::axis_fallback`]; the trace's
+/// `axis_from_up` says so. A round object standing on a table is grasped
+/// across its body, the same as the paper's bottles.
 fn pca_step(
     points_in_world: &[Point3],
+    up_in_world: &Vector3,
+    up_known: bool,
     params: &PlannerParams,
     trace: &mut PlanTrace,
 ) -> Step<Pca> {
@@ -164,16 +393,51 @@ fn pca_step(
             count: 0,
             detail: "no points".into(),
         };
-        return (report, Err(FailureReason::EmptyCloud));
+        let detail = "No points reached the planner: the object's point set is empty.";
+        return (report, Err(Failure::new(FailureReason::EmptyCloud, detail)));
     }
     let t = Instant::now();
     let pca = match pca::principal_axis(points_in_world, params.min_points, params.min_eigen_ratio)
     {
         Ok(p) => p,
+        Err(pca::PcaFailure::Ambiguous { ratio, min_ratio })
+            if params.axis_fallback && up_known =>
+        {
+            let pca = pca::principal_components(points_in_world)
+                .expect("principal_axis saw points, so there are some");
+            trace.eigenvalues = pca.eigenvalues;
+            trace.axis_from_up = true;
+            let detail = format!(
+                "λ1/λ2 = {ratio:.3} < min_eigen_ratio = {min_ratio}: axis = up ({:.3}, {:.3}, {:.3}) (axis_fallback)",
+                up_in_world.x, up_in_world.y, up_in_world.z
+            );
+            let report = StageReport::since("pca", t, points_in_world.len(), detail);
+            return (report, Ok(pca));
+        }
         Err(e) => {
             let detail = format!("no principal axis: {e}");
             let report = StageReport::since("pca", t, points_in_world.len(), detail);
-            return (report, Err(FailureReason::NoPrincipalAxis));
+            let advice = match &e {
+                pca::PcaFailure::TooFewPoints { .. } => {
+                    "too few points for a principal axis: bring the camera closer, use a finer \
+                     voxel grid (--param filter.voxel.voxel_size_m=0.003) or lower --param min_points"
+                }
+                pca::PcaFailure::Coincident => "all points coincide: there is no object to grasp",
+                pca::PcaFailure::Ambiguous { .. } if !params.axis_fallback => {
+                    "the view is round (no dominant direction): set --param axis_fallback=true to \
+                     use up as the axis, or lower --param min_eigen_ratio"
+                }
+                pca::PcaFailure::Ambiguous { .. } => {
+                    "the view is round (no dominant direction) and up is unknown (no table \
+                     removed, no camera pose): pass --up X,Y,Z (or --camera for a world-frame \
+                     cloud) so that up can serve as the axis, or lower --param min_eigen_ratio"
+                }
+            };
+            let detail = format!("No principal axis ({e}): {advice}.");
+            return (
+                report,
+                Err(Failure::new(FailureReason::NoPrincipalAxis, detail)),
+            );
         }
     };
     trace.eigenvalues = pca.eigenvalues;
@@ -186,21 +450,32 @@ fn pca_step(
     (report, Ok(pca))
 }
 
-/// Step 3: the object frame of eq. (3) from the principal axis, the camera
-/// position P_s and "up", and the points in it (Fig. 2 d).
+/// Step 3: the object frame of eq. (3) (eq. 8 for a virtual viewpoint) from
+/// the principal axis, the camera position P_s and "up", and the points in it
+/// (Fig. 2 d).
 fn object_frame_step(
     points_in_world: &[Point3],
     pca: &Pca,
+    axis_in_world: &Vector3,
     camera_in_world: &Point3,
     up_in_world: &Vector3,
     trace: &mut PlanTrace,
 ) -> Step<()> {
     let t = Instant::now();
-    let axis = &pca.eigenvectors[0];
-    let Ok(frame) = ObjectFrame::new(pca.centroid, axis, camera_in_world, up_in_world) else {
-        let detail = "camera lies on the principal axis".into();
-        let report = StageReport::since("object_frame", t, points_in_world.len(), detail);
-        return (report, Err(FailureReason::NoPrincipalAxis));
+    let Ok(frame) = ObjectFrame::new(pca.centroid, axis_in_world, camera_in_world, up_in_world)
+    else {
+        let report = StageReport::since(
+            "object_frame",
+            t,
+            points_in_world.len(),
+            "camera lies on the principal axis".into(),
+        );
+        let detail = "The camera lies on the principal axis, so eq. (3) defines no closing \
+                      direction: view the object from its side (--camera).";
+        return (
+            report,
+            Err(Failure::new(FailureReason::NoPrincipalAxis, detail)),
+        );
     };
     trace.frame = Some(frame);
     trace.points_in_object = points_in_world.iter().map(|p| frame.to_object(p)).collect();
@@ -222,9 +497,20 @@ fn concave_hull_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()> 
     match concave_hull::alpha_shape(&trace.projected, params.hull_alpha_m) {
         Ok(h) => trace.hull = h,
         Err(e) => {
-            let detail = format!("no contour: {e}");
-            let report = StageReport::since("concave_hull", t, trace.projected.len(), detail);
-            return (report, Err(FailureReason::NoPrincipalAxis));
+            let report = StageReport::since(
+                "concave_hull",
+                t,
+                trace.projected.len(),
+                format!("no contour: {e}"),
+            );
+            let detail = format!(
+                "No concave hull of the {} projected points ({e}, hull_alpha_m = {} m): the \
+                 points are sparser than alpha or collinear; raise --param hull_alpha_m or \
+                 use a finer voxel grid.",
+                trace.projected.len(),
+                params.hull_alpha_m
+            );
+            return (report, Err(Failure::new(FailureReason::NoContour, detail)));
         }
     }
     let h = &trace.hull;
@@ -254,12 +540,21 @@ fn graspable_zone_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()
     match scan {
         Ok(z) => trace.zone = z,
         Err(e) => {
-            let detail = format!(
-                "scan refused: {:.3e} crossings over the guard {:.3e}",
-                e.crossings, e.limit
+            let report = StageReport::since(
+                "graspable_zone",
+                t,
+                0,
+                format!(
+                    "scan refused: {:.3e} crossings over the guard {:.3e}",
+                    e.crossings, e.limit
+                ),
             );
-            let report = StageReport::since("graspable_zone", t, 0, detail);
-            return (report, Err(FailureReason::TooWide));
+            let detail = format!(
+                "The scan of step 5 would need {:.3e} contour crossings (guard {:.3e}): \
+                 hull_alpha_m = {} m is far too large for scan_step_m = {} m; lower it.",
+                e.crossings, e.limit, params.hull_alpha_m, params.scan_step_m
+            );
+            return (report, Err(Failure::new(FailureReason::TooWide, detail)));
         }
     }
     let zone = &trace.zone;
@@ -276,10 +571,35 @@ fn graspable_zone_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()
         params.gripper_range_m,
         narrowest
     );
-    (
-        StageReport::since("graspable_zone", t, graspable, detail),
-        Ok(()),
-    )
+    let report = StageReport::since("graspable_zone", t, graspable, detail);
+    if graspable == 0 {
+        let detail = format!(
+            "No scanline fits the gripper: the narrowest of the {} is {:.1} mm across, the \
+             gripper range {:.1} mm; use a wider gripper (--gripper-range) or view the object \
+             across a narrower side.",
+            zone.scanlines.len(),
+            narrowest * 1e3,
+            params.gripper_range_m * 1e3
+        );
+        return (report, Err(Failure::new(FailureReason::TooWide, detail)));
+    }
+    (report, Ok(()))
+}
+
+/// The longest run of graspable scanlines with consecutive n.
+fn longest_graspable_run(zone: &graspable_zone::GraspableZone) -> usize {
+    let (mut best, mut run, mut last_n) = (0usize, 0usize, None::<i64>);
+    for s in &zone.scanlines {
+        if s.graspable {
+            run = if last_n == Some(s.n - 1) { run + 1 } else { 1 };
+            last_n = Some(s.n);
+            best = best.max(run);
+        } else {
+            run = 0;
+            last_n = None;
+        }
+    }
+    best
 }
 
 /// True when a candidate passes the step 6 limit on the side-line angle.
@@ -346,7 +666,7 @@ fn select_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()> {
         Ok(i) => i,
         Err(reason) => {
             let report = StageReport::since("select", t, 0, format!("no grasp: {reason:?}"));
-            return (report, Err(reason));
+            return (report, Err(selection_failure(reason, params, trace)));
         }
     };
     trace.chosen = Some(chosen);
@@ -359,6 +679,75 @@ fn select_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()> {
         c.width
     );
     (StageReport::since("select", t, 1, detail), Ok(()))
+}
+
+/// The `detail` of a failure of [`select::select_best`], in figures. No
+/// candidate at all (which `select_best` calls `too_wide`) is
+/// `short_graspable_zone` here when graspable scanlines exist: they are only
+/// fewer consecutive than a finger pad.
+fn selection_failure(reason: FailureReason, params: &PlannerParams, trace: &PlanTrace) -> Failure {
+    let cands = &trace.candidates;
+    let graspable = trace.zone.num_graspable();
+    if cands.is_empty() && graspable > 0 {
+        let detail = format!(
+            "{graspable} scanlines fit the {:.1} mm gripper, but at most {} consecutive, fewer \
+             than the {} a {:.0} mm finger pad spans (Δy {} m): the narrow part is too short; \
+             lower --param finger_pad_height_m or view the object from elsewhere.",
+            params.gripper_range_m * 1e3,
+            longest_graspable_run(&trace.zone),
+            trace.window_len,
+            params.finger_pad_height_m * 1e3,
+            params.scan_step_m
+        );
+        return Failure::new(FailureReason::ShortGraspableZone, detail);
+    }
+    let within: Vec<&Candidate> = cands.iter().filter(|c| within_xoy(c, params)).collect();
+    let detail = match reason {
+        FailureReason::UnbalancedXoy => {
+            let min_angle = cands
+                .iter()
+                .map(|c| c.xoy_angle)
+                .fold(f64::INFINITY, f64::min);
+            format!(
+                "Every one of the {} candidate windows has side lines {:.3} rad or more apart, \
+                 above max_xoy_angle_rad = {:.3} (eq. 5): the sides converge (a cone, a box \
+                 seen corner-on); view the object face-on, use a wider gripper to reach a \
+                 parallel part, or raise --param max_xoy_angle_rad.",
+                cands.len(),
+                min_angle,
+                params.max_xoy_angle_rad
+            )
+        }
+        FailureReason::UnbalancedXoz => {
+            let min_dz = within
+                .iter()
+                .map(|c| c.xoz_dz)
+                .fold(f64::INFINITY, f64::min);
+            if min_dz.is_finite() {
+                format!(
+                    "Of the {} windows within the XOY limit, the smallest ΔZ (eq. 10) is {:.1} mm, \
+                     not below max_xoz_dz_m = {:.1} mm: the two contact sides lie at different \
+                     depths; view the object from elsewhere or raise --param max_xoz_dz_m.",
+                    within.len(),
+                    min_dz * 1e3,
+                    params.max_xoz_dz_m * 1e3
+                )
+            } else {
+                format!(
+                    "None of the {} windows within the XOY limit has points on both contact \
+                     sides (eq. 9, contact_band_m = {} m): the cloud is too sparse at its \
+                     edges; use a finer voxel grid or raise --param contact_band_m.",
+                    within.len(),
+                    params.contact_band_m
+                )
+            }
+        }
+        _ => format!(
+            "No candidate window: no scanline fits the {:.1} mm gripper.",
+            params.gripper_range_m * 1e3
+        ),
+    };
+    Failure::new(reason, detail)
 }
 
 /// The contract's grasp (world frame) from what the steps left in `trace`:
@@ -374,6 +763,9 @@ fn grasp_of(
         schema: GRASP_SCHEMA.to_string(),
         status: GraspStatus::NoGrasp,
         failure: trace.failure,
+        detail: trace.failure_detail.clone(),
+        up: None,
+        up_source: None,
         frame: GraspFrame::World,
         position: None,
         approach: None,

@@ -45,6 +45,14 @@ pub struct PlanTrace {
     pub chosen: Option<usize>,
     /// Why there is no grasp, if so.
     pub failure: Option<FailureReason>,
+    /// The sentence for the grasp's `detail` when there is no grasp.
+    pub failure_detail: Option<String>,
+    /// True when the principal axis is "up", not PCA's μ1 (PCA was ambiguous;
+    /// `PlannerParams::axis_fallback`).
+    pub axis_from_up: bool,
+    /// The turn of this view's camera about the principal axis from the real
+    /// camera (a Sec. V virtual viewpoint; 0 for the eq. 3 view), radians.
+    pub view_theta_rad: f64,
     /// The limits used, for the pictures: [max_xoy_angle_rad, max_xoz_dz_m].
     pub limits: [f64; 2],
     /// The contact band of eq. (9) used, metres.

@@ -259,11 +259,16 @@ pub(crate) fn make_cloud(
     frame: CloudFrame,
     world_from_camera: Option<Isometry3>,
 ) -> Cloud {
+    let (up_in_world, up_source) = match frame {
+        CloudFrame::World => (crate::geom::Vector3::z(), super::UpSource::WorldZ),
+        CloudFrame::Camera => super::default_up(world_from_camera.as_ref()),
+    };
     Cloud {
         points,
         frame,
         world_from_camera,
-        up_hint_in_world: None,
+        up_in_world,
+        up_source,
     }
 }
 
