@@ -41,17 +41,131 @@ fn every_shared_cloud_gives_a_grasp_or_a_typed_failure() {
         assert_eq!(value["schema"], "pcagrasp.grasp/1");
         match out.grasp.status {
             GraspStatus::Ok => assert!(out.grasp.failure.is_none() && out.grasp.width.is_some()),
-            GraspStatus::NoGrasp => assert!(out.grasp.failure.is_some(), "{name}"),
+            GraspStatus::NoGrasp => {
+                assert!(out.grasp.failure.is_some(), "{name}");
+                let detail = out.grasp.detail.as_deref().unwrap_or_default();
+                assert!(
+                    detail.len() > 20,
+                    "{name}: no actionable detail: {detail:?}"
+                );
+            }
         }
         eprintln!("{name}: {:?} {:?}", out.grasp.status, out.grasp.failure);
     }
 }
 
+/// README "On the real scans": the table's rows, printed with `--nocapture`,
+/// for the default planner and the paper's (`axis_fallback = false`,
+/// `view_turn_max_rad = 0`).
+#[test]
+fn print_the_real_scan_table() {
+    let paper = PlannerParams {
+        axis_fallback: false,
+        view_turn_max_rad: 0.0,
+        ..Default::default()
+    };
+    for name in [
+        "milk.pcd",
+        "milk_cartoon_all_small_clorox.pcd",
+        "table_scene_mug_stereo_textured.pcd",
+        "table_mug.pcd",
+    ] {
+        for (label, params) in [
+            ("default", PlannerParams::default()),
+            ("paper", paper.clone()),
+        ] {
+            let g = plan_file(name, &params).grasp;
+            let turn = g
+                .views
+                .iter()
+                .find(|v| v.status == GraspStatus::Ok)
+                .and_then(|v| v.theta_rad)
+                .map(|t| format!(", turned {:.0}°", t.to_degrees()))
+                .unwrap_or_default();
+            let pca = g
+                .stages
+                .iter()
+                .find(|s| s.name == "pca")
+                .map(|s| s.detail.clone());
+            match g.status {
+                GraspStatus::Ok => eprintln!(
+                    "| `{name}` | {label} | grasp, width {:.1} mm, XOY {:.3} rad, ΔZ {:.1} mm{turn} | {} |",
+                    g.width.unwrap() * 1e3,
+                    g.xoy_angle.unwrap(),
+                    g.xoz_dz.unwrap() * 1e3,
+                    pca.unwrap_or_default()
+                ),
+                GraspStatus::NoGrasp => eprintln!(
+                    "| `{name}` | {label} | `no_grasp: {}` | {} |",
+                    serde_json::to_value(g.failure)
+                        .unwrap()
+                        .as_str()
+                        .unwrap_or(""),
+                    g.detail.unwrap_or_default()
+                ),
+            }
+        }
+    }
+}
+
+/// Both mug scans: PCA is ambiguous (body plus handle make the view round,
+/// λ1/λ2 < 1.2), so the removed table's normal is the axis
+/// (`axis_fallback`), and where eq. (3)'s closing direction crosses the
+/// handle the view is turned about that axis (`view_turn_max_rad`): the grasp
+/// closes across the mug's body (about 8 cm), within the 85 mm range, not on
+/// the handle (1–2 cm thick) nor across body and handle (11–12 cm). The
+/// paper's settings still give `no_principal_axis`, with a detail.
+#[test]
+fn both_mug_scans_are_grasped_across_the_body() {
+    for name in ["table_scene_mug_stereo_textured.pcd", "table_mug.pcd"] {
+        let out = plan_file(name, &PlannerParams::default());
+        let g = &out.grasp;
+        assert_eq!(
+            g.status,
+            GraspStatus::Ok,
+            "{name}: {:?} {:?}",
+            g.failure,
+            g.detail
+        );
+        assert!(
+            out.trace.axis_from_up,
+            "{name}: the axis is the table normal"
+        );
+        let width = g.width.unwrap();
+        assert!(
+            (0.065..=0.085).contains(&width),
+            "{name}: width {width} is not the body's"
+        );
+        let plane = g.support_plane.as_ref().unwrap();
+        let p = v(g.position.unwrap());
+        let height = v(plane.normal).dot(&p) + plane.offset;
+        assert!(height > 0.01, "{name}: grasp {height:.3} m above the table");
+        // The grasp's centre lies within the body's radius of the object's
+        // vertical axis through the centroid (the handle lies 4–7.5 cm out).
+        let frame = g.object_frame.unwrap();
+        let d = p - v(frame.origin);
+        let off_axis = (d - v(frame.y) * d.dot(&v(frame.y))).norm();
+        assert!(
+            off_axis < 0.04,
+            "{name}: grasp {off_axis:.3} m off the axis"
+        );
+        let paper = PlannerParams {
+            axis_fallback: false,
+            view_turn_max_rad: 0.0,
+            ..Default::default()
+        };
+        let g = plan_file(name, &paper).grasp;
+        assert_eq!(g.failure, Some(FailureReason::NoPrincipalAxis), "{name}");
+        assert!(g.detail.unwrap().contains("min_eigen_ratio"));
+    }
+}
+
 /// `milk.pcd` is a carton seen about 14 cm across, corner-on. With the
 /// default 85 mm range only the converging roof of its gable top fits the
-/// gripper, so the answer is a grasp high on the carton or a typed no-grasp
-/// (`too_wide`, or `unbalanced_xoy` when the fitting scanlines are the
-/// roof's slopes, whose side lines are far from parallel).
+/// gripper, so the answer is a grasp high on the carton (the default's
+/// turned views find the top fin) or a typed no-grasp (`too_wide`, or
+/// `unbalanced_xoy` when the fitting scanlines are the roof's slopes, whose
+/// side lines are far from parallel: the paper's single view).
 #[test]
 fn milk_carton_is_too_wide_for_85_mm_but_for_its_gable_top() {
     let out = plan_file("milk.pcd", &PlannerParams::default());
@@ -205,7 +319,14 @@ fn plan_command_exit_codes_and_pictures() {
 
     let dir = tempfile::tempdir().unwrap();
     let plots = dir.path().join("plots");
-    let (code, stdout, _) = pcagrasp(&["plan", milk, "--plot", plots.to_str().unwrap()]);
+    let (code, stdout, _) = pcagrasp(&[
+        "plan",
+        milk,
+        "--plot",
+        plots.to_str().unwrap(),
+        "--param",
+        "view_turn_max_rad=0",
+    ]);
     assert_eq!(code, 1);
     let g: Grasp = serde_json::from_str(&stdout).unwrap();
     assert_eq!(g.status, GraspStatus::NoGrasp);

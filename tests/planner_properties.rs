@@ -177,9 +177,10 @@ fn empty_few_and_degenerate_inputs_are_typed_no_grasps() {
     let line: Vec<Point3> = (0..500)
         .map(|i| Point3::new(0.0, 0.0, i as f64 * 1e-3))
         .collect();
+    // A line has a principal axis but no area: no hull (step 4), not risk 1.
     assert_eq!(
         plan(&line, &camera, &up).failure,
-        Some(FailureReason::NoPrincipalAxis)
+        Some(FailureReason::NoContour)
     );
     // Camera on the principal axis.
     assert_eq!(

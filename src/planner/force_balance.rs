@@ -74,7 +74,11 @@ pub fn delta_z(mean_z_left: f64, mean_z_right: f64) -> f64 {
 /// Deviation from paper: eq. (9) takes the points whose x lies between two
 /// adjacent red (side) points; our contour crossings are exact, so we take a
 /// band of ± `band_m` around each crossing instead, which is the strip the
-/// finger pad touches.
+/// finger pad touches. The two bands are exclusive: a point within both
+/// (a section narrower than 2 · `band_m`, a stem or a thin handle) goes to
+/// the nearer crossing, and one exactly midway to neither. Overlapping
+/// bands would put the same points in both means and drive ΔZ to 0 on every
+/// narrow section, whatever its real depth difference.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ContactSums {
     /// Left contact points per slot.
@@ -133,11 +137,11 @@ impl ContactSums {
             if !line.graspable {
                 continue;
             }
-            if (p.x - line.left).abs() <= band_m {
+            let (to_left, to_right) = ((p.x - line.left).abs(), (p.x - line.right).abs());
+            if to_left <= band_m && to_left < to_right {
                 s.num_left[slot] += 1;
                 s.sum_z_left[slot] += p.z;
-            }
-            if (p.x - line.right).abs() <= band_m {
+            } else if to_right <= band_m && to_right < to_left {
                 s.num_right[slot] += 1;
                 s.sum_z_right[slot] += p.z;
             }
@@ -203,5 +207,44 @@ mod tests {
         assert_eq!((s.num_left[0], s.num_right[0]), (2, 1));
         let dz = delta_z(s.sum_z_left[0] / 2.0, s.sum_z_right[0]);
         assert!((dz - 0.009).abs() < 1e-15);
+    }
+
+    /// A 6 mm stem whose face is slanted in depth: z rises 1 mm per mm of x,
+    /// so the left half's points lie 3 mm shallower than the right half's.
+    /// With the default 5 mm bands both overlap the whole stem; exclusive
+    /// bands give each point to the nearer side, so ΔZ is the slant's 3 mm
+    /// (left mean at x = 1.5 mm, right at 4.5 mm), not 0.
+    #[test]
+    fn stem_narrower_than_two_bands_keeps_its_delta_z() {
+        let width = 0.006;
+        let zone = GraspableZone {
+            y_min: 0.0,
+            y_max: 0.0,
+            step: 0.005,
+            scanlines: vec![Scanline {
+                n: 0,
+                y: 0.0,
+                crossings: vec![0.0, width],
+                left: 0.0,
+                right: width,
+                graspable: true,
+            }],
+        };
+        // 61 points across, 0.1 mm apart; the middle one (x = 3 mm) is in neither band.
+        let pts: Vec<Point3> = (0..=60)
+            .map(|i| {
+                let x = i as f64 * 1e-4;
+                Point3::new(x, 0.0, 0.1 + x)
+            })
+            .collect();
+        let s = ContactSums::new(&zone, &pts, 0.005);
+        assert_eq!((s.num_left[0], s.num_right[0]), (30, 30));
+        let dz = delta_z(
+            s.sum_z_left[0] / s.num_left[0] as f64,
+            s.sum_z_right[0] / s.num_right[0] as f64,
+        );
+        assert!((dz - 0.0031).abs() < 1e-9, "ΔZ = {dz}");
+        // No point is counted on both sides.
+        assert!(s.num_left[0] + s.num_right[0] <= pts.len());
     }
 }

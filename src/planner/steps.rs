@@ -688,13 +688,33 @@ fn select_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()> {
 fn selection_failure(reason: FailureReason, params: &PlannerParams, trace: &PlanTrace) -> Failure {
     let cands = &trace.candidates;
     let graspable = trace.zone.num_graspable();
-    if cands.is_empty() && graspable > 0 {
+    let run = longest_graspable_run(&trace.zone);
+    if cands.is_empty() && run < 2 {
+        // Lone scanlines touching the contour's tip (width near 0) fit any
+        // gripper but are no part to grasp: the object is too wide.
+        let widest_fit = trace
+            .zone
+            .scanlines
+            .iter()
+            .map(|s| s.right - s.left)
+            .filter(|w| *w > params.gripper_range_m)
+            .fold(f64::INFINITY, f64::min);
         let detail = format!(
-            "{graspable} scanlines fit the {:.1} mm gripper, but at most {} consecutive, fewer \
+            "No part fits the gripper: apart from {graspable} isolated scanline(s) at the \
+             contour's tips, the narrowest scanline is {:.1} mm across, the gripper range \
+             {:.1} mm; use a wider gripper (--gripper-range) or view the object across a \
+             narrower side.",
+            widest_fit * 1e3,
+            params.gripper_range_m * 1e3
+        );
+        return Failure::new(FailureReason::TooWide, detail);
+    }
+    if cands.is_empty() {
+        let detail = format!(
+            "{graspable} scanlines fit the {:.1} mm gripper, but at most {run} consecutive, fewer \
              than the {} a {:.0} mm finger pad spans (Δy {} m): the narrow part is too short; \
              lower --param finger_pad_height_m or view the object from elsewhere.",
             params.gripper_range_m * 1e3,
-            longest_graspable_run(&trace.zone),
             trace.window_len,
             params.finger_pad_height_m * 1e3,
             params.scan_step_m
