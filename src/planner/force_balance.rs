@@ -212,8 +212,8 @@ mod tests {
     /// A 6 mm stem whose face is slanted in depth: z rises 1 mm per mm of x,
     /// so the left half's points lie 3 mm shallower than the right half's.
     /// With the default 5 mm bands both overlap the whole stem; exclusive
-    /// bands give each point to the nearer side, so ΔZ is the slant's 3 mm
-    /// (left mean at x = 1.5 mm, right at 4.5 mm), not 0.
+    /// bands give each point to the nearer side, so ΔZ is the slant's 3.1 mm
+    /// (left mean at x = 1.45 mm, right at 4.55 mm), not 0.
     #[test]
     fn stem_narrower_than_two_bands_keeps_its_delta_z() {
         let width = 0.006;
