@@ -200,3 +200,56 @@ fn look_at_centroid(
     // face_towards: +Z toward the target, +Y as close to `up` given.
     Isometry3::face_towards(&camera_in_world, &centroid, &down)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn up_follows_the_pose_rule_and_with_up_overrides_it() {
+        let pts = vec![Point3::new(0.0, 0.0, 1.0), Point3::new(0.1, 0.0, 1.0)];
+        let c = Cloud::in_camera(pts.clone(), None);
+        assert_eq!(
+            (c.up_in_world, c.up_source),
+            (-Vector3::y(), UpSource::CameraMinusY)
+        );
+        let posed = Cloud::in_camera(pts.clone(), Some(Isometry3::translation(0.0, 0.0, 1.0)));
+        assert_eq!(
+            (posed.up_in_world, posed.up_source),
+            (Vector3::z(), UpSource::WorldZ)
+        );
+        let given = c
+            .clone()
+            .with_up(Vector3::new(0.0, 0.0, 3.0))
+            .expect("non-zero");
+        assert_eq!(
+            (given.up_in_world, given.up_source),
+            (Vector3::z(), UpSource::Given)
+        );
+        assert!(c.clone().with_up(Vector3::zeros()).is_none());
+        assert!(c.with_up(Vector3::new(f64::NAN, 0.0, 1.0)).is_none());
+    }
+
+    /// `plan --camera` on a cloud with no pose: a world-frame cloud, up +Z,
+    /// the sensor at the given point looking at the centroid, image up = +Z.
+    #[test]
+    fn camera_on_a_poseless_cloud_makes_it_world_z_up_looking_at_the_centroid() {
+        let pts = vec![Point3::new(0.0, 0.0, 0.1), Point3::new(0.0, 0.0, 0.3)];
+        let moved = Cloud::in_camera(pts.clone(), None).with_camera_at(Point3::new(1.0, 0.0, 0.2));
+        assert_eq!(moved.frame, CloudFrame::World);
+        assert_eq!(moved.points, pts);
+        assert_eq!(
+            (moved.up_in_world, moved.up_source),
+            (Vector3::z(), UpSource::WorldZ)
+        );
+        let pose = moved.world_from_camera.expect("a pose now");
+        let forward = pose * Vector3::z();
+        assert!((forward - -Vector3::x()).norm() < 1e-12, "{forward:?}");
+        let image_down = pose * Vector3::y();
+        assert!(
+            (image_down - -Vector3::z()).norm() < 1e-12,
+            "{image_down:?}"
+        );
+        assert!((moved.camera_in_world() - Point3::new(1.0, 0.0, 0.2)).norm() < 1e-12);
+    }
+}

@@ -823,3 +823,37 @@ fn grasp_of(
     }
     grasp
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn turns_alternate_nearest_first_and_zero_disables() {
+        let t = turn_angles(0.6, 0.2);
+        let want = [0.2, -0.2, 0.4, -0.4, 0.6, -0.6];
+        assert_eq!(t.len(), want.len());
+        for (a, b) in t.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12, "{t:?}");
+        }
+        assert!(turn_angles(0.0, 0.2).is_empty());
+        assert!(turn_angles(0.1, 0.2).is_empty());
+    }
+
+    #[test]
+    fn a_turned_camera_keeps_its_distance_and_height_along_the_axis() {
+        let frame = ObjectFrame::new(
+            Point3::new(0.0, 0.0, 0.1),
+            &Vector3::z(),
+            &Point3::new(0.6, 0.0, 0.4),
+            &Vector3::z(),
+        )
+        .expect("camera off axis");
+        let camera = Point3::new(0.6, 0.0, 0.4);
+        let turned = turned_camera(&camera, &frame, std::f64::consts::FRAC_PI_2);
+        assert!(
+            (turned - Point3::new(0.0, 0.6, 0.4)).norm() < 1e-12,
+            "{turned:?}"
+        );
+    }
+}
