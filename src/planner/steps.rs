@@ -16,6 +16,7 @@ use super::pca::{self, Pca};
 use super::select::{self, Candidate};
 use super::trace::{PlanOutcome, PlanTrace};
 use super::{force_balance, graspable_zone};
+use crate::cloud::UpSource;
 use crate::geom::{Point3, Vector3};
 use crate::report::{StageReport, millis_since};
 
@@ -23,7 +24,8 @@ use crate::report::{StageReport, millis_since};
 ///
 /// `camera_in_world` is the sensor position P_s of eq. (3); `up_in_world`
 /// fixes the sign of the principal axis (scene.md: world +Z, or the camera's
-/// −Y for a camera-frame cloud). Returns `Err` only for non-finite input or
+/// −Y for a camera-frame cloud) and, being given, is the axis when PCA's is
+/// ambiguous ([`PlannerParams::axis_fallback`]). Returns `Err` only for non-finite input or
 /// bad parameters; every planning failure is a `no_grasp` [`Grasp`].
 /// `millis` is the wall time of this call (the caller adds filtering).
 ///
@@ -50,14 +52,18 @@ pub fn plan_object(
     check_points(points_in_world)?;
     check_camera(&camera_in_world.coords)?;
     check_up(up_in_world)?;
-    Ok(plan_checked(
+    // The caller's up is a witness (it is given), so it may stand in for an
+    // ambiguous axis (`axis_fallback`).
+    let mut outcome = plan_checked(
         points_in_world,
         camera_in_world,
         up_in_world,
         true,
         params,
         start,
-    ))
+    );
+    outcome.grasp.up_source = Some(UpSource::Given);
+    Ok(outcome)
 }
 
 /// [`PlanError::NonFinite`] naming the first point with a NaN or infinite coordinate.
