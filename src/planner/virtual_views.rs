@@ -308,7 +308,7 @@ pub fn plan_dual(
             &points,
             &cloud.camera_in_world(),
             &(world_from_camera * Vector3::z()),
-            Some(&cloud.up_in_world()),
+            Some(&cloud.up_in_world),
             &params.filter,
         )
     };
@@ -317,7 +317,7 @@ pub fn plan_dual(
         .plane
         .or(head_filter.plane)
         .map(|fit| fit.plane.normal)
-        .unwrap_or_else(|| hand.up_in_world());
+        .unwrap_or(hand.up_in_world);
     let plane = hand_filter.plane.or(head_filter.plane);
     // Fig. 18 g: the "big" partial cloud, head points first.
     let t = Instant::now();
@@ -404,11 +404,12 @@ pub fn plan_fused(
 /// view that got furthest.
 fn failure_rank(f: FailureReason) -> u8 {
     match f {
-        FailureReason::EmptyCloud => 0,
+        FailureReason::EmptyCloud | FailureReason::TooNearCamera => 0,
         FailureReason::NoPrincipalAxis => 1,
-        FailureReason::TooWide => 2,
-        FailureReason::UnbalancedXoy => 3,
-        FailureReason::UnbalancedXoz => 4,
+        FailureReason::NoContour => 2,
+        FailureReason::TooWide | FailureReason::ShortGraspableZone => 3,
+        FailureReason::UnbalancedXoy => 4,
+        FailureReason::UnbalancedXoz => 5,
     }
 }
 
@@ -607,6 +608,10 @@ fn plan_fused_checked(
         z: f.z_in_world.into(),
     });
     grasp.failure = failure;
+    grasp.up = Some((*up_in_world).into());
+    if failure.is_some() {
+        grasp.detail = Some(dual_failure_detail(&views, chosen, params));
+    }
     if let (None, Some(c), Some(frame)) = (failure, view.candidate.as_ref(), view.frame) {
         grasp.status = GraspStatus::Ok;
         grasp.position = view.position_in_world().map(|p| p.coords.into());
@@ -622,6 +627,31 @@ fn plan_fused_checked(
     out.views = views;
     out.fused_in_world = fused;
     out
+}
+
+/// The `detail` sentence of a two-camera `no_grasp`: what the views found and what to change.
+fn dual_failure_detail(
+    views: &[VirtualView],
+    chosen: Option<(usize, f64)>,
+    params: &PlannerParams,
+) -> String {
+    match chosen {
+        Some((_, dz)) => format!(
+            "every virtual viewpoint's best XOY candidate has ΔZ of at least {:.1} mm, above \
+             Z_dif_max {:.1} mm: raise max_xoz_dz_m, or look from between the cameras' sides \
+             where the object's faces are seen whole",
+            dz * 1e3,
+            params.max_xoz_dz_m * 1e3
+        ),
+        None => format!(
+            "none of the {} virtual viewpoints between the hand and head cameras has a \
+             candidate within the gripper range {:.0} mm and the XOY limit {:.3} rad: a wider \
+             gripper, or cameras that see a narrower side of the object",
+            views.len(),
+            params.gripper_range_m * 1e3,
+            params.max_xoy_angle_rad
+        ),
+    }
 }
 
 /// A `no_grasp` grasp seen from the hand camera, to be filled in.
@@ -646,6 +676,9 @@ fn empty_grasp(hand_camera_in_world: &Point3, num_points: usize) -> Grasp {
         support_plane: None,
         views: Vec::new(),
         next_view: None,
+        detail: None,
+        up: None,
+        up_source: None,
     }
 }
 
@@ -683,7 +716,7 @@ fn plan_view(
     let projection: Vec<Xy> = points_in_object.iter().map(|p| [p.x, p.y]).collect();
     let projected = concave_hull::thin_projection(&projection, params.hull_grid_m);
     let Ok(hull) = concave_hull::alpha_shape(&projected, params.hull_alpha_m) else {
-        view.failure = Some(FailureReason::NoPrincipalAxis);
+        view.failure = Some(FailureReason::NoContour);
         return view;
     };
     // Step 5, eq. (4).
