@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::viewpoint_change::ViewMove;
 use crate::report::StageReport;
 
 /// The schema tag every grasp carries.
@@ -157,6 +158,13 @@ pub struct ViewReport {
     pub position: Option<[f64; 3]>,
     /// Points the planner used at this view.
     pub points: usize,
+    /// Extra: the point the (real) camera looked at, metres; with `camera` its pose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub look_at: Option<[f64; 3]>,
+    /// Extra: the move this view suggested when it gave no grasp (paper Sec. II.C); the
+    /// next view's `camera` is its `camera`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub next_view: Option<NextView>,
 }
 
 /// Extra field `next_view`: a camera pose to try next (paper Sec. II.C, eq. 6), in the
@@ -167,6 +175,18 @@ pub struct NextView {
     pub camera: [f64; 3],
     /// The point the camera should look at (the object's centroid).
     pub look_at: [f64; 3],
+    /// α: angle between the view direction and the main plane about the principal axis,
+    /// radians in [0, π/2] (`planner::viewpoint_change`).
+    pub alpha_rad: f64,
+    /// β: the signed rotation about the principal axis (right-handed about the object
+    /// frame's y) from the old sensor point to `camera`, eq. (6), radians.
+    pub beta_rad: f64,
+    /// `normal` (W_m < G_r, β = π/2 − α) or `tangent` (W_m ≥ G_r, β = α): paper Fig. 11.
+    pub view_move: ViewMove,
+    /// W_m: width of the main plane across the principal axis, metres.
+    pub main_plane_width_m: f64,
+    /// Unit normal of the main plane, toward the old camera's side.
+    pub main_plane_normal: [f64; 3],
 }
 
 /// Extra field `cluster`: the Euclidean cluster chosen as the object

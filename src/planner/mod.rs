@@ -14,6 +14,9 @@
 //!    depth difference ΔZ (step 7, eq. 9–10);
 //! 6. [`select`]: candidate windows and the best one.
 //!
+//! When a view gives no grasp, [`next_viewpoint`] ([`viewpoint_change`], paper Sec. II.C)
+//! suggests where to look next; [`plan`] puts it in the grasp's `next_view`.
+//!
 //! The paper's four failure risks come back as a [`Grasp`] with
 //! `status: no_grasp` and a [`FailureReason`], never as an `Err`; `Err` is
 //! only for bad input ([`PlanError`]). [`PlannerParams`] holds the tuning,
@@ -32,6 +35,7 @@ pub mod plot;
 pub mod select;
 mod steps;
 mod trace;
+pub mod viewpoint_change;
 
 pub use error::PlanError;
 pub use grasp::{
@@ -42,3 +46,4 @@ pub use params::PlannerParams;
 pub use pipeline::plan;
 pub use steps::plan_object;
 pub use trace::{PlanOutcome, PlanTrace};
+pub use viewpoint_change::{NoNextView, ViewpointChange, ViewpointParams, next_viewpoint};

@@ -10,6 +10,7 @@ use super::grasp::{ClusterJson, PlaneJson};
 use super::params::PlannerParams;
 use super::steps::{check_camera, check_points, check_up, plan_checked};
 use super::trace::PlanOutcome;
+use super::viewpoint_change::{ViewpointParams, next_viewpoint};
 use crate::cloud::filter::{FilterOutput, filter_scene};
 use crate::cloud::{Cloud, CloudFrame};
 use crate::geom::{Point3, Vector3};
@@ -30,7 +31,9 @@ use crate::report::millis_since;
 ///
 /// The grasp's `millis` covers filtering and planning; `stages` lists the
 /// filter stages then the planner's; `points` counts the object's points;
-/// the extra fields `cluster` and `support_plane` say what was isolated.
+/// the extra fields `cluster` and `support_plane` say what was isolated, and a `no_grasp`
+/// after steps 5–7 carries `next_view`, the viewpoint change of Sec. II.C
+/// ([`next_viewpoint`] with the default [`ViewpointParams`]).
 ///
 /// ```
 /// use pcagrasp::cloud::Cloud;
@@ -91,8 +94,11 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
         normal: fit.plane.normal.into(),
         offset: fit.plane.offset_m,
     });
-    grasp.millis = millis_since(start);
     outcome.filter = Some(filtered);
+    // Paper Sec. II.C: where to look next when this view gave no grasp.
+    let change = next_viewpoint(&outcome, params, &ViewpointParams::default());
+    outcome.grasp.next_view = change.ok().map(|c| c.next_view());
+    outcome.grasp.millis = millis_since(start);
     Ok(outcome)
 }
 
