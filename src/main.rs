@@ -133,6 +133,11 @@ struct GraspArgs {
     /// Number of trials from seeded viewpoints.
     #[arg(long, default_value_t = 1)]
     trials: usize,
+    /// Most views per trial (paper Sec. II.C): on a `no_grasp` the camera moves by the
+    /// viewpoint change (eq. 6) and the object is scanned and planned again; the grasp's
+    /// `views` lists every view tried. 1 = a single view.
+    #[arg(long, value_name = "K", default_value_t = pcagrasp::experiment::closed_loop::DEFAULT_MAX_VIEWS)]
+    max_views: usize,
 }
 
 #[derive(clap::Args, Debug)]
@@ -338,6 +343,7 @@ fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
     use pcagrasp::experiment::{GraspTrials, run_grasp_trials};
     use pcagrasp::sim::{Gripper, TrialParams};
     anyhow::ensure!(args.trials >= 1, "--trials: must be at least 1");
+    anyhow::ensure!(args.max_views >= 1, "--max-views: must be at least 1");
     let object = pcagrasp::objects::load_object(&args.object)?;
     let gripper = Gripper::from_urdf(Gripper::default_urdf_path())?;
     let report = run_grasp_trials(&GraspTrials {
@@ -349,8 +355,17 @@ fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
         num_trials: args.trials,
         gripper: &gripper,
         trial: TrialParams::default(),
+        max_views: args.max_views,
     })
     .with_context(|| args.object.display().to_string())?;
+    for record in &report.records {
+        for (index, view) in record.grasp.views.iter().enumerate() {
+            eprintln!(
+                "{}",
+                pcagrasp::experiment::closed_loop::view_line(index, view)
+            );
+        }
+    }
     println!("{}", serde_json::to_string_pretty(&report.to_json())?);
     if let Some(line) = report.summary_line() {
         eprintln!("{line}");

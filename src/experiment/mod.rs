@@ -18,8 +18,11 @@
 //! - [`tables`] and [`summary`]: the result files as text (pure functions of the results).
 //! - [`write`]: the result folder ([`write_results`]), each file written through a
 //!   temporary file and a rename, with the git revision in `metadata.json`.
+//! - [`closed_loop`]: the viewpoint change of paper Sec. II.C in simulation
+//!   ([`plan_with_viewpoint_changes`], `pcagrasp grasp --max-views K`).
 //! - [`stats`]: Wilson interval and Spearman ρ (its p-value from `statrs`' Student t).
 
+pub mod closed_loop;
 pub mod config;
 mod error;
 pub mod runner;
@@ -28,6 +31,7 @@ pub mod summary;
 pub mod tables;
 pub mod write;
 
+pub use closed_loop::{ClosedLoopParams, ClosedLoopPlan, ViewScan, plan_with_viewpoint_changes};
 pub use config::{Experiment, RawExperiment};
 pub use error::ExperimentError;
 pub use runner::{

@@ -23,6 +23,7 @@ use crate::sensor::{
 };
 use crate::sim::{Gripper, TrialOutcome, TrialParams, run_trial};
 
+use super::closed_loop::{ClosedLoopParams, plan_with_viewpoint_changes};
 use super::config::Experiment;
 use super::error::ExperimentError;
 use super::stats::{Z_95, wilson_interval};
@@ -40,7 +41,7 @@ pub fn trial_seed(base_seed: u64, object_index: usize, viewpoint: usize) -> u64 
 }
 
 /// The noise seed of a scan, derived from its trial seed (the viewpoint uses the seed itself).
-fn noise_seed(seed: u64) -> u64 {
+pub(super) fn noise_seed(seed: u64) -> u64 {
     splitmix64(seed ^ 0x6e6f_6973_655f_7365)
 }
 
@@ -390,6 +391,9 @@ pub struct GraspTrials<'a> {
     pub gripper: &'a Gripper,
     /// The physics trial's parameters.
     pub trial: TrialParams,
+    /// Most views per trial, K (paper Sec. II.C: on a `no_grasp` the camera moves and the
+    /// object is scanned and planned again; [`super::closed_loop`]); 1 is a single view.
+    pub max_views: usize,
 }
 
 /// What [`run_grasp_trials`] gave: one record per trial, in trial order.
@@ -447,7 +451,9 @@ impl GraspTrialsReport {
 }
 
 /// Runs the trials of `req` (the scene is built once): each scans from its camera, plans
-/// with the gripper's planner parameters and executes in physics.
+/// with the gripper's planner parameters (moving the camera and planning again on a
+/// `no_grasp`, up to `max_views` views: [`plan_with_viewpoint_changes`]) and executes the
+/// final grasp in physics.
 ///
 /// # Errors
 /// As [`run_experiment`]: a sensor, planner or simulation input error; a failed grasp is a
@@ -463,7 +469,7 @@ pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, Expe
                 Some(eye) => eye,
                 None => viewpoint_for(seed, target, &ViewpointSampler::default())?,
             };
-            let sp = scan_and_plan(&ScanRequest {
+            let request = ScanRequest {
                 object: req.object,
                 scene: &scene,
                 viewpoint: k,
@@ -472,7 +478,12 @@ pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, Expe
                 noise: req.noise,
                 seed,
                 planner: &planner,
-            })?;
+            };
+            let views = ClosedLoopParams {
+                max_views: req.max_views,
+                ..ClosedLoopParams::default()
+            };
+            let sp = plan_with_viewpoint_changes(&request, &views)?.scan_plan();
             Trial {
                 object_index: 0,
                 object: req.object,

@@ -42,6 +42,9 @@
 //! the second, so the same rule is applied to the earlier failures. No move is suggested for
 //! risk 1 (no principal axis: nothing to rotate about) or an empty cloud ([`NoNextView`]).
 
+// `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use serde::{Deserialize, Serialize};
 
 use super::force_balance::ContactSums;
@@ -129,7 +132,8 @@ impl std::fmt::Display for NoNextView {
 /// the principal-axis direction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MainPlane {
-    /// A point on the plane: the mean of its inlier points.
+    /// A point on the plane: the mean of its inlier points across the axis, at the
+    /// centroid's height along it.
     pub point_in_world: Point3,
     /// Unit normal, ⟂ the principal axis, pointing to the camera's side.
     pub normal_in_world: Vector3,
@@ -146,10 +150,10 @@ pub struct MainPlane {
 }
 
 /// What [`next_viewpoint`] suggests, world frame (metres, radians).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ViewpointChange {
-    /// The best grasp area's window of scanlines: its y range in the object frame, metres.
-    pub area_y_range: [f64; 2],
+    /// The best grasp area: its window of scanlines and figures, object frame.
+    pub area: Candidate,
     /// The main plane.
     pub main_plane: MainPlane,
     /// α: angle between the view direction and the main plane about the principal axis,
@@ -347,9 +351,8 @@ pub fn main_plane(
     let lo = along.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = along.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let to_world = |v: [f64; 2]| frame.x_in_world * v[0] + frame.z_in_world * v[1];
-    let mean_y = 0.0; // the plane holds Y; its point is given at the centroid's height
     Some(MainPlane {
-        point_in_world: frame.to_world(&Point3::new(p[0], mean_y, p[1])),
+        point_in_world: frame.to_world(&Point3::new(p[0], 0.0, p[1])),
         normal_in_world: to_world(normal),
         tangent_in_world: to_world(tangent),
         tangent_xz: tangent,
@@ -420,7 +423,7 @@ pub fn next_viewpoint(
         }
     }
     Ok(ViewpointChange {
-        area_y_range: area.y_range,
+        area,
         main_plane: plane,
         alpha_rad,
         view_move,
