@@ -87,6 +87,10 @@ impl ViewScan {
             points: g.points,
             look_at: Some(self.look_at_in_world.coords.into()),
             next_view: self.change.as_ref().ok().map(ViewpointChange::next_view),
+            no_next_view: match self.change {
+                Err(NoNextView::Planned) | Ok(_) => None,
+                Err(why) => Some(why),
+            },
         }
     }
 }
@@ -115,7 +119,10 @@ pub fn view_line(index: usize, view: &ViewReport) -> String {
             n.beta_rad.to_degrees()
         ),
         (None, GraspStatus::Ok) => String::new(),
-        (None, GraspStatus::NoGrasp) => "; no new view".to_string(),
+        (None, GraspStatus::NoGrasp) => match view.no_next_view {
+            Some(why) => format!("; no new view: {why}"),
+            None => "; no new view".to_string(),
+        },
     };
     format!(
         "view {index}: camera ({:.3}, {:.3}, {:.3}) m, {} points: {verdict}{next}",

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::viewpoint_change::ViewMove;
+use super::viewpoint_change::{NoNextView, ViewMove};
 use crate::report::StageReport;
 
 /// The schema tag every grasp carries.
@@ -165,6 +165,9 @@ pub struct ViewReport {
     /// next view's `camera` is its `camera`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub next_view: Option<NextView>,
+    /// Extra: why this view suggested no move, for a `no_grasp` without `next_view`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_next_view: Option<NoNextView>,
 }
 
 /// Extra field `next_view`: a camera pose to try next (paper Sec. II.C, eq. 6), in the
