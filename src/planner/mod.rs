@@ -16,6 +16,8 @@
 //!
 //! [`plan_dual`] ([`virtual_views`]) is the paper's Sec. V: a head and a hand cloud, fused,
 //! searched from virtual viewpoints about the fused cloud's principal axis.
+//! When a view gives no grasp, [`next_viewpoint`] ([`viewpoint_change`], paper Sec. II.C)
+//! suggests where to look next; [`plan`] puts it in the grasp's `next_view`.
 //!
 //! The paper's four failure risks come back as a [`Grasp`] with
 //! `status: no_grasp` and a [`FailureReason`], never as an `Err`; `Err` is
@@ -36,6 +38,7 @@ pub mod plot_virtual;
 pub mod select;
 mod steps;
 mod trace;
+pub mod viewpoint_change;
 pub mod virtual_views;
 
 pub use error::PlanError;
@@ -47,4 +50,5 @@ pub use params::PlannerParams;
 pub use pipeline::plan;
 pub use steps::plan_object;
 pub use trace::{PlanOutcome, PlanTrace};
+pub use viewpoint_change::{NoNextView, ViewpointChange, ViewpointParams, next_viewpoint};
 pub use virtual_views::{DualPlanOutcome, VirtualViewParams, plan_dual, plan_fused};

@@ -346,6 +346,9 @@ fn view_report(trace: &PlanTrace, theta_rad: f64, camera: &Point3, points: usize
             _ => None,
         },
         points,
+        look_at: None,
+        next_view: None,
+        no_next_view: None,
     }
 }
 

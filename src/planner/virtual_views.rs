@@ -238,6 +238,9 @@ impl VirtualView {
             width: c.map(|c| c.width),
             position: self.position_in_world().map(|p| p.coords.into()),
             points: num_points,
+            look_at: None,
+            next_view: None,
+            no_next_view: None,
         }
     }
 }
