@@ -39,6 +39,12 @@ enum Command {
     /// Run an experiment file (experiments/*.toml): scan → plan → physics for every object
     /// and seeded viewpoint; write CSV, summary and metadata into results/.
     Experiment(ExperimentArgs),
+    /// Reproduce the paper: run experiments/{table1,table2,table3,table4,fig6,fig27}.toml,
+    /// write results/NAME/ for each and results/README.md with every table and plot.
+    Reproduce(ReproduceArgs),
+    /// Join shard folders (`experiment CONFIG --shard I/N --out DIR`) into the files one
+    /// whole run writes.
+    Merge(MergeArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -153,6 +159,33 @@ struct ExperimentArgs {
     /// Worker threads (default: rayon's, one per core). The files do not depend on it.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// Run only shard I of N (a reproduction config; job j belongs to shard j mod N) into
+    /// --out; join the shards with `pcagrasp merge`.
+    #[arg(long, value_name = "I/N")]
+    shard: Option<pcagrasp::experiment::paper::Shard>,
+}
+
+#[derive(clap::Args, Debug)]
+struct ReproduceArgs {
+    /// Folder of the reproduction configs.
+    #[arg(long, value_name = "DIR", default_value = "experiments")]
+    experiments: PathBuf,
+    /// Output folder: NAME/ per config and README.md.
+    #[arg(long, value_name = "DIR", default_value = "results")]
+    out: PathBuf,
+    /// Worker threads (default: one per core). The files do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
+#[derive(clap::Args, Debug)]
+struct MergeArgs {
+    /// The shard folders, any order.
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
 }
 
 fn main() -> ExitCode {
@@ -164,6 +197,8 @@ fn main() -> ExitCode {
         Command::Grasp(args) => cmd_grasp(args),
         Command::Execute(args) => cmd_execute(args),
         Command::Experiment(args) => cmd_experiment(args),
+        Command::Reproduce(args) => cmd_reproduce(args),
+        Command::Merge(args) => cmd_merge(args),
     };
     result.unwrap_or_else(|err| {
         eprintln!("pcagrasp: {err:#}");
@@ -377,6 +412,15 @@ fn cmd_execute(args: ExecuteArgs) -> anyhow::Result<ExitCode> {
 
 fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     use pcagrasp::experiment::{Experiment, ResultFiles, run_experiment_on};
+    let text = std::fs::read_to_string(&args.config)
+        .with_context(|| format!("reading {}", args.config.display()))?;
+    if pcagrasp::experiment::paper::PaperConfig::is_paper_config(&text) {
+        return cmd_paper_experiment(args);
+    }
+    anyhow::ensure!(
+        args.shard.is_none(),
+        "--shard: only for reproduction configs (experiments/table1.toml, ...)"
+    );
     let exp = Experiment::load(&args.config)?;
     let out = args
         .out
@@ -394,5 +438,145 @@ fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     }
     print!("{}", files.summary_md());
     eprintln!("{:.1} s", results.wall_s);
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A rayon pool of `threads` workers (`None`: one per core).
+fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        anyhow::ensure!(n >= 1, "--threads: must be at least 1");
+        pool = pool.num_threads(n);
+    }
+    Ok(pool.build()?)
+}
+
+/// A progress bar on stderr when it is a terminal (nothing otherwise): `tick` once per job.
+struct Progress {
+    total: usize,
+    done: std::sync::atomic::AtomicUsize,
+    terminal: bool,
+}
+
+impl Progress {
+    fn new(total: usize) -> Self {
+        use std::io::IsTerminal as _;
+        Progress {
+            total,
+            done: Default::default(),
+            terminal: std::io::stderr().is_terminal(),
+        }
+    }
+
+    fn tick(&self, label: &str) {
+        let done = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if self.terminal {
+            let width = 40;
+            let filled = width * done / self.total.max(1);
+            eprint!(
+                "\r[{}{}] {done}/{} {label:<8}",
+                "#".repeat(filled),
+                " ".repeat(width - filled),
+                self.total
+            );
+            if done == self.total {
+                eprintln!();
+            }
+        }
+    }
+}
+
+fn cmd_paper_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
+    use pcagrasp::experiment::paper::{
+        GitState, PaperConfig, PaperFiles, jobs, run_paper, write_shard,
+    };
+    let cfg = PaperConfig::load(&args.config)?;
+    let num_jobs = jobs(&cfg, args.shard).len();
+    eprintln!(
+        "{} ({}): {} objects, {} jobs{}",
+        cfg.name,
+        cfg.reproduces,
+        cfg.objects.len(),
+        num_jobs,
+        args.shard.map(|s| format!(" in shard {s}")).unwrap_or_default()
+    );
+    let progress = Progress::new(num_jobs);
+    let start = std::time::Instant::now();
+    let run = thread_pool(args.threads)?
+        .install(|| run_paper(&cfg, args.shard, &|| progress.tick(&cfg.name)))?;
+    let git = GitState::of_config(&cfg);
+    let paths = match args.shard {
+        Some(shard) => {
+            let out = args
+                .out
+                .context("--shard needs --out DIR (each shard writes its own folder)")?;
+            write_shard(&out, &cfg, shard, &run, &git)?
+        }
+        None => {
+            let out = args
+                .out
+                .unwrap_or_else(|| PathBuf::from("results").join(&cfg.name));
+            let files = PaperFiles::new(&cfg, &run, &git)?;
+            let paths = files.write_into(&out)?;
+            if let Some(t) = files.get("table.md") {
+                print!("{t}");
+            }
+            paths
+        }
+    };
+    for path in paths {
+        eprintln!("wrote {}", path.display());
+    }
+    eprintln!("{:.1} s", start.elapsed().as_secs_f64());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<ExitCode> {
+    use pcagrasp::experiment::paper::{
+        GitState, PaperConfig, PaperFiles, REPRODUCE_CONFIGS, jobs, reproduce_readme, run_paper,
+    };
+    let start = std::time::Instant::now();
+    let configs: Vec<PaperConfig> = REPRODUCE_CONFIGS
+        .iter()
+        .map(|name| PaperConfig::load(&args.experiments.join(format!("{name}.toml"))))
+        .collect::<Result<_, _>>()?;
+    let total = configs.iter().map(|c| jobs(c, None).len()).sum();
+    eprintln!("reproduce: {} configs, {total} jobs", configs.len());
+    let progress = Progress::new(total);
+    let pool = thread_pool(args.threads)?;
+    let mut runs = Vec::with_capacity(configs.len());
+    let mut revision = String::from("unknown");
+    for cfg in configs {
+        let run = pool.install(|| run_paper(&cfg, None, &|| progress.tick(&cfg.name)))?;
+        let git = GitState::of_config(&cfg);
+        revision = git.revision.clone();
+        let files = PaperFiles::new(&cfg, &run, &git)?;
+        files.write_into(&args.out.join(&cfg.name))?;
+        runs.push((cfg, run, files));
+    }
+    let readme = reproduce_readme(&runs, &revision);
+    let path = args.out.join("README.md");
+    pcagrasp::files::write_atomic(&path, readme.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    for (cfg, _, _) in &runs {
+        eprintln!("wrote {}", args.out.join(&cfg.name).display());
+    }
+    eprintln!("wrote {}; {:.1} s", path.display(), start.elapsed().as_secs_f64());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn cmd_merge(args: MergeArgs) -> anyhow::Result<ExitCode> {
+    use pcagrasp::experiment::paper::{PaperFiles, merge_shards};
+    let (cfg, run, git) = merge_shards(&args.shards)?;
+    let files = PaperFiles::new(&cfg, &run, &git)?;
+    for path in files.write_into(&args.out)? {
+        eprintln!("wrote {}", path.display());
+    }
+    eprintln!(
+        "merged {} shards of {}: {} rows",
+        args.shards.len(),
+        cfg.name,
+        run.rows.len()
+    );
     Ok(ExitCode::SUCCESS)
 }

@@ -18,10 +18,13 @@
 //! - [`tables`] and [`summary`]: the result files as text (pure functions of the results).
 //! - [`write`]: the result folder ([`write_results`]), each file written through a
 //!   temporary file and a rename, with the git revision in `metadata.json`.
+//! - [`paper`]: the reproduction of the paper's Tables I–IV and Figs. 6 and 27
+//!   (`pcagrasp reproduce`).
 //! - [`stats`]: Wilson interval and Spearman ρ (its p-value from `statrs`' Student t).
 
 pub mod config;
 mod error;
+pub mod paper;
 pub mod runner;
 pub mod stats;
 pub mod summary;

@@ -40,7 +40,7 @@ pub fn crate_versions() -> BTreeMap<String, String> {
 }
 
 /// `git rev-parse HEAD` in `dir`, or `"unknown"`; and whether tracked files differ from it.
-fn git_revision(dir: &Path) -> (String, Option<bool>) {
+pub(crate) fn git_revision(dir: &Path) -> (String, Option<bool>) {
     let run = |args: &[&str]| {
         std::process::Command::new("git")
             .args(args)
