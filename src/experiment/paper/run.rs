@@ -22,7 +22,7 @@ use crate::sensor::{
 };
 use crate::sim::{Gripper, run_trial};
 
-use super::config::{PaperConfig, PlotKind, Strategy};
+use super::config::{PaperConfig, PaperKind, PlotKind, Strategy};
 use super::error::PaperError;
 use super::rows::{CurvePoint, Row, TimingRow};
 
@@ -344,14 +344,19 @@ pub fn run_paper(
             NoiseModel::None
         },
     };
-    let outputs: Vec<Result<JobOutput, ExperimentError>> = jobs(cfg, shard)
-        .par_iter()
-        .map(|&job| {
-            let out = ctx.run(job);
-            on_job_done();
-            out
-        })
-        .collect();
+    let run_job = |&job: &Job| {
+        let out = ctx.run(job);
+        on_job_done();
+        out
+    };
+    let all = jobs(cfg, shard);
+    // A timing table runs its jobs one after the other, so that no job of ours competes
+    // with the one being timed; the rows are the same either way.
+    let outputs: Vec<Result<JobOutput, ExperimentError>> = if cfg.kind == PaperKind::Timing {
+        all.iter().map(run_job).collect()
+    } else {
+        all.par_iter().map(run_job).collect()
+    };
     let mut run = PaperRun::default();
     for out in outputs {
         let out = out?;

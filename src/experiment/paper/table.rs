@@ -153,7 +153,7 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
     for (name, paper, ours, digits) in &figures {
         body.push(line(
             format!("{name}, paper"),
-            each(&|_, o| paper(o).map(|v| sig(v, 6)).unwrap_or_else(|| "–".into())),
+            each(&|_, o| paper(o).map(|v| format!("{v}")).unwrap_or_else(|| "–".into())),
         ));
         for view in &fixed_names {
             body.push(line(
