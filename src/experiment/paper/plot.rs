@@ -105,7 +105,12 @@ pub fn line_plot(
     );
     for k in 0..=5 {
         let f = k as f64 / 5.0;
-        let (xv, yv) = (x0 + f * (x1 - x0), y0 + f * (y1 - y0));
+        let mut xv = x0 + f * (x1 - x0);
+        if x1 - x0 >= 5.0 {
+            // Whole indices on a wide axis, each label at its own position.
+            xv = xv.round();
+        }
+        let yv = y0 + f * (y1 - y0);
         let _ = writeln!(
             svg,
             r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,

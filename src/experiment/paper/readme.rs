@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use crate::experiment::stats::spearman;
+use crate::experiment::stats::{Z_95, spearman, wilson_interval};
 use crate::planner::GraspStatus;
 
 use super::config::{PaperConfig, PaperKind, PlotKind, Strategy};
@@ -44,7 +44,7 @@ fn paper_inside_iqr(cfg: &PaperConfig, rows: &[Row]) -> (usize, usize) {
 fn rho_line(name: &str, x: &[f64], y: &[f64]) -> String {
     let s = spearman(x, y);
     match (s.rho, s.p_value) {
-        (Some(r), Some(p)) => format!("| {name} | ρ = {r:+.3} | {} | p = {p:.3} |", s.n),
+        (Some(r), Some(p)) => format!("| {name} | {r:+.3} | {} | {p:.3} |", s.n),
         _ => format!("| {name} | undefined | {} | – |", s.n),
     }
 }
@@ -100,9 +100,11 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
          with `selection = \"paper\"` and the configs in `experiments/` say every setting.\n"
     );
 
-    // The paper's claim, over every executed grasp of every table.
+    // The paper's claim, over every executed grasp of the tables (the figures' configs
+    // repeat rows of Tables I and III: same object, seed and view).
     let all: Vec<&Row> = runs
         .iter()
+        .filter(|(c, _, _)| c.plot == PlotKind::None)
         .flat_map(|(_, r, _)| r.rows.iter())
         .filter(|r| r.physics_ran())
         .collect();
@@ -117,7 +119,7 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
         "## Are the final grasps stable in physics?\n\n\
          The paper reports every final grasp as stable. In rapier3d with the URDF parallel jaw \
          (trial protocol of `sim`: close, lift, hold, shake), over every view of Tables I–III \
-         and both figures:\n\n\
+         (the figures repeat rows of Tables I and III and are left out here):\n\n\
          | trials | success |\n|---|---|\n| every view ({} trials; a no-grasp counts as a failure) | {} |\n\
          | views with a planned grasp ({}) | {} |\n",
         all.len(),
@@ -134,13 +136,35 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
         .iter()
         .map(|r| if r.physics_success { 1.0 } else { 0.0 })
         .collect();
+    let rate = wilson_interval(succ(&planned), planned.len(), Z_95);
+    let (sx, sz) = (spearman(&xoy, &ok), spearman(&dz, &ok));
+    let predicts = |s: &crate::experiment::stats::Spearman| match (s.rho, s.p_value) {
+        (Some(r), Some(p)) if r < 0.0 && p < 0.05 => format!("predicts success (ρ = {r:+.3}, p = {p:.3})"),
+        (Some(r), Some(p)) => format!("does not predict success significantly (ρ = {r:+.3}, p = {p:.3})"),
+        _ => "cannot be tested (ρ undefined)".into(),
+    };
+    let _ = writeln!(
+        out,
+        "**Answer.** {} Of the figures, the XOY angle {} and |ΔZ| {}.\n",
+        match rate {
+            Some((_, hi)) if hi < 1.0 => format!(
+                "Not every final grasp is stable in physics: {} of the planned grasps held \
+                 (the 95 % interval excludes 100 %).",
+                success_cell(succ(&planned), planned.len())
+            ),
+            Some(_) => "Every planned grasp held within the interval's reach (it includes 100 %).".into(),
+            None => "No grasp was executed.".into(),
+        },
+        predicts(&sx),
+        predicts(&sz),
+    );
     let _ = writeln!(
         out,
         "Do small figures predict success? Spearman ρ over the planned grasps (a negative ρ \
          means smaller figure, more success, as the paper implies; p two-sided, t \
          approximation):\n\n| figure vs success | ρ | n | p |\n|---|---|---|---|\n{}\n{}\n",
         rho_line("XOY angle (eq. 5)", &xoy, &ok),
-        rho_line("|ΔZ| (eq. 10)", &dz, &ok),
+        rho_line("\\|ΔZ\\| (eq. 10)", &dz, &ok),
     );
 
     for (cfg, run, files) in runs {
@@ -162,11 +186,13 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
         let _ = writeln!(out, "**Comparison.** {}", reasons(cfg));
         if matches!(cfg.kind, PaperKind::SingleView | PaperKind::VirtualViews) {
             let (inside, total) = paper_inside_iqr(cfg, &run.rows);
-            let _ = writeln!(
-                out,
-                "The paper's value lies inside our interquartile range over the seeded views for \
-                 {inside} of its {total} figures here."
-            );
+            if total > 0 {
+                let _ = writeln!(
+                    out,
+                    "The paper's value lies inside our interquartile range over the seeded views \
+                     for {inside} of its {total} figures here."
+                );
+            }
         }
         let missing: Vec<&str> = cfg
             .objects
