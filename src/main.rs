@@ -498,7 +498,9 @@ fn cmd_paper_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
         cfg.reproduces,
         cfg.objects.len(),
         num_jobs,
-        args.shard.map(|s| format!(" in shard {s}")).unwrap_or_default()
+        args.shard
+            .map(|s| format!(" in shard {s}"))
+            .unwrap_or_default()
     );
     let progress = Progress::new(num_jobs);
     let start = std::time::Instant::now();
@@ -561,7 +563,11 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<ExitCode> {
     for (cfg, _, _) in &runs {
         eprintln!("wrote {}", args.out.join(&cfg.name).display());
     }
-    eprintln!("wrote {}; {:.1} s", path.display(), start.elapsed().as_secs_f64());
+    eprintln!(
+        "wrote {}; {:.1} s",
+        path.display(),
+        start.elapsed().as_secs_f64()
+    );
     Ok(ExitCode::SUCCESS)
 }
 

@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 use common::{repo_path as repo, run_pcagrasp};
 use pcagrasp::experiment::paper::{
-    CurvePoint, GitState, PaperConfig, PaperError, PaperFiles, PaperRun, Row, Shard,
-    TIMING_FILES, merge_shards, run_paper, write_shard,
+    CurvePoint, GitState, PaperConfig, PaperError, PaperFiles, PaperRun, Row, Shard, TIMING_FILES,
+    merge_shards, run_paper, write_shard,
 };
 use pcagrasp::planner::{GraspStatus, ViewReport};
 
@@ -77,7 +77,13 @@ fn small_config_is_byte_identical_on_1_and_2_threads_and_matches_committed_files
     let two = PaperFiles::new(&cfg, &run_on(&cfg, 2, None), &git()).expect("files");
     let (a, b) = (deterministic(&one.files), deterministic(&two.files));
     assert_eq!(a, b, "1 and 2 threads differ");
-    for name in ["rows.csv", "curve.csv", "table.md", "reproduce_small.svg", "metadata.json"] {
+    for name in [
+        "rows.csv",
+        "curve.csv",
+        "table.md",
+        "reproduce_small.svg",
+        "metadata.json",
+    ] {
         assert!(a.contains_key(name), "{name} missing");
     }
     // 1 object × (1 fixed + 2 seeded) views.
@@ -146,7 +152,11 @@ fn cli_shard_and_merge_write_the_same_bytes_as_one_run() {
         "--out".as_ref(),
         whole.as_os_str(),
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let mut shard_dirs: Vec<PathBuf> = Vec::new();
     for i in 0..3 {
         let dir = tmp.path().join(format!("s{i}"));
@@ -159,7 +169,11 @@ fn cli_shard_and_merge_write_the_same_bytes_as_one_run() {
             "--out".as_ref(),
             dir.as_os_str(),
         ]);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         shard_dirs.push(dir);
     }
     let merged = tmp.path().join("merged");
@@ -167,7 +181,11 @@ fn cli_shard_and_merge_write_the_same_bytes_as_one_run() {
     args.extend(shard_dirs.iter().map(|d| d.as_os_str()));
     args.extend(["--out".as_ref(), merged.as_os_str()]);
     let out = run_pcagrasp(args);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let strip_timing = |dir: &Path| -> BTreeMap<String, String> {
         read_dir_files(dir)
             .into_iter()
@@ -216,9 +234,21 @@ fn config_errors_name_the_file_and_the_key() {
     // A misspelt key, top level, in an object, in a view, in the planner table.
     for (from, to, key) in [
         ("seeded_views = 10", "seeded_view = 10", "seeded_view"),
-        ("paper_xoy_rad = 0.108467", "paper_xoy = 0.108467", "paper_xoy"),
-        ("elevation_deg = 35, distance_m", "elevation = 35, distance_m", "elevation"),
-        ("max_xoy_angle_rad = 3.1", "max_xoy_angle = 3.1", "planner.max_xoy_angle"),
+        (
+            "paper_xoy_rad = 0.108467",
+            "paper_xoy = 0.108467",
+            "paper_xoy",
+        ),
+        (
+            "elevation_deg = 35, distance_m",
+            "elevation = 35, distance_m",
+            "elevation",
+        ),
+        (
+            "max_xoy_angle_rad = 3.1",
+            "max_xoy_angle = 3.1",
+            "planner.max_xoy_angle",
+        ),
     ] {
         let err = edited("table1", |t| t.replacen(from, to, 1)).expect_err(key);
         let msg = err.to_string();
@@ -227,11 +257,27 @@ fn config_errors_name_the_file_and_the_key() {
     }
     // A missing object file, and bad values: each names its field.
     for (from, to, field) in [
-        ("objects/cup.toml", "objects/no_such_cup.toml", "objects[1].file"),
+        (
+            "objects/cup.toml",
+            "objects/no_such_cup.toml",
+            "objects[1].file",
+        ),
         ("seeded_views = 10", "seeded_views = 0", "seeded_views"),
-        ("elevation_deg = 35", "elevation_deg = 95", "objects[0].views[0].elevation_deg"),
-        ("selection = \"paper\"", "selection = \"robust\"", "planner.selection"),
-        ("max_xoy_angle_rad = 3.141592653589793", "max_xoy_angle_rad = -1", "planner.max_xoy_angle_rad"),
+        (
+            "elevation_deg = 35",
+            "elevation_deg = 95",
+            "objects[0].views[0].elevation_deg",
+        ),
+        (
+            "selection = \"paper\"",
+            "selection = \"robust\"",
+            "planner.selection",
+        ),
+        (
+            "max_xoy_angle_rad = 3.141592653589793",
+            "max_xoy_angle_rad = -1",
+            "planner.max_xoy_angle_rad",
+        ),
         ("rig = \"single\"", "rig = \"dual\"\n[unused]", "unused"),
     ] {
         let err = edited("table1", |t| t.replacen(from, to, 1)).expect_err(field);
@@ -253,21 +299,36 @@ fn config_errors_name_the_file_and_the_key() {
     let _ = std::fs::remove_file(&file);
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("nois") && stderr.contains(".table1_misspelt_test.toml"), "{stderr}");
+    assert!(
+        stderr.contains("nois") && stderr.contains(".table1_misspelt_test.toml"),
+        "{stderr}"
+    );
 }
 
 #[test]
 fn table1_runs_at_reduced_seeds() {
-    let cfg = edited("table1", |t| t.replacen("seeded_views = 10", "seeded_views = 2", 1))
-        .expect("valid");
+    let cfg = edited("table1", |t| {
+        t.replacen("seeded_views = 10", "seeded_views = 2", 1)
+    })
+    .expect("valid");
     let run = run_on(&cfg, 2, None);
     assert_eq!(run.rows.len(), 4 * 3);
     let files = PaperFiles::new(&cfg, &run, &git()).expect("files");
     let table = files.get("table.md").expect("table.md");
-    for v in ["0.108467", "0.797198", "0.0446418", "0.000365332", "2.185", "1.56499"] {
+    for v in [
+        "0.108467",
+        "0.797198",
+        "0.0446418",
+        "0.000365332",
+        "2.185",
+        "1.56499",
+    ] {
         assert!(table.contains(v), "paper value {v} missing:\n{table}");
     }
-    assert!(table.contains("viewpoint change not yet available"), "{table}");
+    assert!(
+        table.contains("viewpoint change not yet available"),
+        "{table}"
+    );
     assert!(table.contains("physics success"), "{table}");
     // Every row executed in physics; the oatmeal box's rows say their route did not run.
     assert!(run.rows.iter().all(|r| r.physics_ran()));
@@ -290,7 +351,11 @@ fn view(theta: f64, dz_m: Option<f64>) -> ViewReport {
     ViewReport {
         theta_rad: Some(theta),
         camera: [0.5, 0.0, 0.4],
-        status: if dz_m.is_some() { GraspStatus::Ok } else { GraspStatus::NoGrasp },
+        status: if dz_m.is_some() {
+            GraspStatus::Ok
+        } else {
+            GraspStatus::NoGrasp
+        },
         failure: None,
         xoy_angle: dz_m.map(|_| 0.01),
         xoz_dz: dz_m,
@@ -329,7 +394,14 @@ fn fig27_plots_hand_built_virtual_views_with_both_minima() {
         slip_angle_rad: Some(0.01),
     };
     // ΔZ per θ_i, smallest at i = 2; i = 4 gave no grasp.
-    let dz = [Some(3e-3), Some(2e-3), Some(0.4e-3), Some(1e-3), None, Some(5e-3)];
+    let dz = [
+        Some(3e-3),
+        Some(2e-3),
+        Some(0.4e-3),
+        Some(1e-3),
+        None,
+        Some(5e-3),
+    ];
     let views: Vec<ViewReport> = dz
         .iter()
         .enumerate()

@@ -361,12 +361,8 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
         ));
     }
     // The planner starts from the gripper's figures (G_r, pad height), as the experiments do.
-    let gripper = crate::sim::Gripper::from_urdf(&gripper_urdf).map_err(|e| {
-        invalid(
-            "gripper_urdf",
-            format!("{}: {e}", gripper_urdf.display()),
-        )
-    })?;
+    let gripper = crate::sim::Gripper::from_urdf(&gripper_urdf)
+        .map_err(|e| invalid("gripper_urdf", format!("{}: {e}", gripper_urdf.display())))?;
     let mut planner = gripper.planner_params();
     let mut selection = "paper".to_string();
     let mut entries = Vec::new();
@@ -448,19 +444,31 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
         let at = |f: &str| format!("objects[{i}].{f}");
         let path = resolve(&o.file);
         if !path.is_file() {
-            return Err(invalid(&at("file"), format!("{} is not a file", path.display())));
+            return Err(invalid(
+                &at("file"),
+                format!("{} is not a file", path.display()),
+            ));
         }
         if o.label.trim().is_empty() || o.label.contains(['|', '\n', ',']) {
             return Err(invalid(
                 &at("label"),
-                format!("{:?}: must be non-empty, without '|', ',' or a newline", o.label),
+                format!(
+                    "{:?}: must be non-empty, without '|', ',' or a newline",
+                    o.label
+                ),
             ));
         }
         if objects.iter().any(|p: &PaperObject| p.label == o.label) {
-            return Err(invalid(&at("label"), format!("{:?} appears twice", o.label)));
+            return Err(invalid(
+                &at("label"),
+                format!("{:?} appears twice", o.label),
+            ));
         }
         if o.views.is_empty() {
-            return Err(invalid(&at("views"), "at least one fixed paper view".into()));
+            return Err(invalid(
+                &at("views"),
+                "at least one fixed paper view".into(),
+            ));
         }
         let mut views = Vec::with_capacity(o.views.len());
         for (j, view) in o.views.iter().enumerate() {
@@ -478,7 +486,10 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
                 ));
             }
             if views.iter().any(|w: &FixedView| w.name == view.name) {
-                return Err(invalid(&vat("name"), format!("{:?} appears twice", view.name)));
+                return Err(invalid(
+                    &vat("name"),
+                    format!("{:?} appears twice", view.name),
+                ));
             }
             if !(view.elevation_deg > 0.0 && view.elevation_deg <= 90.0) {
                 return Err(invalid(
@@ -492,7 +503,10 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
             if !(view.distance_m.is_finite() && view.distance_m > 0.0 && view.distance_m <= 3.5) {
                 return Err(invalid(
                     &vat("distance_m"),
-                    format!("must be in (0, 3.5] (the camera's range), got {}", view.distance_m),
+                    format!(
+                        "must be in (0, 3.5] (the camera's range), got {}",
+                        view.distance_m
+                    ),
                 ));
             }
             views.push(FixedView {
@@ -502,7 +516,11 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
                 distance_m: view.distance_m,
             });
         }
-        for (f, value) in [("paper_xoy_rad", o.paper_xoy_rad), ("paper_xoz_mm", o.paper_xoz_mm), ("paper_time_s", o.paper_time_s)] {
+        for (f, value) in [
+            ("paper_xoy_rad", o.paper_xoy_rad),
+            ("paper_xoz_mm", o.paper_xoz_mm),
+            ("paper_time_s", o.paper_time_s),
+        ] {
             if let Some(x) = value
                 && !(x.is_finite() && x >= 0.0)
             {
@@ -516,7 +534,9 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
                 .map_err(|e| invalid(&at("voxel_size_m"), e.to_string()))?;
         }
         let strategy = match (raw.kind, o.strategy) {
-            (PaperKind::VirtualViews, None | Some(Strategy::VirtualViews)) => Strategy::VirtualViews,
+            (PaperKind::VirtualViews, None | Some(Strategy::VirtualViews)) => {
+                Strategy::VirtualViews
+            }
             (PaperKind::VirtualViews, Some(s)) => {
                 return Err(invalid(
                     &at("strategy"),

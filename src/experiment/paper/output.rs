@@ -18,7 +18,9 @@ use crate::experiment::write::{crate_versions, git_revision};
 use super::config::{PaperConfig, PlotKind};
 use super::error::PaperError;
 use super::plot::figure_svg;
-use super::rows::{CURVE_COLUMNS, CurvePoint, ROW_COLUMNS, Row, TIMING_COLUMNS, TimingRow, from_csv, to_csv};
+use super::rows::{
+    CURVE_COLUMNS, CurvePoint, ROW_COLUMNS, Row, TIMING_COLUMNS, TimingRow, from_csv, to_csv,
+};
 use super::run::{PaperRun, Shard, jobs};
 use super::table::{table_md, timing_md};
 
@@ -111,7 +113,10 @@ impl PaperFiles {
             files.push((name, svg));
         }
         files.push(("metadata.json".into(), metadata_json(cfg, run, git)));
-        files.push(("timing.csv".into(), to_csv("timing.csv", &run.timing, &TIMING_COLUMNS)?));
+        files.push((
+            "timing.csv".into(),
+            to_csv("timing.csv", &run.timing, &TIMING_COLUMNS)?,
+        ));
         files.push(("timing.md".into(), timing_md(cfg, &run.timing)));
         Ok(PaperFiles { files })
     }
@@ -142,9 +147,11 @@ fn write_all(dir: &Path, files: &[(String, String)]) -> Result<Vec<PathBuf>, Pap
         .iter()
         .map(|(name, text)| {
             let path = dir.join(name);
-            crate::files::write_atomic(&path, text.as_bytes()).map_err(|source| PaperError::Io {
-                file: path.clone(),
-                source,
+            crate::files::write_atomic(&path, text.as_bytes()).map_err(|source| {
+                PaperError::Io {
+                    file: path.clone(),
+                    source,
+                }
             })?;
             Ok(path)
         })
@@ -194,9 +201,18 @@ pub fn write_shard(
     let mut json = serde_json::to_string_pretty(&info).expect("plain data serialises");
     json.push('\n');
     let files = vec![
-        ("rows.csv".to_string(), to_csv("rows.csv", &run.rows, &ROW_COLUMNS)?),
-        ("curve.csv".into(), to_csv("curve.csv", &run.curve, &CURVE_COLUMNS)?),
-        ("timing.csv".into(), to_csv("timing.csv", &run.timing, &TIMING_COLUMNS)?),
+        (
+            "rows.csv".to_string(),
+            to_csv("rows.csv", &run.rows, &ROW_COLUMNS)?,
+        ),
+        (
+            "curve.csv".into(),
+            to_csv("curve.csv", &run.curve, &CURVE_COLUMNS)?,
+        ),
+        (
+            "timing.csv".into(),
+            to_csv("timing.csv", &run.timing, &TIMING_COLUMNS)?,
+        ),
         ("shard.json".into(), json),
     ];
     write_all(dir, &files)
@@ -231,7 +247,10 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<(PaperConfig, PaperRun, GitState
         if info.schema != SHARD_SCHEMA {
             return Err(PaperError::Shard {
                 dir: dir.clone(),
-                reason: format!("shard.json: schema {:?}, expected {SHARD_SCHEMA:?}", info.schema),
+                reason: format!(
+                    "shard.json: schema {:?}, expected {SHARD_SCHEMA:?}",
+                    info.schema
+                ),
             });
         }
         infos.push(info);
@@ -260,7 +279,11 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<(PaperConfig, PaperRun, GitState
             )));
         }
         if info.shard.count != count {
-            return Err(bad(format!("shard {} but {} has N = {count}", info.shard, first.display())));
+            return Err(bad(format!(
+                "shard {} but {} has N = {count}",
+                info.shard,
+                first.display()
+            )));
         }
         if std::mem::replace(&mut seen[info.shard.index], true) {
             return Err(bad(format!("shard {} given twice", info.shard)));
@@ -276,13 +299,20 @@ pub fn merge_shards(dirs: &[PathBuf]) -> Result<(PaperConfig, PaperRun, GitState
     let mut run = PaperRun::default();
     for dir in dirs {
         let path = dir.join("rows.csv");
-        run.rows.extend(from_csv::<Row>(&path, &read(&path)?, &ROW_COLUMNS)?);
+        run.rows
+            .extend(from_csv::<Row>(&path, &read(&path)?, &ROW_COLUMNS)?);
         let path = dir.join("curve.csv");
-        run.curve
-            .extend(from_csv::<CurvePoint>(&path, &read(&path)?, &CURVE_COLUMNS)?);
+        run.curve.extend(from_csv::<CurvePoint>(
+            &path,
+            &read(&path)?,
+            &CURVE_COLUMNS,
+        )?);
         let path = dir.join("timing.csv");
-        run.timing
-            .extend(from_csv::<TimingRow>(&path, &read(&path)?, &TIMING_COLUMNS)?);
+        run.timing.extend(from_csv::<TimingRow>(
+            &path,
+            &read(&path)?,
+            &TIMING_COLUMNS,
+        )?);
     }
     run.sort();
     let expected: Vec<(usize, usize)> = jobs(&cfg, None)

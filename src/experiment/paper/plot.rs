@@ -32,7 +32,9 @@ pub struct Marker {
 
 /// Escapes text for SVG.
 fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// A line plot as an SVG document (640 × 400). `empty_note` is drawn when no series has a
@@ -142,7 +144,11 @@ pub fn line_plot(
     );
     // Thin series first, bold on top.
     let mut legend_y = top + 14.0;
-    for s in series.iter().filter(|s| !s.bold).chain(series.iter().filter(|s| s.bold)) {
+    for s in series
+        .iter()
+        .filter(|s| !s.bold)
+        .chain(series.iter().filter(|s| s.bold))
+    {
         let pts: Vec<String> = s
             .points
             .iter()
@@ -152,7 +158,11 @@ pub fn line_plot(
         if pts.is_empty() {
             continue;
         }
-        let (stroke, width) = if s.bold { ("#1f77b4", 2.0) } else { ("#bbbbbb", 1.0) };
+        let (stroke, width) = if s.bold {
+            ("#1f77b4", 2.0)
+        } else {
+            ("#bbbbbb", 1.0)
+        };
         let _ = writeln!(
             svg,
             r#"<polyline points="{}" fill="none" stroke="{stroke}" stroke-width="{width}"/>"#,
@@ -189,11 +199,13 @@ pub fn line_plot(
     svg
 }
 
+/// Which figure of a curve point a plot draws.
+type CurveValue = fn(&CurvePoint) -> Option<f64>;
+
 /// The figure of a run (`None` when the config draws none): its file name and SVG text.
 /// Plots the first object's series.
 pub fn figure_svg(cfg: &PaperConfig, curve: &[CurvePoint]) -> Option<(String, String)> {
-    let (x_label, y_label, value): (&str, &str, fn(&CurvePoint) -> Option<f64>) = match cfg.plot
-    {
+    let (x_label, y_label, value): (&str, &str, CurveValue) = match cfg.plot {
         PlotKind::None => return None,
         PlotKind::XoyVsCandidate => (
             "search index (ours: 0 = lowest window, ascending along the principal axis)",

@@ -13,18 +13,25 @@ use super::rows::Row;
 use super::run::{PaperRun, quantile_sorted};
 use super::table::success_cell;
 
+/// A figure of a row.
+type RowValue = fn(&Row) -> Option<f64>;
+
 /// How many of the paper's values fall inside our seeded interquartile range: (inside,
 /// compared).
 fn paper_inside_iqr(cfg: &PaperConfig, rows: &[Row]) -> (usize, usize) {
     let (mut inside, mut total) = (0, 0);
     for (i, o) in cfg.objects.iter().enumerate() {
-        let figures: [(Option<f64>, fn(&Row) -> Option<f64>); 2] =
-            [(o.paper_xoy_rad, |r| r.xoy_rad), (o.paper_xoz_mm, |r| r.xoz_mm)];
+        let figures: [(Option<f64>, RowValue); 2] = [
+            (o.paper_xoy_rad, |r| r.xoy_rad),
+            (o.paper_xoz_mm, |r| r.xoz_mm),
+        ];
         for (paper, ours) in figures {
             let Some(p) = paper else { continue };
             let mut v: Vec<f64> = rows
                 .iter()
-                .filter(|r| r.object_index == i && r.view == "seeded" && r.status == GraspStatus::Ok)
+                .filter(|r| {
+                    r.object_index == i && r.view == "seeded" && r.status == GraspStatus::Ok
+                })
                 .filter_map(ours)
                 .collect();
             if v.is_empty() {
@@ -127,7 +134,10 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
         planned.len(),
         success_cell(succ(&planned), planned.len()),
     );
-    let xoy: Vec<f64> = planned.iter().map(|r| r.xoy_rad.unwrap_or(f64::NAN)).collect();
+    let xoy: Vec<f64> = planned
+        .iter()
+        .map(|r| r.xoy_rad.unwrap_or(f64::NAN))
+        .collect();
     let dz: Vec<f64> = planned
         .iter()
         .map(|r| r.xoz_mm.map(f64::abs).unwrap_or(f64::NAN))
@@ -139,8 +149,12 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
     let rate = wilson_interval(succ(&planned), planned.len(), Z_95);
     let (sx, sz) = (spearman(&xoy, &ok), spearman(&dz, &ok));
     let predicts = |s: &crate::experiment::stats::Spearman| match (s.rho, s.p_value) {
-        (Some(r), Some(p)) if r < 0.0 && p < 0.05 => format!("predicts success (ρ = {r:+.3}, p = {p:.3})"),
-        (Some(r), Some(p)) => format!("does not predict success significantly (ρ = {r:+.3}, p = {p:.3})"),
+        (Some(r), Some(p)) if r < 0.0 && p < 0.05 => {
+            format!("predicts success (ρ = {r:+.3}, p = {p:.3})")
+        }
+        (Some(r), Some(p)) => {
+            format!("does not predict success significantly (ρ = {r:+.3}, p = {p:.3})")
+        }
         _ => "cannot be tested (ρ undefined)".into(),
     };
     let _ = writeln!(
@@ -152,7 +166,8 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
                  (the 95 % interval excludes 100 %).",
                 success_cell(succ(&planned), planned.len())
             ),
-            Some(_) => "Every planned grasp held within the interval's reach (it includes 100 %).".into(),
+            Some(_) =>
+                "Every planned grasp held within the interval's reach (it includes 100 %).".into(),
             None => "No grasp was executed.".into(),
         },
         predicts(&sx),
@@ -171,11 +186,20 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
         let _ = writeln!(out, "## {}\n", cfg.reproduces);
         if let Some(t) = files.get("table.md") {
             // The table's own heading is one level below this section's.
-            out.push_str(t.trim_start_matches("### ").split_once('\n').map_or(t, |(_, rest)| rest).trim_start());
+            out.push_str(
+                t.trim_start_matches("### ")
+                    .split_once('\n')
+                    .map_or(t, |(_, rest)| rest)
+                    .trim_start(),
+            );
             out.push('\n');
         }
         if cfg.plot != PlotKind::None {
-            let _ = writeln!(out, "![{}]({}/{}.svg)\n", cfg.reproduces, cfg.name, cfg.name);
+            let _ = writeln!(
+                out,
+                "![{}]({}/{}.svg)\n",
+                cfg.reproduces, cfg.name, cfg.name
+            );
         }
         if cfg.kind == PaperKind::Timing
             && let Some(t) = files.get("timing.md")

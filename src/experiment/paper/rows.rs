@@ -79,10 +79,7 @@ impl Row {
     /// camera, counts and physics).
     pub fn set_grasp(&mut self, grasp: &Grasp) {
         self.status = grasp.status;
-        self.failure = grasp
-            .failure
-            .map(|f| snake(&f))
-            .unwrap_or_default();
+        self.failure = grasp.failure.map(|f| snake(&f)).unwrap_or_default();
         self.points = grasp.points;
         self.xoy_rad = grasp.xoy_angle.filter(|v| v.is_finite());
         self.xoz_mm = grasp.xoz_dz.filter(|v| v.is_finite()).map(|v| v * 1e3);

@@ -148,7 +148,12 @@ impl Context<'_> {
         match spec.views.get(job.view_index) {
             Some(view) => Ok((
                 view.name.clone(),
-                viewpoint_on_sphere(target, view.distance_m, view.azimuth_rad, view.elevation_rad),
+                viewpoint_on_sphere(
+                    target,
+                    view.distance_m,
+                    view.azimuth_rad,
+                    view.elevation_rad,
+                ),
             )),
             None => Ok((
                 "seeded".into(),

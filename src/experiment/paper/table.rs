@@ -57,7 +57,7 @@ fn spread_cell(mut values: Vec<f64>, digits: i32) -> String {
     )
 }
 
-fn rows_of<'a>(rows: &'a [Row], object: usize) -> impl Iterator<Item = &'a Row> {
+fn rows_of(rows: &[Row], object: usize) -> impl Iterator<Item = &Row> {
     rows.iter().filter(move |r| r.object_index == object)
 }
 
@@ -66,7 +66,9 @@ fn grasp_cell(row: Option<&Row>, value: impl Fn(&Row) -> Option<f64>, digits: i3
     match row {
         None => "–".into(),
         Some(r) if r.status == GraspStatus::NoGrasp => format!("no grasp ({})", r.failure),
-        Some(r) => value(r).map(|v| sig(v, digits)).unwrap_or_else(|| "–".into()),
+        Some(r) => value(r)
+            .map(|v| sig(v, digits))
+            .unwrap_or_else(|| "–".into()),
     }
 }
 
@@ -103,12 +105,20 @@ fn markdown(header: &[String], body: &[Vec<String>]) -> String {
 /// `table.md` of a run: deterministic (no wall time).
 pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
     let mut out = String::new();
-    let _ = writeln!(out, "### {}: {} (reproduction)\n", cfg.reproduces, cfg.title);
+    let _ = writeln!(
+        out,
+        "### {}: {} (reproduction)\n",
+        cfg.reproduces, cfg.title
+    );
     let mut header = vec![String::new()];
     header.extend(cfg.objects.iter().map(|o| o.label.clone()));
     let mut body: Vec<Vec<String>> = Vec::new();
     let each = |f: &dyn Fn(usize, &PaperObject) -> String| -> Vec<String> {
-        cfg.objects.iter().enumerate().map(|(i, o)| f(i, o)).collect()
+        cfg.objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| f(i, o))
+            .collect()
     };
     let line = |label: String, cells: Vec<String>| {
         let mut r = vec![label];
@@ -126,9 +136,7 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
         }
         names
     };
-    let fixed_row = |i: usize, name: &str| {
-        rows_of(rows, i).find(|r| r.view == name)
-    };
+    let fixed_row = |i: usize, name: &str| rows_of(rows, i).find(|r| r.view == name);
     let seeded = |i: usize| rows_of(rows, i).filter(|r| r.view == "seeded");
     let ok_values = |i: usize, value: &dyn Fn(&Row) -> Option<f64>| -> Vec<f64> {
         seeded(i)
@@ -137,7 +145,12 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
             .collect()
     };
 
-    type Figure<'a> = (&'a str, &'a dyn Fn(&PaperObject) -> Option<f64>, &'a dyn Fn(&Row) -> Option<f64>, i32);
+    type Figure<'a> = (
+        &'a str,
+        &'a dyn Fn(&PaperObject) -> Option<f64>,
+        &'a dyn Fn(&Row) -> Option<f64>,
+        i32,
+    );
     let figures: Vec<Figure> = match cfg.kind {
         PaperKind::SingleView | PaperKind::VirtualViews => vec![
             ("XOY (rad)", &|o| o.paper_xoy_rad, &|r| r.xoy_rad, 4),
@@ -153,7 +166,11 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
     for (name, paper, ours, digits) in &figures {
         body.push(line(
             format!("{name}, paper"),
-            each(&|_, o| paper(o).map(|v| format!("{v}")).unwrap_or_else(|| "–".into())),
+            each(&|_, o| {
+                paper(o)
+                    .map(|v| format!("{v}"))
+                    .unwrap_or_else(|| "–".into())
+            }),
         ));
         for view in &fixed_names {
             body.push(line(
@@ -248,7 +265,9 @@ pub fn timing_md(cfg: &PaperConfig, timing: &[TimingRow]) -> String {
     .collect();
     let mut body = Vec::new();
     for (i, o) in cfg.objects.iter().enumerate() {
-        let first = timing.iter().find(|t| t.object_index == i && t.view_index == 0);
+        let first = timing
+            .iter()
+            .find(|t| t.object_index == i && t.view_index == 0);
         let mut seeded: Vec<f64> = timing
             .iter()
             .filter(|t| t.object_index == i && t.view == "seeded")
@@ -258,8 +277,12 @@ pub fn timing_md(cfg: &PaperConfig, timing: &[TimingRow]) -> String {
         let ours = first.map(|t| t.plan_ms);
         body.push(vec![
             o.label.clone(),
-            first.map(|t| t.points.to_string()).unwrap_or_else(|| "–".into()),
-            o.paper_time_s.map(|v| sig(v, 4)).unwrap_or_else(|| "–".into()),
+            first
+                .map(|t| t.points.to_string())
+                .unwrap_or_else(|| "–".into()),
+            o.paper_time_s
+                .map(|v| sig(v, 4))
+                .unwrap_or_else(|| "–".into()),
             ours.map(|v| sig(v, 3)).unwrap_or_else(|| "–".into()),
             sig(median_sorted(&seeded), 3),
             match (o.paper_time_s, ours) {
