@@ -424,6 +424,14 @@ fn fig27_plots_hand_built_virtual_views_with_both_minima() {
     let table = files.get("table.md").expect("table.md");
     assert!(table.contains("virtual viewpoints (Sec. V)"), "{table}");
     assert!(!table.contains("not yet available"), "{table}");
+    // A trial physics marks invalid is no verdict: left out of the success rate, and said.
+    let mut invalid = run.clone();
+    invalid.rows[0].physics_status = "invalid".into();
+    invalid.rows[0].physics_success = false;
+    let files = PaperFiles::new(&cfg, &invalid, &git()).expect("files");
+    let table = files.get("table.md").expect("table.md");
+    assert!(table.contains("1 invalid trials left out"), "{table}");
+    assert!(!table.contains("0/1"), "{table}");
     // With no views (the planner as it is), the figure says there is no data.
     let empty = PaperRun {
         curve: Vec::new(),

@@ -113,7 +113,7 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
         .iter()
         .filter(|(c, _, _)| c.plot == PlotKind::None)
         .flat_map(|(_, r, _)| r.rows.iter())
-        .filter(|r| r.physics_ran())
+        .filter(|r| r.has_verdict())
         .collect();
     let planned: Vec<&Row> = all
         .iter()
@@ -127,7 +127,7 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
          The paper reports every final grasp as stable. In rapier3d with the URDF parallel jaw \
          (trial protocol of `sim`: close, lift, hold, shake), over every view of Tables I–III \
          (the figures repeat rows of Tables I and III and are left out here):\n\n\
-         | trials | success |\n|---|---|\n| every view ({} trials; a no-grasp counts as a failure) | {} |\n\
+         | trials | success |\n|---|---|\n| every view with a verdict ({} trials; a no-grasp counts as a failure, an `invalid` trial is left out) | {} |\n\
          | views with a planned grasp ({}) | {} |\n",
         all.len(),
         success_cell(succ(&all), all.len()),
@@ -241,7 +241,7 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
             );
         }
         if cfg.physics {
-            let ran: Vec<&Row> = run.rows.iter().filter(|r| r.physics_ran()).collect();
+            let ran: Vec<&Row> = run.rows.iter().filter(|r| r.has_verdict()).collect();
             let _ = writeln!(
                 out,
                 "Physics over this table's views: {}.",

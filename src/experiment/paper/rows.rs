@@ -75,6 +75,12 @@ impl Row {
         self.physics_status != "not_run"
     }
 
+    /// Whether physics gave a verdict: it ran and the trial was a measurement (a trial
+    /// marked `invalid`, e.g. for interpenetration, is neither a success nor a failure).
+    pub fn has_verdict(&self) -> bool {
+        self.physics_ran() && self.physics_status != "invalid"
+    }
+
     /// The figures of a grasp into a row's grasp columns (everything but the indices,
     /// camera, counts and physics).
     pub fn set_grasp(&mut self, grasp: &Grasp) {
@@ -276,3 +282,47 @@ pub const TIMING_COLUMNS: [&str; 9] = [
     "plan_repeats",
     "trial_ms",
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn curve_csv_round_trips_exactly_with_empty_fields() {
+        let points = vec![
+            CurvePoint {
+                object_index: 0,
+                object: "Spray bottle".into(),
+                view_index: 3,
+                view: "seeded".into(),
+                index: 7,
+                theta_rad: None,
+                xoy_rad: Some(0.1 + 0.2),
+                xoz_mm: Some(1e-7),
+            },
+            CurvePoint {
+                object_index: 1,
+                object: "Cup".into(),
+                view_index: 0,
+                view: "paper".into(),
+                index: 0,
+                theta_rad: Some(std::f64::consts::PI),
+                xoy_rad: None,
+                xoz_mm: None,
+            },
+        ];
+        let text = to_csv("curve.csv", &points, &CURVE_COLUMNS).expect("csv");
+        assert!(text.starts_with("object_index,object,view_index,view,index,"));
+        let back: Vec<CurvePoint> =
+            from_csv(Path::new("curve.csv"), &text, &CURVE_COLUMNS).expect("reads back");
+        assert_eq!(back, points);
+        assert_eq!(
+            to_csv("curve.csv", &back, &CURVE_COLUMNS).expect("csv"),
+            text
+        );
+        // A wrong header is refused, naming the file.
+        let err =
+            from_csv::<CurvePoint>(Path::new("x.csv"), &text, &TIMING_COLUMNS).expect_err("header");
+        assert!(err.to_string().contains("x.csv"), "{err}");
+    }
+}

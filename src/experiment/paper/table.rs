@@ -204,8 +204,17 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
         body.push(line(
             "physics success, every view".into(),
             each(&|i, _| {
-                let ran: Vec<&Row> = rows_of(rows, i).filter(|r| r.physics_ran()).collect();
-                success_cell(ran.iter().filter(|r| r.physics_success).count(), ran.len())
+                let ran: Vec<&Row> = rows_of(rows, i).filter(|r| r.has_verdict()).collect();
+                let cell =
+                    success_cell(ran.iter().filter(|r| r.physics_success).count(), ran.len());
+                let invalid = rows_of(rows, i)
+                    .filter(|r| r.physics_ran() && !r.has_verdict())
+                    .count();
+                if invalid > 0 {
+                    format!("{cell}; {invalid} invalid trials left out")
+                } else {
+                    cell
+                }
             }),
         ));
     }
