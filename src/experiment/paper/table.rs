@@ -175,7 +175,17 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
         for view in &fixed_names {
             body.push(line(
                 format!("{name}, ours at the `{view}` view"),
-                each(&|i, _| grasp_cell(fixed_row(i, view), ours, *digits)),
+                each(&|i, _| {
+                    if cfg.kind == PaperKind::Timing {
+                        // A count exists with or without a grasp.
+                        fixed_row(i, view)
+                            .and_then(|r| ours(r))
+                            .map(|v| format!("{v:.0}"))
+                            .unwrap_or_else(|| "–".into())
+                    } else {
+                        grasp_cell(fixed_row(i, view), ours, *digits)
+                    }
+                }),
             ));
         }
         body.push(line(
@@ -183,7 +193,24 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
                 "{name}, ours over {} seeded views: median [IQR]",
                 cfg.seeded_views
             ),
-            each(&|i, _| spread_cell(ok_values(i, ours), *digits)),
+            each(&|i, _| {
+                if cfg.kind == PaperKind::Timing {
+                    let mut v: Vec<f64> = seeded(i).filter_map(|r| ours(r)).collect();
+                    v.sort_by(f64::total_cmp);
+                    if v.is_empty() {
+                        return "–".into();
+                    }
+                    format!(
+                        "{:.0} [{:.0}–{:.0}] (n = {})",
+                        median_sorted(&v),
+                        quantile_sorted(&v, 0.25),
+                        quantile_sorted(&v, 0.75),
+                        v.len()
+                    )
+                } else {
+                    spread_cell(ok_values(i, ours), *digits)
+                }
+            }),
         ));
     }
     if cfg.kind == PaperKind::Timing {
