@@ -179,7 +179,7 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
                     if cfg.kind == PaperKind::Timing {
                         // A count exists with or without a grasp.
                         fixed_row(i, view)
-                            .and_then(|r| ours(r))
+                            .and_then(ours)
                             .map(|v| format!("{v:.0}"))
                             .unwrap_or_else(|| "–".into())
                     } else {
@@ -195,7 +195,7 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
             ),
             each(&|i, _| {
                 if cfg.kind == PaperKind::Timing {
-                    let mut v: Vec<f64> = seeded(i).filter_map(|r| ours(r)).collect();
+                    let mut v: Vec<f64> = seeded(i).filter_map(ours).collect();
                     v.sort_by(f64::total_cmp);
                     if v.is_empty() {
                         return "–".into();
