@@ -20,11 +20,14 @@
 //!   temporary file and a rename, with the git revision in `metadata.json`.
 //! - [`closed_loop`]: the viewpoint change of paper Sec. II.C in simulation
 //!   ([`plan_with_viewpoint_changes`], `pcagrasp grasp --max-views K`).
+//! - [`paper`]: the reproduction of the paper's Tables I–IV and Figs. 6 and 27
+//!   (`pcagrasp reproduce`).
 //! - [`stats`]: Wilson interval and Spearman ρ (its p-value from `statrs`' Student t).
 
 pub mod closed_loop;
 pub mod config;
 mod error;
+pub mod paper;
 pub mod runner;
 pub mod stats;
 pub mod summary;
