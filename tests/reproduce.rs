@@ -325,15 +325,16 @@ fn table1_runs_at_reduced_seeds() {
     ] {
         assert!(table.contains(v), "paper value {v} missing:\n{table}");
     }
-    assert!(
-        table.contains("viewpoint change not yet available"),
-        "{table}"
-    );
+    assert!(table.contains("viewpoint change (Sec. II.C)"), "{table}");
     assert!(table.contains("physics success"), "{table}");
-    // Every row executed in physics; the oatmeal box's rows say their route did not run.
+    // Every row executed in physics; the oatmeal box took the viewpoint change.
     assert!(run.rows.iter().all(|r| r.physics_ran()));
-    for r in &run.rows {
-        assert_eq!(r.strategy_available, r.object != "Oatmeal box", "{r:?}");
+    for r in run.rows.iter().filter(|r| r.object == "Oatmeal box") {
+        assert_eq!(
+            r.strategy,
+            pcagrasp::experiment::paper::Strategy::ViewpointChange,
+            "{r:?}"
+        );
     }
     // The water bottle, seen side-on from the paper view, is grasped (README: across its
     // 6.6 cm diameter from any side).
@@ -378,7 +379,6 @@ fn fig27_plots_hand_built_virtual_views_with_both_minima() {
         view: "paper".into(),
         seed: 1,
         strategy: pcagrasp::experiment::paper::Strategy::VirtualViews,
-        strategy_available: true,
         camera_x_m: 0.5,
         camera_y_m: 0.0,
         camera_z_m: 0.4,

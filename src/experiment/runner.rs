@@ -462,9 +462,10 @@ impl GraspTrialsReport {
 }
 
 /// Runs the trials of `req` (the scene is built once): each scans from its camera, plans
-/// with the gripper's planner parameters (moving the camera and planning again on a
-/// `no_grasp`, up to `max_views` views: [`plan_with_viewpoint_changes`]) and executes the
-/// final grasp in physics.
+/// with the gripper's planner parameters and executes the final grasp in physics. With the
+/// single rig a `no_grasp` moves the camera and plans again, up to `max_views` views
+/// ([`plan_with_viewpoint_changes`], paper Sec. II.C); the dual rig plans once by its
+/// virtual viewpoints ([`scan_and_plan`], Sec. V), so `max_views` does not apply to it.
 ///
 /// # Errors
 /// As [`run_experiment`]: a sensor, planner or simulation input error; a failed grasp is a
@@ -491,11 +492,18 @@ pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, Expe
                 planner: &planner,
                 views: &req.views,
             };
-            let views = ClosedLoopParams {
-                max_views: req.max_views,
-                ..ClosedLoopParams::default()
+            // The dual rig answers occlusion with its virtual viewpoints between the two
+            // cameras (paper Sec. V); the single camera moves to a new real view (Sec. II.C).
+            let sp = match req.rig {
+                RigKind::Dual => scan_and_plan(&request)?,
+                RigKind::Single => {
+                    let views = ClosedLoopParams {
+                        max_views: req.max_views,
+                        ..ClosedLoopParams::default()
+                    };
+                    plan_with_viewpoint_changes(&request, &views)?.scan_plan()
+                }
             };
-            let sp = plan_with_viewpoint_changes(&request, &views)?.scan_plan();
             Trial {
                 object_index: 0,
                 object: req.object,

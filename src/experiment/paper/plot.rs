@@ -267,7 +267,7 @@ pub fn figure_svg(cfg: &PaperConfig, curve: &[CurvePoint]) -> Option<(String, St
         y_label,
         &series,
         &markers,
-        "no data: the planner gave no per-viewpoint figures (virtual viewpoints not yet available)",
+        "no data: the planner gave no per-viewpoint figures (no view planned)",
     );
     Some((format!("{}.svg", cfg.name), svg))
 }

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use crate::experiment::stats::{Z_95, spearman, wilson_interval};
 use crate::planner::GraspStatus;
 
-use super::config::{PaperConfig, PaperKind, PlotKind, Strategy};
+use super::config::{PaperConfig, PaperKind, PlotKind};
 use super::output::PaperFiles;
 use super::rows::Row;
 use super::run::{PaperRun, quantile_sorted};
@@ -217,28 +217,6 @@ pub fn reproduce_readme(runs: &[(PaperConfig, PaperRun, PaperFiles)], revision: 
                      for {inside} of its {total} figures here."
                 );
             }
-        }
-        let missing: Vec<&str> = cfg
-            .objects
-            .iter()
-            .enumerate()
-            .filter(|(i, o)| {
-                o.strategy != Strategy::SingleView
-                    && run
-                        .rows
-                        .iter()
-                        .any(|r| r.object_index == *i && !r.strategy_available)
-            })
-            .map(|(_, o)| o.label.as_str())
-            .collect();
-        if !missing.is_empty() {
-            let _ = writeln!(
-                out,
-                "Not yet reproduced as the paper did it: {} (the route the paper used is not in \
-                 the planner yet; the single-view planner's figures are shown instead and \
-                 marked in the table).",
-                missing.join(", ")
-            );
         }
         if cfg.physics {
             let ran: Vec<&Row> = run.rows.iter().filter(|r| r.has_verdict()).collect();

@@ -32,9 +32,6 @@ pub struct Row {
     pub seed: u64,
     /// The planner route asked for.
     pub strategy: Strategy,
-    /// Whether that route ran; `false` when it is not yet in the planner and the
-    /// single-view planner ran instead (the table says so).
-    pub strategy_available: bool,
     /// The (hand) camera, world frame, metres.
     pub camera_x_m: f64,
     /// See `camera_x_m`.
@@ -232,14 +229,13 @@ pub fn from_csv<T: for<'de> Deserialize<'de>>(
 }
 
 /// `rows.csv` columns, in order (the field names of [`Row`]).
-pub const ROW_COLUMNS: [&str; 23] = [
+pub const ROW_COLUMNS: [&str; 22] = [
     "object_index",
     "object",
     "view_index",
     "view",
     "seed",
     "strategy",
-    "strategy_available",
     "camera_x_m",
     "camera_y_m",
     "camera_z_m",

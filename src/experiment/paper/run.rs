@@ -11,14 +11,15 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::experiment::{ExperimentError, trial_seed, viewpoint_for};
+use crate::experiment::closed_loop::{ClosedLoopParams, plan_with_viewpoint_changes};
+use crate::experiment::{ExperimentError, ScanRequest, trial_seed, viewpoint_for};
 use crate::geom::{Isometry3, Point3};
 use crate::objects::ObjectModel;
-use crate::planner::{Grasp, PlanOutcome, PlannerParams};
+use crate::planner::{Grasp, PlanTrace, VirtualViewParams, plan_dual};
 use crate::report::millis_since;
 use crate::sensor::{
-    NoiseModel, RayScene, ScanParams, Scene, look_target, scan_object_in, splitmix64_finalize,
-    viewpoint_on_sphere,
+    NoiseModel, ObjectScan, RayScene, ScanParams, Scene, look_target, scan_object_in,
+    splitmix64_finalize, viewpoint_on_sphere,
 };
 use crate::sim::{Gripper, run_trial};
 
@@ -104,26 +105,40 @@ fn noise_seed(seed: u64) -> u64 {
     splitmix64_finalize(seed ^ 0x7061_7065_725f_6e73)
 }
 
-/// Plans `cloud` by `strategy`; returns the outcome and whether that route ran.
-///
-/// INTEGRATION POINT (viewpoint change, paper Sec. II.C, and virtual viewpoints, Sec. V):
-/// neither is in the planner yet, so both run the single-view planner (`planner::plan`:
-/// step 1 filtering, steps 3–7) and report `false`, which every table prints as "not yet
-/// available". When `planner::viewpoint_change` lands, `ViewpointChange` re-scans from its
-/// `next_view` (the scan needs the scene: pass a closure that renders a camera position);
-/// when `planner::virtual_views` lands, `VirtualViews` calls it on the fused cloud and its
-/// `Grasp.views` fill Fig. 27 ([`CurvePoint::from_views`]) with no other change here.
+/// Plans one scanned view by the object's route (the config's `strategy`) and returns the
+/// grasp, the single-view trace when there is one (Fig. 6 reads its candidates) and the
+/// planning time, milliseconds:
+/// - `single_view`: [`crate::planner::plan`] on the camera's cloud (Sec. II.B, steps 1–7);
+/// - `viewpoint_change`: the closed loop of Sec. II.C ([`plan_with_viewpoint_changes`]):
+///   on a `no_grasp` the simulated camera moves by eq. (6), scans and plans again, up to
+///   [`ClosedLoopParams::default`]'s views; the grasp's `views` lists the real views;
+/// - `virtual_views`: [`plan_dual`] on the head and hand clouds (Sec. V): both filtered,
+///   fused, searched from virtual viewpoints, the smallest ΔZ; `views` feeds Fig. 27.
 fn plan_route(
-    cloud: &crate::cloud::Cloud,
-    params: &PlannerParams,
+    req: &ScanRequest<'_>,
+    scan: &ObjectScan,
     strategy: Strategy,
-) -> Result<(PlanOutcome, bool), crate::planner::PlanError> {
-    let outcome = crate::planner::plan(cloud, params)?;
-    let available = match strategy {
-        Strategy::SingleView => true,
-        Strategy::ViewpointChange | Strategy::VirtualViews => false,
+) -> Result<(Grasp, Option<PlanTrace>), ExperimentError> {
+    let plan_err = |source| ExperimentError::Plan {
+        object: req.object.name.clone(),
+        viewpoint: req.viewpoint,
+        source,
     };
-    Ok((outcome, available))
+    match (strategy, scan) {
+        (Strategy::VirtualViews, ObjectScan::Dual(dual)) => {
+            let out =
+                plan_dual(&dual.head, &dual.hand, req.planner, req.views).map_err(plan_err)?;
+            Ok((out.grasp, None))
+        }
+        (Strategy::ViewpointChange, ObjectScan::Single(_)) => {
+            let run = plan_with_viewpoint_changes(req, &ClosedLoopParams::default())?;
+            Ok((run.grasp, None))
+        }
+        _ => {
+            let out = crate::planner::plan(scan.planning_cloud(), req.planner).map_err(plan_err)?;
+            Ok((out.grasp, Some(out.trace)))
+        }
+    }
 }
 
 /// What one job gave.
@@ -188,24 +203,38 @@ impl Context<'_> {
         .map_err(sensor)?;
         let scan_ms = millis_since(t);
         let cloud = scan.planning_cloud();
-        let plan_err = |source| ExperimentError::Plan {
-            object: object.name.clone(),
+        let req = ScanRequest {
+            object,
+            scene: &self.scenes[job.object_index],
             viewpoint: job.view_index,
-            source,
+            camera_in_world,
+            rig: cfg.rig,
+            noise: self.noise,
+            seed,
+            planner: &spec.planner,
+            views: &VirtualViewParams::default(),
         };
-        let (outcome, available) =
-            plan_route(cloud, &spec.planner, spec.strategy).map_err(plan_err)?;
-        // Timing: the median of repeated plans of the same cloud (wall time: timing.csv only).
-        let repeats = cfg.timing_repeats.max(1);
-        let mut times = vec![outcome.grasp.millis];
+        let t = Instant::now();
+        let (grasp, trace) = plan_route(&req, &scan, spec.strategy)?;
+        // Timing: the median of repeated plans of the same clouds (wall time: timing.csv
+        // only). The closed loop re-scans, so it is timed once, scans included.
+        let repeats = if spec.strategy == Strategy::ViewpointChange {
+            1
+        } else {
+            cfg.timing_repeats.max(1)
+        };
+        let mut times = vec![millis_since(t)];
         for _ in 1..repeats {
             let t = Instant::now();
-            let _ = plan_route(cloud, &spec.planner, spec.strategy).map_err(plan_err)?;
+            let _ = plan_route(&req, &scan, spec.strategy)?;
             times.push(millis_since(t));
         }
         times.sort_by(f64::total_cmp);
         let plan_ms = median_sorted(&times);
-        let grasp: &Grasp = &outcome.grasp;
+        let candidates = trace
+            .as_ref()
+            .map(|t| t.candidates.as_slice())
+            .unwrap_or(&[]);
         let mut row = Row {
             object_index: job.object_index,
             object: spec.label.clone(),
@@ -213,7 +242,6 @@ impl Context<'_> {
             view,
             seed,
             strategy: spec.strategy,
-            strategy_available: available,
             camera_x_m: camera_in_world.x,
             camera_y_m: camera_in_world.y,
             camera_z_m: camera_in_world.z,
@@ -226,7 +254,7 @@ impl Context<'_> {
             width_mm: None,
             height_mm: None,
             num_candidates: if grasp.views.is_empty() {
-                outcome.trace.candidates.len()
+                candidates.len()
             } else {
                 grasp.views.len()
             },
@@ -235,14 +263,14 @@ impl Context<'_> {
             slip_mm: None,
             slip_angle_rad: None,
         };
-        row.set_grasp(grasp);
+        row.set_grasp(&grasp);
         let mut trial_ms = 0.0;
         if cfg.physics {
             let t = Instant::now();
             let outcome = run_trial(
                 object,
                 &Isometry3::identity(),
-                grasp,
+                &grasp,
                 self.gripper,
                 &cfg.trial,
             )
@@ -256,9 +284,7 @@ impl Context<'_> {
         }
         let curve = match cfg.plot {
             PlotKind::None => Vec::new(),
-            PlotKind::XoyVsCandidate => outcome
-                .trace
-                .candidates
+            PlotKind::XoyVsCandidate => candidates
                 .iter()
                 .map(|c| CurvePoint {
                     object_index: row.object_index,

@@ -72,22 +72,14 @@ fn grasp_cell(row: Option<&Row>, value: impl Fn(&Row) -> Option<f64>, digits: i3
     }
 }
 
-fn route_cell(cfg: &PaperConfig, o: &PaperObject, rows: &[Row], index: usize) -> String {
-    let available = rows_of(rows, index).all(|r| r.strategy_available);
-    match (o.strategy, available) {
-        (Strategy::SingleView, _) => match cfg.rig {
+fn route_cell(cfg: &PaperConfig, o: &PaperObject) -> String {
+    match o.strategy {
+        Strategy::SingleView => match cfg.rig {
             crate::sensor::RigKind::Single => "single view".into(),
             crate::sensor::RigKind::Dual => "single-view planner on the fused cloud".into(),
         },
-        (Strategy::ViewpointChange, true) => "viewpoint change (Sec. II.C)".into(),
-        (Strategy::ViewpointChange, false) => {
-            "**viewpoint change not yet available**: single view shown".into()
-        }
-        (Strategy::VirtualViews, true) => "virtual viewpoints (Sec. V)".into(),
-        (Strategy::VirtualViews, false) => {
-            "**virtual viewpoints not yet available**: single-view planner on the fused cloud shown"
-                .into()
-        }
+        Strategy::ViewpointChange => "viewpoint change (Sec. II.C)".into(),
+        Strategy::VirtualViews => "virtual viewpoints (Sec. V)".into(),
     }
 }
 
@@ -245,10 +237,7 @@ pub fn table_md(cfg: &PaperConfig, rows: &[Row]) -> String {
             }),
         ));
     }
-    body.push(line(
-        "route".into(),
-        each(&|i, o| route_cell(cfg, o, rows, i)),
-    ));
+    body.push(line("route".into(), each(&|_, o| route_cell(cfg, o))));
     out.push_str(&markdown(&header, &body));
     let _ = writeln!(
         out,
