@@ -38,6 +38,9 @@ pub enum FailureReason {
     UnbalancedXoy,
     /// Risk 4: every candidate's ΔZ above Z_dif_max (step 7).
     UnbalancedXoz,
+    /// Robust selection only (not a paper risk): every candidate passing steps 6–7
+    /// would bring a finger or the palm onto the removed support plane on the way in.
+    TableCollision,
 }
 
 /// The frame every vector of a grasp is in (the contract's `frame` field, default `world`).

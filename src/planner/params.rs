@@ -2,6 +2,7 @@
 //! `--param KEY=VALUE` setter.
 
 use super::error::PlanError;
+use super::select::{RobustParams, Selection};
 use crate::cloud::filter::FilterParams;
 
 /// Tuning of the single-view planner (paper Sec. II, steps 3–7).
@@ -69,6 +70,13 @@ pub struct PlannerParams {
     /// trusted, unitless (default 1.2: the axis of a square face or a sphere,
     /// λ1 ≈ λ2, swings with every noisy point; a bottle seen side-on has ≈ 7).
     pub min_eigen_ratio: f64,
+    /// How the best of the candidates passing steps 6–7 is chosen (default
+    /// `robust`; `paper` is the paper's rule, used for its tables). Deviation from
+    /// paper: see [`Selection::Robust`]. On the command line `--param selection=paper`.
+    pub selection: Selection,
+    /// Tuning of `selection = "robust"` (the TOML table `[robust]`; on the command
+    /// line `--param robust.min_height_m=0.04`).
+    pub robust: RobustParams,
     /// Step 1 filtering ([`plan`](super::plan) only;
     /// [`plan_object`](super::plan_object) takes isolated points): range gate, voxel grid, table removal, object cluster. In a
     /// TOML file these are the tables `[filter.distance]`, `[filter.voxel]`,
@@ -90,13 +98,16 @@ impl Default for PlannerParams {
             contact_band_m: 0.005,
             min_points: 10,
             min_eigen_ratio: 1.2,
+            selection: Selection::default(),
+            robust: RobustParams::default(),
             filter: FilterParams::default(),
         }
     }
 }
 
 impl PlannerParams {
-    /// The keys [`PlannerParams::set`] accepts (the field names).
+    /// The numeric keys [`PlannerParams::set`] accepts (the field names); it also
+    /// takes `selection` (`paper` or `robust`) and the paths `robust.*`, `filter.*`.
     pub const KEYS: [&'static str; 10] = [
         "gripper_range_m",
         "finger_pad_height_m",
@@ -144,14 +155,26 @@ impl PlannerParams {
                             message: format!("cannot parse {value:?} as a count: {e}"),
                         })?
             }
-            _ => match key.strip_prefix("filter.") {
-                Some(path) => next.filter = set_by_path(&next.filter, key, path, value)?,
-                None => {
+            "selection" => {
+                next.selection =
+                    value
+                        .parse()
+                        .map_err(|message| PlanError::InvalidParam {
+                            key: key.to_string(),
+                            message,
+                        })?
+            }
+            _ => {
+                if let Some(path) = key.strip_prefix("filter.") {
+                    next.filter = set_by_path(&next.filter, key, path, value)?
+                } else if let Some(path) = key.strip_prefix("robust.") {
+                    next.robust = set_by_path(&next.robust, key, path, value)?
+                } else {
                     return Err(PlanError::UnknownParam {
                         key: key.to_string(),
                     });
                 }
-            },
+            }
         }
         next.validate()?;
         *self = next;
@@ -192,6 +215,24 @@ impl PlannerParams {
         check("max_xoz_dz_m", self.max_xoz_dz_m, 0.0, 10.0, false)?;
         check("contact_band_m", self.contact_band_m, 0.0, 10.0, false)?;
         check("min_eigen_ratio", self.min_eigen_ratio, 0.0, 1e12, false)?;
+        let r = &self.robust;
+        for (field, v) in [
+            ("robust.min_height_m", r.min_height_m),
+            ("robust.min_below_top_m", r.min_below_top_m),
+            ("robust.min_side_clearance_m", r.min_side_clearance_m),
+            ("robust.min_width_m", r.min_width_m),
+            ("robust.open_margin_m", r.open_margin_m),
+            ("robust.pre_grasp_distance_m", r.pre_grasp_distance_m),
+            ("robust.finger_thickness_m", r.finger_thickness_m),
+            ("robust.finger_tip_m", r.finger_tip_m),
+            ("robust.finger_base_m", r.finger_base_m),
+            ("robust.palm_depth_m", r.palm_depth_m),
+            ("robust.palm_half_width_m", r.palm_half_width_m),
+            ("robust.palm_half_height_m", r.palm_half_height_m),
+            ("robust.support_clearance_m", r.support_clearance_m),
+        ] {
+            check(field, v, 0.0, 10.0, true)?;
+        }
         if self.finger_pad_height_m / self.scan_step_m > 1e5 {
             return Err(PlanError::InvalidParams {
                 field: "scan_step_m",
@@ -264,6 +305,22 @@ mod tests {
         assert_eq!(p.scan_step_m, 0.004);
         p.set("min_points", "25").expect("valid");
         assert_eq!(p.min_points, 25);
+        assert_eq!(p.selection, Selection::Robust);
+        p.set("selection", "paper").expect("valid");
+        assert_eq!(p.selection, Selection::Paper);
+        assert!(matches!(
+            p.set("selection", "best"),
+            Err(PlanError::InvalidParam { .. })
+        ));
+        p.set("robust.min_height_m", "0.04").expect("valid");
+        assert_eq!(p.robust.min_height_m, 0.04);
+        assert!(p.set("robust.min_height_m", "-1").is_err());
+        assert_eq!(
+            p.set("robust.bogus", "1"),
+            Err(PlanError::UnknownParam {
+                key: "robust.bogus".into()
+            })
+        );
         assert_eq!(
             p.set("scan_stp_m", "1"),
             Err(PlanError::UnknownParam {

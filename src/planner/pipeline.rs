@@ -79,6 +79,7 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
         &filtered.object,
         &camera_in_world,
         &up_in_world,
+        filtered.plane.as_ref().map(|fit| &fit.plane),
         params,
         start,
     );

@@ -4,7 +4,278 @@
 
 use super::force_balance::{ContactSums, SideLine, delta_z, fit_x_of_y, xoy_angle};
 use super::graspable_zone::GraspableZone;
+use crate::geom::{Point3, Vector3};
 use crate::planner::FailureReason;
+
+/// How the best candidate is chosen among those that pass steps 6–7.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Selection {
+    /// The paper's rule as written: the smallest XOY angle, ties by ΔZ
+    /// ([`select_best`]). The paper's tables are reproduced with it.
+    Paper,
+    /// The default ([`select_robust`]): reject a candidate whose fingers or palm would
+    /// meet the removed support plane on the way in, prefer windows away from the table
+    /// and the top with room for the fingers, then the one nearest the centroid.
+    ///
+    /// Deviation from paper: the paper picks the smallest XOY angle; in physics
+    /// (`results/physics_validation/bins.csv`, paper selection) where the grasp lies
+    /// mattered more: 25 % success under 3 cm above the table, 13 % above 15 cm,
+    /// 54–74 % between. README "Grasp selection" gives the measured effect.
+    #[default]
+    Robust,
+}
+
+impl Selection {
+    /// The config / CLI word (`paper`, `robust`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Selection::Paper => "paper",
+            Selection::Robust => "robust",
+        }
+    }
+}
+
+impl std::str::FromStr for Selection {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim() {
+            "paper" => Ok(Selection::Paper),
+            "robust" => Ok(Selection::Robust),
+            other => Err(format!("unknown selection {other:?} (paper or robust)")),
+        }
+    }
+}
+
+/// Tuning of [`Selection::Robust`]. The gripper envelope defaults are the
+/// simulated parallel jaw's (`objects/grippers/parallel_jaw.urdf`) and the trial
+/// protocol's pre-grasp (README "Physics trial protocol"). Not in the paper.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobustParams {
+    /// Preferred: the grasp centre at least this far above the object's lowest
+    /// point along up, metres (default 0.03: the fingers then clear the table, and
+    /// grasps lower than this held in 25 % of the paper selection's trials).
+    pub min_height_m: f64,
+    /// Preferred: the grasp centre at least this far below the object's highest
+    /// point along up, metres (default 0.03: a neck or rim; grasps above 15 cm held
+    /// in 13 %).
+    pub min_below_top_m: f64,
+    /// Preferred: the opening left on each side of the width at the pre-grasp,
+    /// metres (default 0.005): a finger that grazes the object on the way in pushes
+    /// it out of the hand.
+    pub min_side_clearance_m: f64,
+    /// Preferred: the width at least this, metres (default 0.015: below ~10 % of
+    /// the stroke a closed parallel gripper cannot tell a held stem from nothing).
+    pub min_width_m: f64,
+    /// Extra opening beyond `width` at the pre-grasp, total, metres (default 0.02;
+    /// capped at the gripper range).
+    pub open_margin_m: f64,
+    /// Distance the palm travels along `approach` from the pre-grasp, metres
+    /// (default 0.05).
+    pub pre_grasp_distance_m: f64,
+    /// Finger thickness along `closing`, metres (default 0.008).
+    pub finger_thickness_m: f64,
+    /// Finger tip ahead of the grasp centre (the pad centre) along `approach`,
+    /// metres (default 0.01).
+    pub finger_tip_m: f64,
+    /// Finger base behind the grasp centre along `approach`, metres (default 0.045);
+    /// the palm starts there.
+    pub finger_base_m: f64,
+    /// Palm extent along `approach` behind the finger base, metres (default 0.04).
+    pub palm_depth_m: f64,
+    /// Palm half-extent along `closing`, metres (default 0.06).
+    pub palm_half_width_m: f64,
+    /// Palm half-extent along the pad axis (object Y), metres (default 0.02).
+    pub palm_half_height_m: f64,
+    /// A candidate is rejected when any point of the fingers or palm, anywhere
+    /// along the approach, comes closer than this to the removed support plane,
+    /// metres (default 0.002).
+    pub support_clearance_m: f64,
+}
+
+impl Default for RobustParams {
+    fn default() -> Self {
+        RobustParams {
+            min_height_m: 0.03,
+            min_below_top_m: 0.03,
+            min_side_clearance_m: 0.005,
+            min_width_m: 0.015,
+            open_margin_m: 0.02,
+            pre_grasp_distance_m: 0.05,
+            finger_thickness_m: 0.008,
+            finger_tip_m: 0.01,
+            finger_base_m: 0.045,
+            palm_depth_m: 0.04,
+            palm_half_width_m: 0.06,
+            palm_half_height_m: 0.02,
+            support_clearance_m: 0.002,
+        }
+    }
+}
+
+/// What [`select_robust`] knows of the scene, object frame (metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobustContext {
+    /// Unit "up" in the object frame.
+    pub up_in_object: Vector3,
+    /// Lowest and highest height of the object's points along up, relative to
+    /// the object-frame origin (the centroid), metres.
+    pub height_range_m: [f64; 2],
+    /// The removed support plane, object frame, if there was one.
+    pub support_in_object: Option<SupportInObject>,
+    /// The gripper range G_r, metres.
+    pub gripper_range_m: f64,
+    /// The finger-pad height along the principal axis, metres.
+    pub finger_pad_height_m: f64,
+}
+
+/// A plane `normal · p + offset_m = 0` in the object frame; positive above.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupportInObject {
+    /// Unit normal, object frame, pointing up (to the camera's side).
+    pub normal: Vector3,
+    /// Offset, metres.
+    pub offset_m: f64,
+}
+
+impl RobustContext {
+    /// The context of an object whose points (object frame) are `points_in_object`;
+    /// `up_in_object` is normalised here.
+    pub fn new(
+        points_in_object: &[Point3],
+        up_in_object: &Vector3,
+        support_in_object: Option<SupportInObject>,
+        gripper_range_m: f64,
+        finger_pad_height_m: f64,
+    ) -> RobustContext {
+        let up = up_in_object.normalize();
+        let mut range = [f64::INFINITY, f64::NEG_INFINITY];
+        for p in points_in_object {
+            let h = up.dot(&p.coords);
+            range[0] = range[0].min(h);
+            range[1] = range[1].max(h);
+        }
+        if !(range[0] <= range[1]) {
+            range = [0.0, 0.0];
+        }
+        RobustContext {
+            up_in_object: up,
+            height_range_m: range,
+            support_in_object,
+            gripper_range_m,
+            finger_pad_height_m,
+        }
+    }
+}
+
+/// The grasp centre of a candidate, object frame: mid-window, mean contact depth.
+fn centre_of(c: &Candidate) -> Point3 {
+    Point3::new(c.centre_x, c.centre_y(), c.depth())
+}
+
+/// The smallest distance, metres, of the fingers and palm above the support plane
+/// over the whole approach (from the pre-grasp to the grasp), the gripper opened to
+/// `width` + `open_margin_m` (at most G_r). Gripper axes in the object frame:
+/// approach = +Z, closing = +X, pad axis = Y. The plane is linear, so each box's
+/// lowest point is one of its corners at one end of the straight approach.
+pub fn support_clearance(c: &Candidate, ctx: &RobustContext, robust: &RobustParams) -> f64 {
+    let Some(plane) = ctx.support_in_object else {
+        return f64::INFINITY;
+    };
+    let centre = centre_of(c);
+    let opening = (c.width + robust.open_margin_m).min(ctx.gripper_range_m);
+    let half_pad = 0.5 * ctx.finger_pad_height_m;
+    let f = robust.finger_thickness_m;
+    // Boxes as (closing, pad axis, approach) intervals relative to the centre.
+    let inner = 0.5 * opening;
+    let boxes = [
+        // the two fingers
+        [[inner, inner + f], [-half_pad, half_pad], [-robust.finger_base_m, robust.finger_tip_m]],
+        [[-inner - f, -inner], [-half_pad, half_pad], [-robust.finger_base_m, robust.finger_tip_m]],
+        // the palm
+        [
+            [-robust.palm_half_width_m, robust.palm_half_width_m],
+            [-robust.palm_half_height_m, robust.palm_half_height_m],
+            [-robust.finger_base_m - robust.palm_depth_m, -robust.finger_base_m],
+        ],
+    ];
+    let mut lowest = f64::INFINITY;
+    for [bx, by, bz] in boxes {
+        for x in bx {
+            for y in by {
+                for z in bz {
+                    for back in [0.0, robust.pre_grasp_distance_m] {
+                        let p = centre + Vector3::new(x, y, z - back);
+                        lowest = lowest.min(plane.normal.dot(&p.coords) + plane.offset_m);
+                    }
+                }
+            }
+        }
+    }
+    lowest
+}
+
+/// How many of [`RobustParams`]' preferences a candidate misses (0 is best): the
+/// height band, the side clearance, the minimum width.
+fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustParams) -> usize {
+    let h = ctx.up_in_object.dot(&centre_of(c).coords);
+    let [low, high] = ctx.height_range_m;
+    let in_band = h >= low + robust.min_height_m && h <= high - robust.min_below_top_m;
+    let opening = (c.width + robust.open_margin_m).min(ctx.gripper_range_m);
+    let roomy = 0.5 * (opening - c.width) >= robust.min_side_clearance_m;
+    let wide = c.width >= robust.min_width_m;
+    usize::from(!in_band) + usize::from(!roomy) + usize::from(!wide)
+}
+
+/// Steps 6–7 as [`select_best`] (same limits, same failures), then the robust
+/// choice. Deviation from paper (see [`Selection::Robust`]):
+///
+/// 1. a candidate whose fingers or palm come within `support_clearance_m` of the
+///    removed support plane anywhere on the approach ([`support_clearance`]) is
+///    rejected; all rejected → [`FailureReason::TableCollision`];
+/// 2. among the rest, the fewest missed preferences (centre at least
+///    `min_height_m` above the object's lowest point and `min_below_top_m` below its
+///    highest, `min_side_clearance_m` of opening each side, width at least
+///    `min_width_m`);
+/// 3. then the window centre nearest the centroid along the principal axis
+///    (|centre y|: the centroid height for an upright object, its middle for a
+///    lying one), then the paper's order (XOY angle, ΔZ, index).
+///
+/// Deterministic for a given candidate list.
+pub fn select_robust(
+    candidates: &[Candidate],
+    max_xoy_angle_rad: f64,
+    max_xoz_dz_m: f64,
+    ctx: &RobustContext,
+    robust: &RobustParams,
+) -> Result<usize, FailureReason> {
+    select_best(candidates, max_xoy_angle_rad, max_xoz_dz_m)?;
+    let mut best: Option<(usize, &Candidate)> = None;
+    for c in candidates
+        .iter()
+        .filter(|c| c.xoy_angle <= max_xoy_angle_rad && c.xoz_dz < max_xoz_dz_m)
+        .filter(|c| support_clearance(c, ctx, robust) >= robust.support_clearance_m)
+    {
+        let missed = missed_preferences(c, ctx, robust);
+        best = Some(match best {
+            None => (missed, c),
+            Some((bm, b)) => {
+                let take = missed < bm
+                    || (missed == bm
+                        && match c.centre_y().abs().partial_cmp(&b.centre_y().abs()) {
+                            Some(std::cmp::Ordering::Less) => true,
+                            Some(std::cmp::Ordering::Greater) => false,
+                            _ => better(c, b),
+                        });
+                if take { (missed, c) } else { (bm, b) }
+            }
+        });
+    }
+    best.map(|(_, b)| b.index)
+        .ok_or(FailureReason::TableCollision)
+}
 
 /// Two angles closer than this (radians) are a tie in [`select_best`].
 pub const ANGLE_TIE_RAD: f64 = 1e-9;

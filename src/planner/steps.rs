@@ -11,7 +11,8 @@ use super::grasp::{FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, 
 use super::object_frame::ObjectFrame;
 use super::params::PlannerParams;
 use super::pca::{self, Pca};
-use super::select::{self, Candidate};
+use super::select::{self, Candidate, RobustContext, Selection, SupportInObject};
+use crate::cloud::filter::Plane;
 use super::trace::{PlanOutcome, PlanTrace};
 use super::{force_balance, graspable_zone};
 use crate::geom::{Point3, Vector3};
@@ -52,6 +53,7 @@ pub fn plan_object(
         points_in_world,
         camera_in_world,
         up_in_world,
+        None,
         params,
         start,
     ))
@@ -92,10 +94,13 @@ pub(super) fn check_up(up_in_world: &Vector3) -> Result<(), PlanError> {
 
 /// [`plan_object`] on input already checked (valid `params`, finite points,
 /// camera and up); `start` is when the caller's clock started, for `millis`.
+/// `support_plane` is the table step 1 removed, world frame, if any (the robust
+/// selection keeps the gripper off it).
 pub(super) fn plan_checked(
     points_in_world: &[Point3],
     camera_in_world: &Point3,
     up_in_world: &Vector3,
+    support_plane: Option<&Plane>,
     params: &PlannerParams,
     start: Instant,
 ) -> PlanOutcome {
@@ -109,6 +114,7 @@ pub(super) fn plan_checked(
         points_in_world,
         camera_in_world,
         up_in_world,
+        support_plane,
         params,
         &mut trace,
         &mut stages,
@@ -137,6 +143,7 @@ fn run_steps(
     points_in_world: &[Point3],
     camera_in_world: &Point3,
     up_in_world: &Vector3,
+    support_plane: Option<&Plane>,
     params: &PlannerParams,
     trace: &mut PlanTrace,
     stages: &mut Vec<StageReport>,
@@ -148,7 +155,7 @@ fn run_steps(
     record(stages, graspable_zone_step(params, trace))?; // step 5, eq. (4)
     stages.push(xoy_balance_step(params, trace)); // step 6, eq. (5)
     stages.push(xoz_balance_step(params, trace)); // step 7, eq. (9)–(10)
-    record(stages, select_step(params, trace))
+    record(stages, select_step(params, up_in_world, support_plane, trace))
 }
 
 /// Step 3 input: the principal axis by PCA, eq. (1)–(2) (risk 1 when there is none).
@@ -334,14 +341,49 @@ fn xoz_balance_step(params: &PlannerParams, trace: &PlanTrace) -> StageReport {
     StageReport::since("xoz_balance", t, passing, detail)
 }
 
-/// The best candidate that passes steps 6 and 7 ([`select::select_best`]).
-fn select_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()> {
+/// The best candidate that passes steps 6 and 7: the paper's rule
+/// ([`select::select_best`]) or the robust default ([`select::select_robust`]).
+fn select_step(
+    params: &PlannerParams,
+    up_in_world: &Vector3,
+    support_plane: Option<&Plane>,
+    trace: &mut PlanTrace,
+) -> Step<()> {
     let t = Instant::now();
-    let chosen = select::select_best(
-        &trace.candidates,
-        params.max_xoy_angle_rad,
-        params.max_xoz_dz_m,
-    );
+    let chosen = match (params.selection, trace.frame) {
+        (Selection::Robust, Some(frame)) => {
+            let to_object = |v: &Vector3| {
+                Vector3::new(
+                    frame.x_in_world.dot(v),
+                    frame.y_in_world.dot(v),
+                    frame.z_in_world.dot(v),
+                )
+            };
+            let support_in_object = support_plane.map(|plane| SupportInObject {
+                normal: to_object(&plane.normal),
+                offset_m: plane.signed_distance(&frame.origin_in_world),
+            });
+            let ctx = RobustContext::new(
+                &trace.points_in_object,
+                &to_object(up_in_world),
+                support_in_object,
+                params.gripper_range_m,
+                params.finger_pad_height_m,
+            );
+            select::select_robust(
+                &trace.candidates,
+                params.max_xoy_angle_rad,
+                params.max_xoz_dz_m,
+                &ctx,
+                &params.robust,
+            )
+        }
+        _ => select::select_best(
+            &trace.candidates,
+            params.max_xoy_angle_rad,
+            params.max_xoz_dz_m,
+        ),
+    };
     let chosen = match chosen {
         Ok(i) => i,
         Err(reason) => {
@@ -352,7 +394,8 @@ fn select_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()> {
     trace.chosen = Some(chosen);
     let c = &trace.candidates[chosen];
     let detail = format!(
-        "candidate {chosen} at y = {:.4} m: angle {:.4} rad, ΔZ {:.5} m, width {:.4} m",
+        "{} selection: candidate {chosen} at y = {:.4} m: angle {:.4} rad, ΔZ {:.5} m, width {:.4} m",
+        params.selection.as_str(),
         c.centre_y(),
         c.xoy_angle,
         c.xoz_dz,
