@@ -230,6 +230,8 @@ impl PlannerParams {
             ("robust.palm_half_width_m", r.palm_half_width_m),
             ("robust.palm_half_height_m", r.palm_half_height_m),
             ("robust.support_clearance_m", r.support_clearance_m),
+            ("robust.depth_offset_m", r.depth_offset_m),
+            ("robust.max_pull_back_m", r.max_pull_back_m),
         ] {
             check(field, v, 0.0, 10.0, true)?;
         }

@@ -89,6 +89,16 @@ pub struct RobustParams {
     pub palm_half_width_m: f64,
     /// Palm half-extent along the pad axis (object Y), metres (default 0.02).
     pub palm_half_height_m: f64,
+    /// The grasp centre goes this far beyond the contacts' mean depth along
+    /// `approach`, metres (default 0.01, half the pad depth): the contact points of a
+    /// single view lie on its visible rim, so at their mean depth only the front
+    /// half of each pad overlaps the object.
+    pub depth_offset_m: f64,
+    /// When the fingers would meet the support plane at `depth_offset_m`, the grasp
+    /// centre may instead stay at the contacts' depth or come back toward the camera
+    /// by up to this, metres (default 0.01, half the pad depth, so the pads still
+    /// cover the contacts); the deepest of the three that clears is taken.
+    pub max_pull_back_m: f64,
     /// A candidate is rejected when any point of the fingers or palm, anywhere
     /// along the approach, comes closer than this to the removed support plane,
     /// metres (default 0.002).
@@ -111,6 +121,8 @@ impl Default for RobustParams {
             palm_half_width_m: 0.06,
             palm_half_height_m: 0.02,
             support_clearance_m: 0.002,
+            depth_offset_m: 0.01,
+            max_pull_back_m: 0.01,
         }
     }
 }
@@ -170,21 +182,23 @@ impl RobustContext {
     }
 }
 
-/// The grasp centre of a candidate, object frame: mid-window, mean contact depth.
-fn centre_of(c: &Candidate) -> Point3 {
-    Point3::new(c.centre_x, c.centre_y(), c.depth())
-}
 
 /// The smallest distance, metres, of the fingers and palm above the support plane
-/// over the whole approach (from the pre-grasp to the grasp), the gripper opened to
-/// `width` + `open_margin_m` (at most G_r). Gripper axes in the object frame:
-/// approach = +Z, closing = +X, pad axis = Y. The plane is linear, so each box's
-/// lowest point is one of its corners at one end of the straight approach.
-pub fn support_clearance(c: &Candidate, ctx: &RobustContext, robust: &RobustParams) -> f64 {
+/// over the whole approach (from the pre-grasp to the grasp), the grasp centre at
+/// `centre` (object frame), the gripper opened to `width` + `open_margin_m` (at most
+/// G_r). Gripper axes in the object frame: approach = +Z, closing = +X, pad axis = Y.
+/// The plane is linear, so each box's lowest point is one of its corners at one end
+/// of the straight approach. +∞ without a support plane.
+pub fn support_clearance(
+    c: &Candidate,
+    centre: &Point3,
+    ctx: &RobustContext,
+    robust: &RobustParams,
+) -> f64 {
     let Some(plane) = ctx.support_in_object else {
         return f64::INFINITY;
     };
-    let centre = centre_of(c);
+    let centre = *centre;
     let opening = (c.width + robust.open_margin_m).min(ctx.gripper_range_m);
     let half_pad = 0.5 * ctx.finger_pad_height_m;
     let f = robust.finger_thickness_m;
@@ -220,7 +234,7 @@ pub fn support_clearance(c: &Candidate, ctx: &RobustContext, robust: &RobustPara
 /// How many of [`RobustParams`]' preferences a candidate misses (0 is best): the
 /// height band, the side clearance, the minimum width.
 fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustParams) -> usize {
-    let h = ctx.up_in_object.dot(&centre_of(c).coords);
+    let h = ctx.up_in_object.dot(&c.grasp_centre().coords);
     let [low, high] = ctx.height_range_m;
     let in_band = h >= low + robust.min_height_m && h <= high - robust.min_below_top_m;
     let opening = (c.width + robust.open_margin_m).min(ctx.gripper_range_m);
@@ -229,12 +243,34 @@ fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustParams)
     usize::from(!in_band) + usize::from(!roomy) + usize::from(!wide)
 }
 
+/// Robust selection, before [`select_robust`]: each candidate's grasp depth, the
+/// deepest of `depth_offset_m`, 0 and −`max_pull_back_m` beyond the contacts' mean
+/// depth at which the fingers and palm clear the support plane by
+/// `support_clearance_m` ([`support_clearance`]); `clears_support` is false when none
+/// does (the offset is then left at `depth_offset_m`).
+pub fn assign_robust_depths(
+    candidates: &mut [Candidate],
+    ctx: &RobustContext,
+    robust: &RobustParams,
+) {
+    for c in candidates {
+        let offsets = [robust.depth_offset_m, 0.0, -robust.max_pull_back_m];
+        let clear = offsets.iter().copied().find(|&offset| {
+            let centre = Point3::new(c.centre_x, c.centre_y(), c.depth() + offset);
+            support_clearance(c, &centre, ctx, robust) >= robust.support_clearance_m
+        });
+        c.depth_offset_m = clear.unwrap_or(robust.depth_offset_m);
+        c.clears_support = clear.is_some();
+    }
+}
+
 /// Steps 6–7 as [`select_best`] (same limits, same failures), then the robust
 /// choice. Deviation from paper (see [`Selection::Robust`]):
 ///
 /// 1. a candidate whose fingers or palm come within `support_clearance_m` of the
-///    removed support plane anywhere on the approach ([`support_clearance`]) is
-///    rejected; all rejected → [`FailureReason::TableCollision`];
+///    removed support plane anywhere on the approach at every depth tried
+///    ([`assign_robust_depths`], which must run first) is rejected; all rejected →
+///    [`FailureReason::TableCollision`];
 /// 2. among the rest, the fewest missed preferences (centre at least
 ///    `min_height_m` above the object's lowest point and `min_below_top_m` below its
 ///    highest, `min_side_clearance_m` of opening each side, width at least
@@ -256,7 +292,7 @@ pub fn select_robust(
     for c in candidates
         .iter()
         .filter(|c| c.xoy_angle <= max_xoy_angle_rad && c.xoz_dz < max_xoz_dz_m)
-        .filter(|c| support_clearance(c, ctx, robust) >= robust.support_clearance_m)
+        .filter(|c| c.clears_support)
     {
         let missed = missed_preferences(c, ctx, robust);
         best = Some(match best {
@@ -308,6 +344,12 @@ pub struct Candidate {
     pub mean_z: [f64; 2],
     /// Step 7, eq. (10): ΔZ, metres; +∞ when a side has no contact point.
     pub xoz_dz: f64,
+    /// How far beyond [`Candidate::depth`] along `approach` the grasp centre goes,
+    /// metres: 0 for the paper's selection; set by [`assign_robust_depths`].
+    pub depth_offset_m: f64,
+    /// Whether the fingers and palm clear the removed support plane on the way in
+    /// (always true for the paper's selection, which does not check).
+    pub clears_support: bool,
 }
 
 impl Candidate {
@@ -319,6 +361,16 @@ impl Candidate {
     /// Depth of the grasp: the mean of the two sides' mean z, metres.
     pub fn depth(&self) -> f64 {
         0.5 * (self.mean_z[0] + self.mean_z[1])
+    }
+
+    /// The grasp centre, object frame: mid-window, at the contacts' mean depth
+    /// (eq. 9) plus [`Candidate::depth_offset_m`], metres.
+    pub fn grasp_centre(&self) -> Point3 {
+        Point3::new(
+            self.centre_x,
+            self.centre_y(),
+            self.depth() + self.depth_offset_m,
+        )
     }
 }
 
@@ -406,6 +458,8 @@ pub fn candidates(zone: &GraspableZone, sums: &ContactSums, len: usize) -> Vec<C
             num_contacts: [nl, nr],
             mean_z,
             xoz_dz,
+            depth_offset_m: 0.0,
+            clears_support: true,
         });
     }
     out
@@ -484,6 +538,8 @@ mod tests {
             num_contacts: [3, 3],
             mean_z: [0.0, dz],
             xoz_dz: dz,
+            depth_offset_m: 0.0,
+            clears_support: true,
         }
     }
 

@@ -370,6 +370,7 @@ fn select_step(
                 params.gripper_range_m,
                 params.finger_pad_height_m,
             );
+            select::assign_robust_depths(&mut trace.candidates, &ctx, &params.robust);
             select::select_robust(
                 &trace.candidates,
                 params.max_xoy_angle_rad,
@@ -441,8 +442,9 @@ fn grasp_of(
     };
     let chosen = trace.chosen.and_then(|i| trace.candidates.get(i));
     if let (None, Some(c), Some(frame)) = (trace.failure, chosen, trace.frame) {
-        // The grasp centre in the object frame: mid-window, mean contact depth.
-        let position_in_object = Point3::new(c.centre_x, c.centre_y(), c.depth());
+        // The grasp centre in the object frame: mid-window, mean contact depth
+        // (robust: its depth offset, select::assign_robust_depths).
+        let position_in_object = c.grasp_centre();
         let position_in_world = frame.to_world(&position_in_object);
         grasp.status = GraspStatus::Ok;
         grasp.position = Some(position_in_world.coords.into());
