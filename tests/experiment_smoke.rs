@@ -14,7 +14,8 @@ use common::{repo_path as repo, run_pcagrasp};
 use pcagrasp::experiment::TRIALS_COLUMNS;
 use pcagrasp::experiment::{Experiment, ExperimentError, run_experiment_on, write_results};
 
-/// 2 objects × 2 viewpoints, short hold and shake (physics of a few simulated seconds).
+/// 2 objects × 2 viewpoints × 2 selections, short hold and shake (physics of a few
+/// simulated seconds).
 fn tiny_config(dir: &Path) -> PathBuf {
     let text = format!(
         "name = \"tiny\"\n\
@@ -22,6 +23,7 @@ fn tiny_config(dir: &Path) -> PathBuf {
          viewpoints_per_object = 2\n\
          seed = 11\n\
          noise = true\n\
+         selections = [\"paper\", \"robust\"]\n\
          [trial]\n\
          hold_time_s = 0.2\n\
          shake_time_s = 0.25\n",
@@ -74,8 +76,8 @@ fn tiny_experiment_writes_header_and_rows() {
         ]
     );
     let bins = &files["bins.csv"];
-    assert!(bins.starts_with("figure,bin_low,bin_high,executed,successes,"));
-    assert_eq!(bins.lines().count(), 1 + 15, "{bins}");
+    assert!(bins.starts_with("rig,selection,figure,bin_low,bin_high,executed,successes,"));
+    assert_eq!(bins.lines().count(), 1 + 2 * 15, "{bins}");
     let trials = &files["trials.csv"];
     let mut reader = csv::Reader::from_reader(trials.as_bytes());
     let header: Vec<String> = reader
@@ -86,32 +88,48 @@ fn tiny_experiment_writes_header_and_rows() {
         .collect();
     assert_eq!(header, TRIALS_COLUMNS);
     let rows: Vec<csv::StringRecord> = reader.records().map(|r| r.expect("row")).collect();
-    assert_eq!(rows.len(), 4, "{trials}");
+    assert_eq!(rows.len(), 8, "{trials}");
     let col = |name: &str| {
         TRIALS_COLUMNS
             .iter()
             .position(|c| *c == name)
             .expect("column exists")
     };
-    let keys: Vec<(String, String)> = rows
+    let keys: Vec<(String, String, String)> = rows
         .iter()
         .map(|r| {
             (
                 r[col("object")].to_string(),
                 r[col("viewpoint")].to_string(),
+                r[col("selection")].to_string(),
             )
         })
         .collect();
-    let expected: Vec<(String, String)> = [
-        ("water_bottle", "0"),
-        ("water_bottle", "1"),
-        ("oatmeal_box", "0"),
-        ("oatmeal_box", "1"),
-    ]
-    .iter()
-    .map(|(o, v)| (o.to_string(), v.to_string()))
-    .collect();
+    let expected: Vec<(String, String, String)> = ["water_bottle", "oatmeal_box"]
+        .iter()
+        .flat_map(|o| {
+            ["0", "1"].iter().flat_map(move |v| {
+                ["paper", "robust"]
+                    .iter()
+                    .map(move |s| (o.to_string(), v.to_string(), s.to_string()))
+            })
+        })
+        .collect();
     assert_eq!(keys, expected);
+    // The two selections of a viewpoint planned on the same scan: same seed, camera and
+    // cloud size.
+    for pair in rows.chunks(2) {
+        assert_eq!(&pair[0][col("rig")], "single");
+        for name in [
+            "seed",
+            "camera_x_m",
+            "camera_y_m",
+            "camera_z_m",
+            "scanned_points",
+        ] {
+            assert_eq!(pair[0][col(name)], pair[1][col(name)], "{name}");
+        }
+    }
     for r in &rows {
         let status = &r[col("status")];
         assert!(
@@ -142,36 +160,68 @@ fn tiny_experiment_writes_header_and_rows() {
     assert!(!trials.contains("_ms"));
     assert!(!files["metadata.json"].contains("wall"));
 
-    // summary.csv: one row per object, then `all`, whose counts add up.
+    // summary.csv: per selection, one row per object, then `all`, whose counts add up.
     let mut s = csv::Reader::from_reader(files["summary.csv"].as_bytes());
-    let rows: Vec<csv::StringRecord> = s.records().map(|r| r.expect("row")).collect();
-    let objects: Vec<&str> = rows.iter().map(|r| &r[1]).collect();
-    assert_eq!(objects, ["water_bottle", "oatmeal_box", "all"]);
-    assert_eq!(&rows[2][2], "4");
-    let successes: usize = rows[..2]
+    let head: Vec<String> = s
+        .headers()
+        .expect("header")
         .iter()
-        .map(|r| r[6].parse::<usize>().expect("n"))
-        .sum();
-    assert_eq!(rows[2][6].parse::<usize>().expect("n"), successes);
-    let (lo, hi): (f64, f64) = (
-        rows[2][8].parse().expect("low"),
-        rows[2][9].parse().expect("high"),
+        .map(String::from)
+        .collect();
+    let at = |name: &str| head.iter().position(|c| c == name).expect("column");
+    let rows: Vec<csv::StringRecord> = s.records().map(|r| r.expect("row")).collect();
+    let groups: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|r| (&r[at("selection")], &r[at("object")]))
+        .collect();
+    assert_eq!(
+        groups,
+        [
+            ("paper", "water_bottle"),
+            ("paper", "oatmeal_box"),
+            ("paper", "all"),
+            ("robust", "water_bottle"),
+            ("robust", "oatmeal_box"),
+            ("robust", "all"),
+        ]
     );
-    assert!((0.0..=1.0).contains(&lo) && lo <= hi && hi <= 1.0);
+    for arm in rows.chunks(3) {
+        assert_eq!(&arm[2][at("trials")], "4");
+        let successes: usize = arm[..2]
+            .iter()
+            .map(|r| r[at("successes")].parse::<usize>().expect("n"))
+            .sum();
+        assert_eq!(
+            arm[2][at("successes")].parse::<usize>().expect("n"),
+            successes
+        );
+        let (lo, hi): (f64, f64) = (
+            arm[2][at("wilson_low")].parse().expect("low"),
+            arm[2][at("wilson_high")].parse().expect("high"),
+        );
+        assert!((0.0..=1.0).contains(&lo) && lo <= hi && hi <= 1.0);
+    }
 
     // correlations.csv: the two claims plus the success rows.
     let c = &files["correlations.csv"];
     assert!(
-        c.starts_with("friction,x,y,population,n,spearman_rho,p_value\n"),
+        c.starts_with("rig,selection,friction,x,y,population,n,spearman_rho,p_value\n"),
         "{c}"
     );
-    assert!(c.contains("object,xoz_dz_m,rotation_rad,executed,"), "{c}");
-    assert!(c.contains("object,xoy_angle_rad,slip_m,executed,"), "{c}");
+    for selection in ["paper", "robust"] {
+        for pair in ["xoz_dz_m,rotation_rad", "xoy_angle_rad,slip_m"] {
+            let row = format!("single,{selection},object,{pair},executed,");
+            assert!(c.contains(&row), "{row} in {c}");
+        }
+    }
     let meta: serde_json::Value =
         serde_json::from_str(&files["metadata.json"]).expect("metadata is JSON");
     assert_eq!(meta["seed"], 11);
     assert!(meta["crate_versions"]["rapier3d"].as_str().is_some());
-    assert!(files["summary.md"].contains("| success rate, all trials |"));
+    let md = &files["summary.md"];
+    assert!(md.contains("| success rate, all trials |"));
+    assert!(md.contains("## Rig single, selection paper"), "{md}");
+    assert!(md.contains("## Rig single, selection robust"), "{md}");
 }
 
 #[test]

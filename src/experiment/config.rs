@@ -7,7 +7,8 @@
 //! objects_dir = "../objects"      # where "all" looks (default: the crate's objects/)
 //! viewpoints_per_object = 10
 //! seed = 2017
-//! rig = "single"                  # or "dual" (head + hand camera, paper Sec. V)
+//! rigs = ["single"]               # and/or "dual" (head + hand camera, paper Sec. V)
+//! selections = ["paper", "robust"] # grasp selection arms (default: the planner's, robust)
 //! noise = true                    # structured-light depth noise on/off
 //! gripper_urdf = "../objects/grippers/parallel_jaw.urdf"
 //! friction_sweep = [0.3, 0.6, 1.0]  # optional: each plan is executed once per value
@@ -26,6 +27,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::planner::Selection;
 use crate::sensor::{
     DEFAULT_MAX_VIEW_DISTANCE_M, DEFAULT_MAX_VIEW_ELEVATION_DEG, DEFAULT_MIN_VIEW_DISTANCE_M,
     DEFAULT_MIN_VIEW_ELEVATION_DEG, RigKind, ViewpointSampler,
@@ -89,9 +91,17 @@ pub struct RawExperiment {
     /// Base seed: each (object, viewpoint) trial derives its own (see
     /// [`trial_seed`](super::trial_seed)).
     pub seed: u64,
-    /// Camera rig (default `single`).
+    /// One camera rig (`single` or `dual`): the same as `rigs = [rig]`; give one of the two.
     #[serde(default)]
-    pub rig: RigKind,
+    pub rig: Option<RigKind>,
+    /// Camera rigs to run side by side on the same objects, seeds and viewpoints (default
+    /// `["single"]`).
+    #[serde(default)]
+    pub rigs: Option<Vec<RigKind>>,
+    /// Grasp selections to run side by side on each scan (default `["robust"]`, the
+    /// planner's default): each scan is planned once per selection.
+    #[serde(default)]
+    pub selections: Option<Vec<Selection>>,
     /// Depth noise on (default true).
     #[serde(default = "default_true")]
     pub noise: bool,
@@ -163,8 +173,10 @@ pub struct Experiment {
     pub viewpoints_per_object: usize,
     /// Base seed.
     pub seed: u64,
-    /// Camera rig.
-    pub rig: RigKind,
+    /// Camera rigs, in arm order (at least one, no repeats).
+    pub rigs: Vec<RigKind>,
+    /// Grasp selections, in arm order (at least one, no repeats).
+    pub selections: Vec<Selection>,
     /// Depth noise on.
     pub noise: bool,
     /// Gripper URDF.
@@ -190,6 +202,15 @@ impl Experiment {
     /// Number of (object, viewpoint) scans.
     pub fn num_scans(&self) -> usize {
         self.objects.len() * self.viewpoints_per_object
+    }
+
+    /// The arms (rig, selection) in order: rig-major, arm index = rig index × number of
+    /// selections + selection index.
+    pub fn arms(&self) -> Vec<(RigKind, Selection)> {
+        self.rigs
+            .iter()
+            .flat_map(|&r| self.selections.iter().map(move |&s| (r, s)))
+            .collect()
     }
 }
 
@@ -348,6 +369,37 @@ impl TryFrom<RawExperiment> for Experiment {
             }
         };
 
+        let rigs = match (&raw.rig, &raw.rigs) {
+            (Some(_), Some(_)) => {
+                return Err(invalid("rigs", "give either rig or rigs, not both".into()));
+            }
+            (Some(r), None) => vec![*r],
+            (None, Some(list)) => list.clone(),
+            (None, None) => vec![RigKind::default()],
+        };
+        if rigs.is_empty() {
+            return Err(invalid("rigs", "the list is empty".into()));
+        }
+        if let Some(i) = (1..rigs.len()).find(|&i| rigs[..i].contains(&rigs[i])) {
+            return Err(invalid(
+                &format!("rigs[{i}]"),
+                "repeats an earlier rig".into(),
+            ));
+        }
+        let selections = raw
+            .selections
+            .clone()
+            .unwrap_or_else(|| vec![Selection::default()]);
+        if selections.is_empty() {
+            return Err(invalid("selections", "the list is empty".into()));
+        }
+        if let Some(i) = (1..selections.len()).find(|&i| selections[..i].contains(&selections[i])) {
+            return Err(invalid(
+                &format!("selections[{i}]"),
+                "repeats an earlier selection".into(),
+            ));
+        }
+
         let name = match &raw.name {
             Some(n) if n.is_empty() || n.contains(['/', '\\']) => {
                 return Err(invalid("name", format!("{n:?} is not a folder name")));
@@ -365,7 +417,8 @@ impl TryFrom<RawExperiment> for Experiment {
             objects,
             viewpoints_per_object: raw.viewpoints_per_object,
             seed: raw.seed,
-            rig: raw.rig,
+            rigs,
+            selections,
             noise: raw.noise,
             gripper_urdf,
             viewpoints,
@@ -389,7 +442,8 @@ mod tests {
         let e = parse("objects = \"all\"\nseed = 7\n").expect("valid");
         assert_eq!(e.name, "test");
         assert_eq!(e.viewpoints_per_object, 10);
-        assert_eq!(e.rig, RigKind::Single);
+        assert_eq!(e.rigs, vec![RigKind::Single]);
+        assert_eq!(e.selections, vec![Selection::Robust]);
         assert!(e.noise);
         assert_eq!(e.frictions, vec![None]);
         assert!(e.objects.len() >= 2);
@@ -414,7 +468,21 @@ mod tests {
         )
         .expect("valid");
         assert_eq!(e.objects.len(), 1);
-        assert_eq!(e.rig, RigKind::Dual);
+        assert_eq!(e.rigs, vec![RigKind::Dual]);
+        let arms = parse(
+            "objects = \"all\"\nseed = 1\nrigs = [\"single\", \"dual\"]\n\
+             selections = [\"paper\", \"robust\"]\n",
+        )
+        .expect("valid");
+        assert_eq!(
+            arms.arms(),
+            vec![
+                (RigKind::Single, Selection::Paper),
+                (RigKind::Single, Selection::Robust),
+                (RigKind::Dual, Selection::Paper),
+                (RigKind::Dual, Selection::Robust),
+            ]
+        );
         assert!(!e.noise);
         assert_eq!(e.frictions, vec![Some(0.2), Some(0.8)]);
         assert_eq!(e.trial.hold_time_s, 0.5);
@@ -470,6 +538,15 @@ mod tests {
             (
                 "objects = \"all\"\nseed = 1\ngripper_urdf = \"none.urdf\"\n",
                 "gripper_urdf",
+            ),
+            (
+                "objects = \"all\"\nseed = 1\nrig = \"dual\"\nrigs = [\"dual\"]\n",
+                "rigs",
+            ),
+            ("objects = \"all\"\nseed = 1\nrigs = []\n", "rigs"),
+            (
+                "objects = \"all\"\nseed = 1\nselections = [\"paper\", \"paper\"]\n",
+                "selections[1]",
             ),
         ] {
             match parse(text) {

@@ -1,10 +1,13 @@
-//! The runner: for each (object, viewpoint) a seeded scan → plan → physics trial.
+//! The runner: for each (object, viewpoint, rig) a seeded scan, planned once per selection,
+//! each plan executed in physics once per friction.
 //!
 //! Each trial is a pure function of the experiment and its indices: its seed is
 //! [`trial_seed`]`(base seed, object index, viewpoint index)`, from which the camera position
-//! ([`viewpoint_for`]) and the sensor noise are drawn. Trials run under rayon and are sorted by
-//! (object, viewpoint, friction) afterwards, so the records (and the CSV) do not depend on the
-//! thread count. Only [`TrialTiming`] is wall time.
+//! ([`viewpoint_for`]) and the sensor noise are drawn, so every arm (rig, selection) sees the
+//! same objects, seeds and viewpoints, and the selections of one rig plan on the very same
+//! cloud. Scans run under rayon and the records are sorted by (object, viewpoint, arm,
+//! friction) afterwards, so the records (and the CSV) do not depend on the thread count.
+//! Only [`TrialTiming`] is wall time.
 //!
 //! Scanning is the sensor's [`scan_object_in`] (the same as `pcagrasp scan`): the cameras
 //! look at the object's bounding-box centre ([`look_target`]), the dual rig's head camera too.
@@ -13,12 +16,13 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use crate::cloud::Cloud;
 use crate::geom::{Isometry3, Point3};
 use crate::objects::ObjectModel;
-use crate::planner::{Grasp, PlannerParams};
+use crate::planner::{Grasp, PlannerParams, Selection};
 use crate::report::millis_since;
 use crate::sensor::{
-    NoiseModel, RayScene, RigKind, ScanParams, Scene, ViewpointSampler, look_target,
+    NoiseModel, ObjectScan, RayScene, RigKind, ScanParams, Scene, ViewpointSampler, look_target,
     random_viewpoints, scan_object_in, splitmix64_finalize,
 };
 use crate::sim::{Gripper, TrialOutcome, TrialParams, run_trial};
@@ -112,7 +116,12 @@ pub struct ScanPlan {
 /// # Errors
 /// [`ExperimentError::Sensor`] or [`ExperimentError::Plan`] (bad input, never "no grasp").
 pub fn scan_and_plan(req: &ScanRequest<'_>) -> Result<ScanPlan, ExperimentError> {
-    let name = || req.object.name.clone();
+    let (scan, scan_ms) = scan_view(req)?;
+    plan_view(req, scan.planning_cloud(), scan_ms, req.planner)
+}
+
+/// The scan half of [`scan_and_plan`]: the sensor's scan and its wall time, milliseconds.
+fn scan_view(req: &ScanRequest<'_>) -> Result<(ObjectScan, f64), ExperimentError> {
     let t = Instant::now();
     let params = ScanParams {
         camera_in_world: Some(req.camera_in_world),
@@ -123,15 +132,24 @@ pub fn scan_and_plan(req: &ScanRequest<'_>) -> Result<ScanPlan, ExperimentError>
     };
     let scan = scan_object_in(req.scene, req.object, &params).map_err(|source| {
         ExperimentError::Sensor {
-            object: name(),
+            object: req.object.name.clone(),
             viewpoint: req.viewpoint,
             source,
         }
     })?;
-    let cloud = scan.planning_cloud();
-    let scan_ms = millis_since(t);
+    Ok((scan, millis_since(t)))
+}
+
+/// The plan half of [`scan_and_plan`], with `planner` (the request's, or one arm's).
+fn plan_view(
+    req: &ScanRequest<'_>,
+    cloud: &Cloud,
+    scan_ms: f64,
+    planner: &PlannerParams,
+) -> Result<ScanPlan, ExperimentError> {
+    let name = || req.object.name.clone();
     let t = Instant::now();
-    let grasp = crate::planner::plan(cloud, req.planner)
+    let grasp = crate::planner::plan(cloud, planner)
         .map_err(|source| ExperimentError::Plan {
             object: name(),
             viewpoint: req.viewpoint,
@@ -168,6 +186,12 @@ pub struct TrialRecord {
     pub object: String,
     /// Viewpoint index, 0-based.
     pub viewpoint: usize,
+    /// Index into [`Experiment::arms`].
+    pub arm_index: usize,
+    /// The arm's camera rig.
+    pub rig: RigKind,
+    /// The arm's grasp selection.
+    pub selection: Selection,
     /// Index into [`Experiment::frictions`].
     pub friction_index: usize,
     /// The friction between fingers and object in this trial: the sweep value, else the
@@ -198,7 +222,7 @@ pub struct ExperimentResults {
     pub gripper_name: String,
     /// The planner parameters used (gripper fields from the URDF).
     pub planner: PlannerParams,
-    /// One record per (object, viewpoint, friction).
+    /// One record per (object, viewpoint, arm, friction).
     pub records: Vec<TrialRecord>,
     /// Wall time of the whole run, seconds.
     pub wall_s: f64,
@@ -216,9 +240,10 @@ fn scene_of(object: &ObjectModel) -> Result<RayScene, ExperimentError> {
 }
 
 /// Runs the experiment on the current rayon pool (install a pool to choose the thread
-/// count): loads the objects and the gripper, then every (object, viewpoint) scan → plan →
-/// one trial per friction. The planner's gripper range and pad height come from
-/// [`Gripper::planner_params`].
+/// count): loads the objects and the gripper, then every (object, viewpoint, rig) scan →
+/// one plan per selection → one trial per friction. The planner's gripper range and pad
+/// height come from [`Gripper::planner_params`]; `planner` in the results is the first
+/// arm's (the arms differ only in `selection`).
 ///
 /// # Errors
 /// The first [`ExperimentError`] in (object, viewpoint) order: an object or gripper that
@@ -228,6 +253,14 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
     let start = Instant::now();
     let gripper = Gripper::from_urdf(&exp.gripper_urdf)?;
     let planner = gripper.planner_params();
+    let planners: Vec<PlannerParams> = exp
+        .selections
+        .iter()
+        .map(|&selection| PlannerParams {
+            selection,
+            ..planner.clone()
+        })
+        .collect();
     let objects: Vec<ObjectModel> = exp
         .objects
         .iter()
@@ -239,54 +272,64 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
     } else {
         NoiseModel::None
     };
-    let jobs: Vec<(usize, usize)> = (0..objects.len())
-        .flat_map(|o| (0..exp.viewpoints_per_object).map(move |v| (o, v)))
+    let jobs: Vec<(usize, usize, usize)> = (0..objects.len())
+        .flat_map(|o| {
+            (0..exp.viewpoints_per_object)
+                .flat_map(move |v| (0..exp.rigs.len()).map(move |r| (o, v, r)))
+        })
         .collect();
     let results: Vec<Result<Vec<TrialRecord>, ExperimentError>> = jobs
         .par_iter()
-        .map(|&(object_index, viewpoint)| {
+        .map(|&(object_index, viewpoint, rig_index)| {
             let object = &objects[object_index];
             let seed = trial_seed(exp.seed, object_index, viewpoint);
-            let sp = scan_and_plan(&ScanRequest {
+            let rig = exp.rigs[rig_index];
+            let req = ScanRequest {
                 object,
                 scene: &scenes[object_index],
                 viewpoint,
                 camera_in_world: viewpoint_for(seed, look_target(object), &exp.viewpoints)?,
-                rig: exp.rig,
+                rig,
                 noise,
                 seed,
                 planner: &planner,
-            })?;
-            let trial = Trial {
-                object_index,
-                object,
-                viewpoint,
-                seed,
-                scan: &sp,
-                gripper: &gripper,
             };
-            exp.frictions
-                .iter()
-                .enumerate()
-                .map(|(friction_index, friction)| {
+            // One scan per (object, viewpoint, rig); every selection plans on it.
+            let (scan, scan_ms) = scan_view(&req)?;
+            let mut records = Vec::new();
+            for (selection_index, arm_planner) in planners.iter().enumerate() {
+                let sp = plan_view(&req, scan.planning_cloud(), scan_ms, arm_planner)?;
+                let trial = Trial {
+                    object_index,
+                    object,
+                    viewpoint,
+                    arm_index: rig_index * planners.len() + selection_index,
+                    rig,
+                    selection: arm_planner.selection,
+                    seed,
+                    scan: &sp,
+                    gripper: &gripper,
+                };
+                for (friction_index, friction) in exp.frictions.iter().enumerate() {
                     let params = TrialParams {
                         friction_override: *friction,
                         ..exp.trial.clone()
                     };
-                    trial.execute(friction_index, &params)
-                })
-                .collect()
+                    records.push(trial.execute(friction_index, &params)?);
+                }
+            }
+            Ok(records)
         })
         .collect();
-    let mut records = Vec::with_capacity(jobs.len() * exp.frictions.len());
+    let mut records = Vec::with_capacity(jobs.len() * planners.len() * exp.frictions.len());
     for r in results {
         records.extend(r?);
     }
-    records.sort_by_key(|r| (r.object_index, r.viewpoint, r.friction_index));
+    records.sort_by_key(|r| (r.object_index, r.viewpoint, r.arm_index, r.friction_index));
     Ok(ExperimentResults {
         object_names: objects.iter().map(|o| o.name.clone()).collect(),
         gripper_name: gripper.name.clone(),
-        planner,
+        planner: planners.into_iter().next().unwrap_or(planner),
         records,
         wall_s: start.elapsed().as_secs_f64(),
     })
@@ -321,6 +364,9 @@ struct Trial<'a> {
     object_index: usize,
     object: &'a ObjectModel,
     viewpoint: usize,
+    arm_index: usize,
+    rig: RigKind,
+    selection: Selection,
     seed: u64,
     scan: &'a ScanPlan,
     gripper: &'a Gripper,
@@ -352,6 +398,9 @@ impl Trial<'_> {
             object_index: self.object_index,
             object: self.object.name.clone(),
             viewpoint: self.viewpoint,
+            arm_index: self.arm_index,
+            rig: self.rig,
+            selection: self.selection,
             friction_index,
             friction: params.friction_override.unwrap_or(self.object.friction),
             friction_swept: params.friction_override.is_some(),
@@ -477,6 +526,9 @@ pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, Expe
                 object_index: 0,
                 object: req.object,
                 viewpoint: k,
+                arm_index: 0,
+                rig: req.rig,
+                selection: planner.selection,
                 seed,
                 scan: &sp,
                 gripper: req.gripper,

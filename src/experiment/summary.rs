@@ -8,7 +8,7 @@ use std::path::Path;
 use super::config::Experiment;
 use super::runner::ExperimentResults;
 use super::stats::Spearman;
-use super::tables::{Correlation, GroupSummary, friction_label, serde_name, status_name};
+use super::tables::{Correlation, GroupSummary, arm_of, friction_label, serde_name, status_name};
 
 fn pct(x: f64) -> String {
     format!("{:.1} %", 100.0 * x)
@@ -35,6 +35,23 @@ fn command_path(file: &Path) -> String {
     }
 }
 
+/// `a`, `b` as "`a`, `b`".
+fn names(items: impl Iterator<Item = String>) -> String {
+    items
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `k/n = x.x %` (or `k/n` when n = 0).
+fn short_rate(k: usize, n: usize) -> String {
+    if n == 0 {
+        format!("{k}/{n}")
+    } else {
+        format!("{k}/{n} = {}", pct(k as f64 / n as f64))
+    }
+}
+
 /// `summary.md` as text: the headline table with the paper's claims, per-object rates and
 /// the outcome counts.
 pub fn summary_md(
@@ -52,32 +69,73 @@ pub fn summary_md(
     let _ = writeln!(
         s,
         "Written by `pcagrasp experiment {}`; do not edit. {} objects × {} seeded viewpoints, \
-         base seed {}, rig `{}`, depth noise {}, gripper `{}` (G_r = {:.4} m, pad {:.4} m). \
-         A `no_grasp` counts as a failed trial. Correlations are over the planned grasps \
-         physics executed (success, dropped or slipped), with |ΔZ|.\n",
+         base seed {}, rigs {}, grasp selections {}, depth noise {}, gripper `{}` (G_r = \
+         {:.4} m, pad {:.4} m). Every arm (rig, selection) sees the same objects, seeds and \
+         viewpoints; the selections of one rig plan on the same scan. A `no_grasp` counts as \
+         a failed trial. Correlations are over the planned grasps physics executed (success, \
+         dropped or slipped), with |ΔZ|.\n",
         command_path(&exp.file),
         res.object_names.len(),
         exp.viewpoints_per_object,
         exp.seed,
-        serde_name(&exp.rig),
+        names(exp.rigs.iter().map(serde_name)),
+        names(exp.selections.iter().map(|s| s.as_str().to_string())),
         if exp.noise { "on" } else { "off" },
         res.gripper_name,
         res.planner.gripper_range_m,
         res.planner.finger_pad_height_m,
     );
-    let mut friction_labels: Vec<&str> = groups.iter().map(|g| g.friction.as_str()).collect();
-    friction_labels.dedup();
-    for label in friction_labels {
-        let overall = groups
-            .iter()
-            .find(|g| g.friction == label && g.object == "all");
+    // One section per (arm, friction), in the order of `groups`.
+    let mut sections: Vec<(&str, &str, &str)> = groups
+        .iter()
+        .map(|g| (g.rig.as_str(), g.selection.as_str(), g.friction.as_str()))
+        .collect();
+    sections.dedup();
+    let headed = sections.len() > 1;
+    if headed {
+        let _ = writeln!(
+            s,
+            "| rig | selection | friction | grasps planned | success, planned grasps | success, \
+             all trials |\n|---|---|---|---:|---|---|"
+        );
+        for &(rig, selection, label) in &sections {
+            let all = groups.iter().find(|g| {
+                g.rig == rig && g.selection == selection && g.friction == label && g.object == "all"
+            });
+            let Some(all) = all else { continue };
+            let _ = writeln!(
+                s,
+                "| {rig} | {selection} | {label} | {}/{} | {} | {} |",
+                all.grasps_planned,
+                all.trials,
+                short_rate(all.successes, all.grasps_planned),
+                short_rate(all.successes, all.trials),
+            );
+        }
+        let _ = writeln!(s);
+    }
+    for (rig, selection, label) in sections {
+        let in_section =
+            |g: &&GroupSummary| g.rig == rig && g.selection == selection && g.friction == label;
+        let overall = groups.iter().filter(in_section).find(|g| g.object == "all");
         let Some(all) = overall else { continue };
-        if label != "object" {
-            let _ = writeln!(s, "## Friction {label}\n");
+        if headed {
+            let friction = if label == "object" {
+                String::new()
+            } else {
+                format!(", friction {label}")
+            };
+            let _ = writeln!(s, "## Rig {rig}, selection {selection}{friction}\n");
         }
         let find = |x: &str, y: &str| {
             cs.iter()
-                .find(|c| c.friction == label && c.x == x && c.y == y)
+                .find(|c| {
+                    c.rig == rig
+                        && c.selection == selection
+                        && c.friction == label
+                        && c.x == x
+                        && c.y == y
+                })
                 .map(|c| rho_text(&c.spearman))
                 .unwrap_or_default()
         };
@@ -138,7 +196,7 @@ pub fn summary_md(
             "| object | trials | planned | unreachable | successes | success rate (95 % Wilson) |\n\
              |---|---:|---:|---:|---:|---|"
         );
-        for g in groups.iter().filter(|g| g.friction == label) {
+        for g in groups.iter().filter(in_section) {
             let _ = writeln!(
                 s,
                 "| {} | {} | {} | {} | {} | {} |",
@@ -160,7 +218,10 @@ pub fn summary_md(
         }
         // Outcome counts: trial status, and the planner's reasons for no grasp.
         let mut counts: BTreeMap<String, usize> = BTreeMap::new();
-        for r in res.records.iter().filter(|r| friction_label(r) == label) {
+        for r in res.records.iter().filter(|r| {
+            let (_, r_rig, r_selection) = arm_of(r);
+            r_rig == rig && r_selection == selection && friction_label(r) == label
+        }) {
             let key = match r.grasp.failure {
                 Some(f) => format!("no_grasp: {}", serde_name(&f)),
                 None => status_name(r.outcome.status).to_string(),

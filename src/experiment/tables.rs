@@ -3,10 +3,13 @@
 //!
 //! | file | what | deterministic |
 //! |---|---|---|
-//! | `trials.csv` | one row per (object, viewpoint, friction) | yes |
-//! | `summary.csv` | per object and overall: trials, grasps planned, successes, rate, Wilson 95 % | yes |
-//! | `correlations.csv` | Spearman ρ of the paper's force-balance figures against physics | yes |
-//! | `bins.csv` | success of the executed grasps by bins of ΔZ, XOY angle and grasp height | yes |
+//! | `trials.csv` | one row per (object, viewpoint, arm, friction) | yes |
+//! | `summary.csv` | per arm, friction and object (and overall): trials, grasps planned, successes, rate, Wilson 95 % | yes |
+//! | `correlations.csv` | per arm and friction: Spearman ρ of the paper's force-balance figures against physics | yes |
+//! | `bins.csv` | per arm: success of the executed grasps by bins of ΔZ, XOY angle and grasp height | yes |
+//!
+//! An arm is one (rig, selection) pair of the experiment ([`super::Experiment::arms`]); every
+//! arm sees the same objects, seeds and viewpoints.
 //! | `timing.csv` | wall times per trial | no |
 //!
 //! `summary.md` is [`super::summary`], `metadata.json` [`super::write`].
@@ -21,9 +24,11 @@ use super::runner::{ExperimentResults, TrialRecord};
 use super::stats::{Spearman, Z_95, spearman, wilson_interval};
 
 /// Column names of `trials.csv`, in order (snake_case, SI units in the suffix).
-pub const TRIALS_COLUMNS: [&str; 32] = [
+pub const TRIALS_COLUMNS: [&str; 34] = [
     "object",
     "viewpoint",
+    "rig",
+    "selection",
     "seed",
     "camera_x_m",
     "camera_y_m",
@@ -91,6 +96,15 @@ pub fn executed(r: &TrialRecord) -> bool {
     )
 }
 
+/// The arm of a record: (arm index, rig name, selection name).
+pub(crate) fn arm_of(r: &TrialRecord) -> (usize, String, String) {
+    (
+        r.arm_index,
+        serde_name(&r.rig),
+        r.selection.as_str().to_string(),
+    )
+}
+
 pub(crate) fn friction_label(r: &TrialRecord) -> String {
     if r.friction_swept {
         f6(r.friction)
@@ -112,6 +126,8 @@ pub fn trials_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
         let row = [
             r.object.clone(),
             r.viewpoint.to_string(),
+            serde_name(&r.rig),
+            r.selection.as_str().to_string(),
             r.seed.to_string(),
             f6(r.camera_in_world[0]),
             f6(r.camera_in_world[1]),
@@ -154,6 +170,10 @@ pub fn trials_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
 /// Success counts of one group of trials.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct GroupSummary {
+    /// The arm's rig (`single`, `dual`).
+    pub rig: String,
+    /// The arm's grasp selection (`paper`, `robust`).
+    pub selection: String,
     /// `object` for the experiment's own friction, else the swept coefficient.
     pub friction: String,
     /// Object name, or `all`.
@@ -203,15 +223,17 @@ impl GroupSummary {
     }
 }
 
-/// Per-(friction, object) and per-friction overall summaries, in record order
-/// (overall row last in each friction group).
+/// Per-(arm, friction, object) and per-(arm, friction) overall summaries, in arm, friction
+/// and object order (overall row last in each group).
 pub fn summarize(res: &ExperimentResults) -> Vec<GroupSummary> {
-    let mut groups: BTreeMap<(usize, usize), GroupSummary> = BTreeMap::new();
+    let mut groups: BTreeMap<(usize, usize, usize), GroupSummary> = BTreeMap::new();
     for r in &res.records {
         for o in [r.object_index, usize::MAX] {
             let g = groups
-                .entry((r.friction_index, o))
+                .entry((r.arm_index, r.friction_index, o))
                 .or_insert_with(|| GroupSummary {
+                    rig: serde_name(&r.rig),
+                    selection: r.selection.as_str().to_string(),
                     friction: friction_label(r),
                     object: if o == usize::MAX {
                         "all".into()
@@ -231,6 +253,8 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
     w.write_record([
+        "rig",
+        "selection",
         "friction",
         "object",
         "trials",
@@ -254,6 +278,8 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
         let planned_rate =
             (g.grasps_planned > 0).then(|| g.successes as f64 / g.grasps_planned as f64);
         w.write_record([
+            g.rig.clone(),
+            g.selection.clone(),
             g.friction.clone(),
             g.object.clone(),
             g.trials.to_string(),
@@ -279,6 +305,10 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
 /// One correlation of `correlations.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Correlation {
+    /// The arm's rig.
+    pub rig: String,
+    /// The arm's grasp selection.
+    pub selection: String,
     /// `object` or the swept coefficient.
     pub friction: String,
     /// The planner's figure (column of `trials.csv`).
@@ -326,21 +356,26 @@ pub fn correlations(res: &ExperimentResults) -> Vec<Correlation> {
             |r| Some(if r.outcome.success { 1.0 } else { 0.0 }),
         ),
     ];
-    let frictions: BTreeMap<usize, String> = res
+    let groups: BTreeMap<(usize, usize), (String, String, String)> = res
         .records
         .iter()
-        .map(|r| (r.friction_index, friction_label(r)))
+        .map(|r| {
+            let (arm, rig, selection) = arm_of(r);
+            ((arm, r.friction_index), (rig, selection, friction_label(r)))
+        })
         .collect();
     let mut out = Vec::new();
-    for (fi, label) in frictions {
+    for ((arm, fi), (rig, selection, label)) in groups {
         for (xn, xf, yn, yf) in pairs {
             let (xs, ys): (Vec<f64>, Vec<f64>) = res
                 .records
                 .iter()
-                .filter(|r| r.friction_index == fi && executed(r))
+                .filter(|r| r.arm_index == arm && r.friction_index == fi && executed(r))
                 .filter_map(|r| Some((xf(r)?, yf(r)?)))
                 .unzip();
             out.push(Correlation {
+                rig: rig.clone(),
+                selection: selection.clone(),
                 friction: label.clone(),
                 x: xn,
                 y: yn,
@@ -358,7 +393,7 @@ const BINS: [(&str, &[f64]); 3] = [
     ("grasp_height_m", &[0.0, 0.03, 0.06, 0.1, 0.15]),
 ];
 
-/// `bins.csv` as text: of the executed grasps ([`executed`]), how many succeeded, per bin of
+/// `bins.csv` as text: per arm, of the executed grasps ([`executed`]), how many succeeded, per bin of
 /// |ΔZ| (eq. 10), of the XOY angle (eq. 5) and of the grasp centre's height above the
 /// table, with the 95 % Wilson interval. A monotone fall with the figure is what the
 /// paper's claim predicts; a correlation can hide it when most grasps sit in one bin.
@@ -366,6 +401,8 @@ pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
     w.write_record([
+        "rig",
+        "selection",
         "figure",
         "bin_low",
         "bin_high",
@@ -376,7 +413,18 @@ pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
         "wilson_high",
     ])
     .map_err(csv_err)?;
-    for (figure, edges) in BINS {
+    let arms: BTreeMap<usize, (String, String)> = res
+        .records
+        .iter()
+        .map(|r| {
+            let (arm, rig, selection) = arm_of(r);
+            (arm, (rig, selection))
+        })
+        .collect();
+    for ((arm, (rig, selection)), (figure, edges)) in
+        arms.iter().flat_map(|a| BINS.iter().map(move |b| (a, b)))
+    {
+        let (figure, edges): (&str, &[f64]) = (figure, edges);
         let value = |r: &TrialRecord| -> Option<f64> {
             match figure {
                 "xoz_dz_m" => r.grasp.xoz_dz.map(f64::abs),
@@ -387,7 +435,11 @@ pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
         for (i, &low) in edges.iter().enumerate() {
             let high = edges.get(i + 1).copied().unwrap_or(f64::INFINITY);
             let (mut n, mut k) = (0usize, 0usize);
-            for r in res.records.iter().filter(|r| executed(r)) {
+            for r in res
+                .records
+                .iter()
+                .filter(|r| r.arm_index == *arm && executed(r))
+            {
                 if value(r).is_some_and(|v| v >= low && v < high) {
                     n += 1;
                     k += usize::from(r.outcome.success);
@@ -396,6 +448,8 @@ pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
             let rate = (n > 0).then(|| k as f64 / n as f64);
             let wilson = wilson_interval(k, n, Z_95);
             w.write_record([
+                rig.clone(),
+                selection.clone(),
                 figure.to_string(),
                 f6(low),
                 if high.is_finite() {
@@ -423,6 +477,8 @@ pub fn correlations_csv(cs: &[Correlation]) -> Result<String, ExperimentError> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
     w.write_record([
+        "rig",
+        "selection",
         "friction",
         "x",
         "y",
@@ -434,6 +490,8 @@ pub fn correlations_csv(cs: &[Correlation]) -> Result<String, ExperimentError> {
     .map_err(csv_err)?;
     for c in cs {
         w.write_record([
+            c.rig.clone(),
+            c.selection.clone(),
             c.friction.clone(),
             c.x.to_string(),
             c.y.to_string(),
@@ -457,6 +515,8 @@ pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
     w.write_record([
         "object",
         "viewpoint",
+        "rig",
+        "selection",
         "friction",
         "scan_ms",
         "plan_ms",
@@ -469,6 +529,8 @@ pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
         w.write_record([
             r.object.clone(),
             r.viewpoint.to_string(),
+            serde_name(&r.rig),
+            r.selection.as_str().to_string(),
             f6(r.friction),
             format!("{:.3}", r.timing.scan_ms),
             format!("{:.3}", r.timing.plan_ms),
@@ -481,6 +543,8 @@ pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
     // The last row: the whole run's wall time, in the trial_ms column.
     w.write_record([
         "all".to_string(),
+        String::new(),
+        String::new(),
         String::new(),
         String::new(),
         String::new(),
@@ -524,6 +588,9 @@ mod tests {
             object_index: 0,
             object: "thing".into(),
             viewpoint,
+            arm_index: 0,
+            rig: crate::sensor::RigKind::Single,
+            selection: crate::planner::Selection::Robust,
             friction_index: 0,
             friction: 0.5,
             friction_swept: false,

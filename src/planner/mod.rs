@@ -39,7 +39,7 @@ pub use grasp::{
     GraspStatus, NextView, ObjectFrameJson, PlaneJson, UNIT_TOLERANCE, ViewReport, read_grasp,
 };
 pub use params::PlannerParams;
-pub use select::{RobustParams, Selection};
 pub use pipeline::plan;
+pub use select::{RobustParams, Selection};
 pub use steps::plan_object;
 pub use trace::{PlanOutcome, PlanTrace};

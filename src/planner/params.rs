@@ -156,13 +156,10 @@ impl PlannerParams {
                         })?
             }
             "selection" => {
-                next.selection =
-                    value
-                        .parse()
-                        .map_err(|message| PlanError::InvalidParam {
-                            key: key.to_string(),
-                            message,
-                        })?
+                next.selection = value.parse().map_err(|message| PlanError::InvalidParam {
+                    key: key.to_string(),
+                    message,
+                })?
             }
             _ => {
                 if let Some(path) = key.strip_prefix("filter.") {

@@ -182,7 +182,6 @@ impl RobustContext {
     }
 }
 
-
 /// The smallest distance, metres, of the fingers and palm above the support plane
 /// over the whole approach (from the pre-grasp to the grasp), the grasp centre at
 /// `centre` (object frame), the gripper opened to `width` + `open_margin_m` (at most
@@ -206,13 +205,24 @@ pub fn support_clearance(
     let inner = 0.5 * opening;
     let boxes = [
         // the two fingers
-        [[inner, inner + f], [-half_pad, half_pad], [-robust.finger_base_m, robust.finger_tip_m]],
-        [[-inner - f, -inner], [-half_pad, half_pad], [-robust.finger_base_m, robust.finger_tip_m]],
+        [
+            [inner, inner + f],
+            [-half_pad, half_pad],
+            [-robust.finger_base_m, robust.finger_tip_m],
+        ],
+        [
+            [-inner - f, -inner],
+            [-half_pad, half_pad],
+            [-robust.finger_base_m, robust.finger_tip_m],
+        ],
         // the palm
         [
             [-robust.palm_half_width_m, robust.palm_half_width_m],
             [-robust.palm_half_height_m, robust.palm_half_height_m],
-            [-robust.finger_base_m - robust.palm_depth_m, -robust.finger_base_m],
+            [
+                -robust.finger_base_m - robust.palm_depth_m,
+                -robust.finger_base_m,
+            ],
         ],
     ];
     let mut lowest = f64::INFINITY;

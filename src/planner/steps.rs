@@ -12,9 +12,9 @@ use super::object_frame::ObjectFrame;
 use super::params::PlannerParams;
 use super::pca::{self, Pca};
 use super::select::{self, Candidate, RobustContext, Selection, SupportInObject};
-use crate::cloud::filter::Plane;
 use super::trace::{PlanOutcome, PlanTrace};
 use super::{force_balance, graspable_zone};
+use crate::cloud::filter::Plane;
 use crate::geom::{Point3, Vector3};
 use crate::report::{StageReport, millis_since};
 
@@ -155,7 +155,10 @@ fn run_steps(
     record(stages, graspable_zone_step(params, trace))?; // step 5, eq. (4)
     stages.push(xoy_balance_step(params, trace)); // step 6, eq. (5)
     stages.push(xoz_balance_step(params, trace)); // step 7, eq. (9)–(10)
-    record(stages, select_step(params, up_in_world, support_plane, trace))
+    record(
+        stages,
+        select_step(params, up_in_world, support_plane, trace),
+    )
 }
 
 /// Step 3 input: the principal axis by PCA, eq. (1)–(2) (risk 1 when there is none).
