@@ -7,7 +7,7 @@ use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 use pcagrasp::cloud::io::read_cloud;
 use pcagrasp::geom::Point3;
-use pcagrasp::planner::{self, GraspStatus, PlannerParams, plot};
+use pcagrasp::planner::{self, GraspStatus, PlannerParams, plot, plot3d};
 use pcagrasp::sensor::{NoiseModel, RigKind};
 
 /// Fast two-finger grasp planning on partial point clouds (Lei, Chen & Wisse 2017).
@@ -52,9 +52,16 @@ struct PlanArgs {
     /// Widest finger opening, metres.
     #[arg(long, value_name = "M")]
     gripper_range: Option<f64>,
-    /// Write SVG pictures of the steps (paper Fig. 2 (e)–(i), Fig. 6) into DIR.
+    /// Write SVG pictures of the steps (paper Fig. 2 (e)–(i), Fig. 6) into DIR, and
+    /// `scene.ply` (clusters coloured, removed plane grey, object red) and `gripper.obj`
+    /// (fingers and palm at the grasp) for a 3D viewer.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// Plan once cold, then N more times in this process: the JSON's `millis` is the median
+    /// of the N warm runs, `millis_cold` the first run; `stages` carry per-stage medians
+    /// with `millis_min` / `millis_max` (README "Speed").
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    repeat: Option<u32>,
     /// Override a planner parameter, e.g. `--param voxel_size_m=0.004`.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
@@ -265,14 +272,44 @@ fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
             .with_context(|| format!("--param {kv:?}: expected KEY=VALUE"))?;
         params.set(key.trim(), value)?;
     }
-    let outcome =
-        planner::plan(&cloud, &params).with_context(|| format!("{}", args.cloud.display()))?;
+    let (outcome, timing) = match args.repeat {
+        None => planner::plan(&cloud, &params).map(|o| (o, None)),
+        Some(n) => {
+            planner::repeat::plan_repeated(&cloud, &params, n as usize).map(|(o, t)| (o, Some(t)))
+        }
+    }
+    .with_context(|| format!("{}", args.cloud.display()))?;
     if let Some(dir) = &args.plot {
         let svgs = plot::plan_svgs(&outcome, &cloud.world_from_camera_or_identity());
         write_svgs(dir, &svgs).with_context(|| format!("--plot {}", dir.display()))?;
-        eprintln!("wrote {} pictures into {}", svgs.len(), dir.display());
+        let ply = plot3d::scene_ply(&outcome, &cloud, &params);
+        pcagrasp::files::write_atomic(&dir.join("scene.ply"), &ply)
+            .with_context(|| format!("--plot {}", dir.display()))?;
+        let mut files = svgs.len() + 1;
+        if let Some(obj) = plot3d::gripper_obj(&outcome.grasp, &params) {
+            pcagrasp::files::write_atomic(&dir.join("gripper.obj"), obj.as_bytes())
+                .with_context(|| format!("--plot {}", dir.display()))?;
+            files += 1;
+        }
+        eprintln!("wrote {files} files into {}", dir.display());
     }
-    print_grasp(&outcome.grasp)
+    match timing {
+        None => print_grasp(&outcome.grasp),
+        Some(t) => {
+            if !t.identical {
+                eprintln!("warning: the repeated plans did not all give the same grasp");
+            }
+            eprintln!(
+                "--repeat: cold {:.3} ms; {} warm runs: median {:.3} ms (min {:.3}, max {:.3})",
+                t.millis_cold, t.num_warm, t.millis_median, t.millis_min, t.millis_max
+            );
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&t.grasp_json(&outcome.grasp))?
+            );
+            Ok(exit_code(outcome.grasp.status == GraspStatus::Ok))
+        }
+    }
 }
 
 /// Write `svgs` into `dir` (created if missing), each whole or not at all.

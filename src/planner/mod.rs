@@ -29,6 +29,8 @@ mod params;
 pub mod pca;
 mod pipeline;
 pub mod plot;
+pub mod plot3d;
+pub mod repeat;
 pub mod select;
 mod steps;
 mod trace;
