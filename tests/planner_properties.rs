@@ -5,7 +5,7 @@
 use pcagrasp::cloud::synthetic::{bottle_profile, box_view, revolved_view};
 use pcagrasp::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
 use pcagrasp::planner::{
-    FailureReason, Grasp, GraspStatus, PlanError, PlannerParams, plan_object, plot,
+    FailureReason, Grasp, GraspStatus, PlanError, PlannerParams, Selection, plan_object, plot,
 };
 use proptest::prelude::*;
 
@@ -22,9 +22,22 @@ fn bottle_points(spacing_m: f64) -> Vec<Point3> {
 }
 
 fn plan(points: &[Point3], camera: &Point3, up: &Vector3) -> Grasp {
-    plan_object(points, camera, up, &PlannerParams::default())
+    plan_with(points, camera, up, Selection::default())
+}
+
+/// [`plan`] with the given grasp selection (the proptests hold for both).
+fn plan_with(points: &[Point3], camera: &Point3, up: &Vector3, selection: Selection) -> Grasp {
+    let params = PlannerParams {
+        selection,
+        ..PlannerParams::default()
+    };
+    plan_object(points, camera, up, &params)
         .expect("finite input")
         .grasp
+}
+
+fn selections() -> impl Strategy<Value = Selection> {
+    prop::sample::select(vec![Selection::Paper, Selection::Robust])
 }
 
 /// The contract's invariants of any `ok` grasp.
@@ -319,17 +332,21 @@ proptest! {
 
     /// A rigid motion of cloud, camera and up moves the grasp by the same motion.
     #[test]
-    fn rigid_motion_moves_the_grasp(motion in rigid_motion(), which in 0usize..2) {
+    fn rigid_motion_moves_the_grasp(
+        motion in rigid_motion(),
+        which in 0usize..2,
+        selection in selections(),
+    ) {
         let (points, camera) = if which == 0 {
             (bottle_points(0.004), bottle_camera())
         } else {
             let c = Point3::new(0.02, -0.6, 0.25);
             (box_view([0.05, 0.07, 0.14], &c, 0.004, 0.0005, 9), c)
         };
-        let g0 = plan(&points, &camera, &Vector3::z());
+        let g0 = plan_with(&points, &camera, &Vector3::z(), selection);
         prop_assert_eq!(g0.status, GraspStatus::Ok);
         let moved: Vec<Point3> = points.iter().map(|p| motion * p).collect();
-        let g1 = plan(&moved, &(motion * camera), &(motion * Vector3::z()));
+        let g1 = plan_with(&moved, &(motion * camera), &(motion * Vector3::z()), selection);
         prop_assert_eq!(g1.status, GraspStatus::Ok);
         let p0 = motion * Point3::from(v(g0.position.unwrap()));
         let p1 = Point3::from(v(g1.position.unwrap()));
@@ -343,13 +360,16 @@ proptest! {
 
     /// Shuffling the points does not change the grasp.
     #[test]
-    fn point_order_does_not_matter(seed in any::<u64>()) {
+    fn point_order_does_not_matter(seed in any::<u64>(), selection in selections()) {
         use rand::seq::SliceRandom;
         use rand::SeedableRng;
         let points = bottle_points(0.004);
         let mut shuffled = points.clone();
         shuffled.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
-        let (g0, g1) = (plan(&points, &bottle_camera(), &Vector3::z()), plan(&shuffled, &bottle_camera(), &Vector3::z()));
+        let (g0, g1) = (
+            plan_with(&points, &bottle_camera(), &Vector3::z(), selection),
+            plan_with(&shuffled, &bottle_camera(), &Vector3::z(), selection),
+        );
         prop_assert_eq!(g0.status, g1.status);
         let (p0, p1) = (v(g0.position.unwrap()), v(g1.position.unwrap()));
         prop_assert!((p0 - p1).norm() < 1e-6);
@@ -365,6 +385,7 @@ proptest! {
         scale_exp in prop::sample::select(vec![-6i32, -2, -1, 0, 3, 9]),
         kind in 0usize..5,
         camera in prop::array::uniform3(-3.0f64..3.0),
+        selection in selections(),
     ) {
         let s = 10f64.powi(scale_exp);
         let points: Vec<Point3> = raw.iter().map(|a| {
@@ -378,7 +399,7 @@ proptest! {
             Point3::new(p[0] * s, p[1] * s, p[2] * s)
         }).collect();
         let camera = Point3::from(v(camera) * s.max(1.0));
-        let params = PlannerParams::default();
+        let params = PlannerParams { selection, ..PlannerParams::default() };
         let out = plan_object(&points, &camera, &Vector3::z(), &params).expect("finite input");
         let g = out.grasp;
         match g.status {
