@@ -105,10 +105,20 @@ fn bottle_gives_a_grasp_across_its_body_or_neck() {
     );
     assert!(g.xoy_angle.unwrap() < 0.05, "parallel sides");
     let p = g.position.unwrap();
-    // Midway between the sides, at the contacts' mean depth: in front of the axis
-    // toward the camera by less than the radius.
     assert!(p[0].hypot(p[1]) < 0.02, "grasp near the axis: {p:?}");
-    assert!(p[0] > 0.0, "on the camera side of the axis: {p:?}");
+    // The paper's selection: midway between the sides, at the contacts' mean depth, in
+    // front of the axis toward the camera by less than the radius. The robust default
+    // takes a window nearby, at most half a pad depth deeper.
+    let paper = plan_with(&points, &bottle_camera(), &Vector3::z(), Selection::Paper);
+    let q = paper.position.unwrap();
+    assert!(q[0].hypot(q[1]) < 0.02, "grasp near the axis: {q:?}");
+    assert!(q[0] > 0.0, "on the camera side of the axis: {q:?}");
+    let deeper = (v(p) - v(q)).dot(&v(g.approach.unwrap()));
+    let offset = PlannerParams::default().robust.depth_offset_m;
+    assert!(
+        (v(p) - v(q)).norm() < 0.05 && deeper > 0.0 && deeper <= offset + 1e-9,
+        "robust {p:?} vs paper {q:?}"
+    );
     let names: Vec<&str> = g.stages.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(
         names,
