@@ -169,7 +169,7 @@ impl RobustContext {
             range[0] = range[0].min(h);
             range[1] = range[1].max(h);
         }
-        if !(range[0] <= range[1]) {
+        if range[0] > range[1] || range.iter().any(|h| h.is_nan()) {
             range = [0.0, 0.0];
         }
         RobustContext {
