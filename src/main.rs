@@ -7,7 +7,9 @@ use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 use pcagrasp::cloud::io::read_cloud;
 use pcagrasp::geom::Point3;
-use pcagrasp::planner::{self, GraspStatus, PlannerParams, VirtualViewParams, plot, plot_virtual};
+use pcagrasp::planner::{
+    self, GraspStatus, PlannerParams, VirtualViewParams, plot, plot_virtual, plot3d,
+};
 use pcagrasp::sensor::{NoiseModel, RigKind};
 
 /// Fast two-finger grasp planning on partial point clouds (Lei, Chen & Wisse 2017).
@@ -63,9 +65,6 @@ struct PlanArgs {
     /// Two cameras: the step Δθ between virtual viewpoints, degrees (paper Sec. V.B).
     #[arg(long, value_name = "D", default_value_t = pcagrasp::planner::virtual_views::DEFAULT_STEP_DEG, requires = "head")]
     step_deg: f64,
-    /// Two cameras: plan N times (warm timing on stderr: median and min of `millis`).
-    #[arg(long, value_name = "N", default_value_t = 1, requires = "head")]
-    repeat: usize,
     /// Camera position X,Y,Z in the cloud's world frame, metres (default: the
     /// PCD VIEWPOINT, else the origin: a camera-frame cloud).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_xyz, conflicts_with = "head")]
@@ -78,9 +77,17 @@ struct PlanArgs {
     /// Widest finger opening, metres.
     #[arg(long, value_name = "M")]
     gripper_range: Option<f64>,
-    /// Write SVG pictures of the steps (paper Fig. 2 (e)–(i), Fig. 6) into DIR.
+    /// Write SVG pictures of the steps (paper Fig. 2 (e)–(i), Fig. 6) into DIR, and
+    /// `scene.ply` (clusters coloured, removed plane grey, object red) and `gripper.obj`
+    /// (fingers and palm at the grasp) for a 3D viewer.
     #[arg(long, value_name = "DIR")]
     plot: Option<PathBuf>,
+    /// Plan once cold, then N more times in this process: the JSON's `millis` is the median
+    /// of the N warm runs, `millis_cold` the first run; `stages` carry per-stage medians
+    /// with `millis_min` / `millis_max` (README "Speed"). With --head/--hand: N plans, their
+    /// median, min and max on stderr.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    repeat: Option<u32>,
     /// Override a planner parameter, e.g. `--param voxel_size_m=0.004`.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
@@ -334,20 +341,20 @@ fn cmd_plan(args: PlanArgs) -> anyhow::Result<ExitCode> {
         return cmd_plan_single(&args, &params);
     };
     let views = view_params(args.step_deg)?;
-    anyhow::ensure!(args.repeat >= 1, "--repeat: must be at least 1");
+    let repeat = args.repeat.unwrap_or(1) as usize;
     let head_cloud = read_cloud_logged(head)?;
     let hand_cloud = read_cloud_logged(hand)?;
     let context = || format!("--head {} --hand {}", head.display(), hand.display());
-    let mut millis = Vec::with_capacity(args.repeat);
+    let mut millis = Vec::with_capacity(repeat);
     let mut outcome = None;
-    for _ in 0..args.repeat {
+    for _ in 0..repeat {
         let out =
             planner::plan_dual(&head_cloud, &hand_cloud, &params, &views).with_context(context)?;
         millis.push(out.grasp.millis);
         outcome = Some(out);
     }
     let outcome = outcome.expect("--repeat ≥ 1");
-    if args.repeat > 1 {
+    if repeat > 1 {
         millis.sort_by(f64::total_cmp);
         eprintln!(
             "{} plans: median {:.3} ms, min {:.3} ms, max {:.3} ms (filtering of both clouds included)",
@@ -379,13 +386,44 @@ fn cmd_plan_single(args: &PlanArgs, params: &PlannerParams) -> anyhow::Result<Ex
     if let Some(camera) = args.camera {
         cloud = cloud.with_camera_at(camera);
     }
-    let outcome = planner::plan(&cloud, params).with_context(|| format!("{}", path.display()))?;
+    let (outcome, timing) = match args.repeat {
+        None => planner::plan(&cloud, params).map(|o| (o, None)),
+        Some(n) => {
+            planner::repeat::plan_repeated(&cloud, params, n as usize).map(|(o, t)| (o, Some(t)))
+        }
+    }
+    .with_context(|| format!("{}", path.display()))?;
     if let Some(dir) = &args.plot {
         let svgs = plot::plan_svgs(&outcome, &cloud.world_from_camera_or_identity());
         write_svgs(dir, &svgs).with_context(|| format!("--plot {}", dir.display()))?;
-        eprintln!("wrote {} pictures into {}", svgs.len(), dir.display());
+        let ply = plot3d::scene_ply(&outcome, &cloud, params);
+        pcagrasp::files::write_atomic(&dir.join("scene.ply"), &ply)
+            .with_context(|| format!("--plot {}", dir.display()))?;
+        let mut files = svgs.len() + 1;
+        if let Some(obj) = plot3d::gripper_obj(&outcome.grasp, params) {
+            pcagrasp::files::write_atomic(&dir.join("gripper.obj"), obj.as_bytes())
+                .with_context(|| format!("--plot {}", dir.display()))?;
+            files += 1;
+        }
+        eprintln!("wrote {files} files into {}", dir.display());
     }
-    print_grasp(&outcome.grasp)
+    match timing {
+        None => print_grasp(&outcome.grasp),
+        Some(t) => {
+            if !t.identical {
+                eprintln!("warning: the repeated plans did not all give the same grasp");
+            }
+            eprintln!(
+                "--repeat: cold {:.3} ms; {} warm runs: median {:.3} ms (min {:.3}, max {:.3})",
+                t.millis_cold, t.num_warm, t.millis_median, t.millis_min, t.millis_max
+            );
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&t.grasp_json(&outcome.grasp))?
+            );
+            Ok(exit_code(outcome.grasp.status == GraspStatus::Ok))
+        }
+    }
 }
 
 /// The planner parameters of `plan`: defaults, `--gripper-range`, then every `--param`.

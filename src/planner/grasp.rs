@@ -57,6 +57,9 @@ pub enum FailureReason {
     /// minimum: an object-only cloud in its own frame (centroid near the
     /// origin) read with no camera pose. Pass `--camera X,Y,Z`.
     TooNearCamera,
+    /// Robust selection only (not a paper risk): every candidate passing steps 6–7
+    /// would bring a finger or the palm onto the removed support plane on the way in.
+    TableCollision,
 }
 
 /// The frame every vector of a grasp is in (the contract's `frame` field, default `world`).

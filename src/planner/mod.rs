@@ -35,6 +35,8 @@ pub mod pca;
 mod pipeline;
 pub mod plot;
 pub mod plot_virtual;
+pub mod plot3d;
+pub mod repeat;
 pub mod select;
 mod steps;
 mod trace;
@@ -48,6 +50,7 @@ pub use grasp::{
 };
 pub use params::PlannerParams;
 pub use pipeline::plan;
+pub use select::{RobustParams, Selection};
 pub use steps::plan_object;
 pub use trace::{PlanOutcome, PlanTrace};
 pub use viewpoint_change::{NoNextView, ViewpointChange, ViewpointParams, next_viewpoint};

@@ -2,6 +2,7 @@
 //! `--param KEY=VALUE` setter.
 
 use super::error::PlanError;
+use super::select::{RobustParams, Selection};
 use crate::cloud::filter::FilterParams;
 
 /// Tuning of the single-view planner (paper Sec. II, steps 3–7).
@@ -89,6 +90,13 @@ pub struct PlannerParams {
     pub view_turn_max_rad: f64,
     /// Step Δθ between the turned viewpoints, radians (default 15° = π/12).
     pub view_turn_step_rad: f64,
+    /// How the best of the candidates passing steps 6–7 is chosen (default
+    /// `robust`; `paper` is the paper's rule, used for its tables). Deviation from
+    /// paper: see [`Selection::Robust`]. On the command line `--param selection=paper`.
+    pub selection: Selection,
+    /// Tuning of `selection = "robust"` (the TOML table `[robust]`; on the command
+    /// line `--param robust.min_height_m=0.04`).
+    pub robust: RobustParams,
     /// Step 1 filtering ([`plan`](super::plan) only;
     /// [`plan_object`](super::plan_object) takes isolated points): range gate, voxel grid, table removal, object cluster. In a
     /// TOML file these are the tables `[filter.distance]`, `[filter.voxel]`,
@@ -113,13 +121,16 @@ impl Default for PlannerParams {
             axis_fallback: true,
             view_turn_max_rad: std::f64::consts::FRAC_PI_3,
             view_turn_step_rad: std::f64::consts::PI / 12.0,
+            selection: Selection::default(),
+            robust: RobustParams::default(),
             filter: FilterParams::default(),
         }
     }
 }
 
 impl PlannerParams {
-    /// The keys [`PlannerParams::set`] accepts (the field names).
+    /// The keys [`PlannerParams::set`] accepts (the field names); it also takes
+    /// `selection` (`paper` or `robust`) and the paths `robust.*`, `filter.*`.
     pub const KEYS: [&'static str; 13] = [
         "gripper_range_m",
         "finger_pad_height_m",
@@ -182,14 +193,23 @@ impl PlannerParams {
                             message: format!("cannot parse {value:?} as a count: {e}"),
                         })?
             }
-            _ => match key.strip_prefix("filter.") {
-                Some(path) => next.filter = set_by_path(&next.filter, key, path, value)?,
-                None => {
+            "selection" => {
+                next.selection = value.parse().map_err(|message| PlanError::InvalidParam {
+                    key: key.to_string(),
+                    message,
+                })?
+            }
+            _ => {
+                if let Some(path) = key.strip_prefix("filter.") {
+                    next.filter = set_by_path(&next.filter, key, path, value)?
+                } else if let Some(path) = key.strip_prefix("robust.") {
+                    next.robust = set_by_path(&next.robust, key, path, value)?
+                } else {
                     return Err(PlanError::UnknownParam {
                         key: key.to_string(),
                     });
                 }
-            },
+            }
         }
         next.validate()?;
         *self = next;
@@ -244,6 +264,26 @@ impl PlannerParams {
             std::f64::consts::PI,
             false,
         )?;
+        let r = &self.robust;
+        for (field, v) in [
+            ("robust.min_height_m", r.min_height_m),
+            ("robust.min_below_top_m", r.min_below_top_m),
+            ("robust.min_side_clearance_m", r.min_side_clearance_m),
+            ("robust.min_width_m", r.min_width_m),
+            ("robust.open_margin_m", r.open_margin_m),
+            ("robust.pre_grasp_distance_m", r.pre_grasp_distance_m),
+            ("robust.finger_thickness_m", r.finger_thickness_m),
+            ("robust.finger_tip_m", r.finger_tip_m),
+            ("robust.finger_base_m", r.finger_base_m),
+            ("robust.palm_depth_m", r.palm_depth_m),
+            ("robust.palm_half_width_m", r.palm_half_width_m),
+            ("robust.palm_half_height_m", r.palm_half_height_m),
+            ("robust.support_clearance_m", r.support_clearance_m),
+            ("robust.depth_offset_m", r.depth_offset_m),
+            ("robust.max_pull_back_m", r.max_pull_back_m),
+        ] {
+            check(field, v, 0.0, 10.0, true)?;
+        }
         if self.finger_pad_height_m / self.scan_step_m > 1e5 {
             return Err(PlanError::InvalidParams {
                 field: "scan_step_m",
@@ -316,6 +356,22 @@ mod tests {
         assert_eq!(p.scan_step_m, 0.004);
         p.set("min_points", "25").expect("valid");
         assert_eq!(p.min_points, 25);
+        assert_eq!(p.selection, Selection::Robust);
+        p.set("selection", "paper").expect("valid");
+        assert_eq!(p.selection, Selection::Paper);
+        assert!(matches!(
+            p.set("selection", "best"),
+            Err(PlanError::InvalidParam { .. })
+        ));
+        p.set("robust.min_height_m", "0.04").expect("valid");
+        assert_eq!(p.robust.min_height_m, 0.04);
+        assert!(p.set("robust.min_height_m", "-1").is_err());
+        assert_eq!(
+            p.set("robust.bogus", "1"),
+            Err(PlanError::UnknownParam {
+                key: "robust.bogus".into()
+            })
+        );
         assert_eq!(
             p.set("scan_stp_m", "1"),
             Err(PlanError::UnknownParam {

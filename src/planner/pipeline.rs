@@ -91,6 +91,7 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
         &camera_in_world,
         &up_in_world,
         up_known,
+        filtered.plane.as_ref().map(|fit| &fit.plane),
         params,
         start,
     );

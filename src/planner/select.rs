@@ -4,7 +4,324 @@
 
 use super::force_balance::{ContactSums, SideLine, delta_z, fit_x_of_y, xoy_angle};
 use super::graspable_zone::GraspableZone;
+use crate::geom::{Point3, Vector3};
 use crate::planner::FailureReason;
+
+/// How the best candidate is chosen among those that pass steps 6–7.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Selection {
+    /// The paper's rule as written: the smallest XOY angle, ties by ΔZ
+    /// ([`select_best`]). The paper's tables are reproduced with it.
+    Paper,
+    /// The default ([`select_robust`]): reject a candidate whose fingers or palm would
+    /// meet the removed support plane on the way in, prefer windows away from the table
+    /// and the top with room for the fingers, then the one nearest the centroid.
+    ///
+    /// Deviation from paper: the paper picks the smallest XOY angle; in physics
+    /// (`results/physics_validation/bins.csv`, paper selection) where the grasp lies
+    /// mattered more: 25 % success under 3 cm above the table, 13 % above 15 cm,
+    /// 54–74 % between. README "Grasp selection" gives the measured effect.
+    #[default]
+    Robust,
+}
+
+impl Selection {
+    /// The config / CLI word (`paper`, `robust`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Selection::Paper => "paper",
+            Selection::Robust => "robust",
+        }
+    }
+}
+
+impl std::str::FromStr for Selection {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim() {
+            "paper" => Ok(Selection::Paper),
+            "robust" => Ok(Selection::Robust),
+            other => Err(format!("unknown selection {other:?} (paper or robust)")),
+        }
+    }
+}
+
+/// Tuning of [`Selection::Robust`]. The gripper envelope defaults are the
+/// simulated parallel jaw's (`objects/grippers/parallel_jaw.urdf`) and the trial
+/// protocol's pre-grasp (README "Physics trial protocol"). Not in the paper.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobustParams {
+    /// Preferred: the grasp centre at least this far above the object's lowest
+    /// point along up, metres (default 0.03: the fingers then clear the table, and
+    /// grasps lower than this held in 25 % of the paper selection's trials).
+    pub min_height_m: f64,
+    /// Preferred: the grasp centre at least this far below the object's highest
+    /// point along up, metres (default 0.03: a neck or rim; grasps above 15 cm held
+    /// in 13 %).
+    pub min_below_top_m: f64,
+    /// Preferred: the opening left on each side of the width at the pre-grasp,
+    /// metres (default 0.005): a finger that grazes the object on the way in pushes
+    /// it out of the hand.
+    pub min_side_clearance_m: f64,
+    /// Preferred: the width at least this, metres (default 0.015: below ~10 % of
+    /// the stroke a closed parallel gripper cannot tell a held stem from nothing).
+    pub min_width_m: f64,
+    /// Extra opening beyond `width` at the pre-grasp, total, metres (default 0.02;
+    /// capped at the gripper range).
+    pub open_margin_m: f64,
+    /// Distance the palm travels along `approach` from the pre-grasp, metres
+    /// (default 0.05).
+    pub pre_grasp_distance_m: f64,
+    /// Finger thickness along `closing`, metres (default 0.008).
+    pub finger_thickness_m: f64,
+    /// Finger tip ahead of the grasp centre (the pad centre) along `approach`,
+    /// metres (default 0.01).
+    pub finger_tip_m: f64,
+    /// Finger base behind the grasp centre along `approach`, metres (default 0.045);
+    /// the palm starts there.
+    pub finger_base_m: f64,
+    /// Palm extent along `approach` behind the finger base, metres (default 0.04).
+    pub palm_depth_m: f64,
+    /// Palm half-extent along `closing`, metres (default 0.06).
+    pub palm_half_width_m: f64,
+    /// Palm half-extent along the pad axis (object Y), metres (default 0.02).
+    pub palm_half_height_m: f64,
+    /// The grasp centre goes this far beyond the contacts' mean depth along
+    /// `approach`, metres (default 0.01, half the pad depth): the contact points of a
+    /// single view lie on its visible rim, so at their mean depth only the front
+    /// half of each pad overlaps the object.
+    pub depth_offset_m: f64,
+    /// When the fingers would meet the support plane at `depth_offset_m`, the grasp
+    /// centre may instead stay at the contacts' depth or come back toward the camera
+    /// by up to this, metres (default 0.01, half the pad depth, so the pads still
+    /// cover the contacts); the deepest of the three that clears is taken.
+    pub max_pull_back_m: f64,
+    /// A candidate is rejected when any point of the fingers or palm, anywhere
+    /// along the approach, comes closer than this to the removed support plane,
+    /// metres (default 0.002).
+    pub support_clearance_m: f64,
+}
+
+impl Default for RobustParams {
+    fn default() -> Self {
+        RobustParams {
+            min_height_m: 0.03,
+            min_below_top_m: 0.03,
+            min_side_clearance_m: 0.005,
+            min_width_m: 0.015,
+            open_margin_m: 0.02,
+            pre_grasp_distance_m: 0.05,
+            finger_thickness_m: 0.008,
+            finger_tip_m: 0.01,
+            finger_base_m: 0.045,
+            palm_depth_m: 0.04,
+            palm_half_width_m: 0.06,
+            palm_half_height_m: 0.02,
+            support_clearance_m: 0.002,
+            depth_offset_m: 0.01,
+            max_pull_back_m: 0.01,
+        }
+    }
+}
+
+/// What [`select_robust`] knows of the scene, object frame (metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobustContext {
+    /// Unit "up" in the object frame.
+    pub up_in_object: Vector3,
+    /// Lowest and highest height of the object's points along up, relative to
+    /// the object-frame origin (the centroid), metres.
+    pub height_range_m: [f64; 2],
+    /// The removed support plane, object frame, if there was one.
+    pub support_in_object: Option<SupportInObject>,
+    /// The gripper range G_r, metres.
+    pub gripper_range_m: f64,
+    /// The finger-pad height along the principal axis, metres.
+    pub finger_pad_height_m: f64,
+}
+
+/// A plane `normal · p + offset_m = 0` in the object frame; positive above.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SupportInObject {
+    /// Unit normal, object frame, pointing up (to the camera's side).
+    pub normal: Vector3,
+    /// Offset, metres.
+    pub offset_m: f64,
+}
+
+impl RobustContext {
+    /// The context of an object whose points (object frame) are `points_in_object`;
+    /// `up_in_object` is normalised here.
+    pub fn new(
+        points_in_object: &[Point3],
+        up_in_object: &Vector3,
+        support_in_object: Option<SupportInObject>,
+        gripper_range_m: f64,
+        finger_pad_height_m: f64,
+    ) -> RobustContext {
+        let up = up_in_object.normalize();
+        let mut range = [f64::INFINITY, f64::NEG_INFINITY];
+        for p in points_in_object {
+            let h = up.dot(&p.coords);
+            range[0] = range[0].min(h);
+            range[1] = range[1].max(h);
+        }
+        if range[0] > range[1] || range.iter().any(|h| h.is_nan()) {
+            range = [0.0, 0.0];
+        }
+        RobustContext {
+            up_in_object: up,
+            height_range_m: range,
+            support_in_object,
+            gripper_range_m,
+            finger_pad_height_m,
+        }
+    }
+}
+
+/// The smallest distance, metres, of the fingers and palm above the support plane
+/// over the whole approach (from the pre-grasp to the grasp), the grasp centre at
+/// `centre` (object frame), the gripper opened to `width` + `open_margin_m` (at most
+/// G_r). Gripper axes in the object frame: approach = +Z, closing = +X, pad axis = Y.
+/// The plane is linear, so each box's lowest point is one of its corners at one end
+/// of the straight approach. +∞ without a support plane.
+pub fn support_clearance(
+    c: &Candidate,
+    centre: &Point3,
+    ctx: &RobustContext,
+    robust: &RobustParams,
+) -> f64 {
+    let Some(plane) = ctx.support_in_object else {
+        return f64::INFINITY;
+    };
+    let centre = *centre;
+    let opening = (c.width + robust.open_margin_m).min(ctx.gripper_range_m);
+    let half_pad = 0.5 * ctx.finger_pad_height_m;
+    let f = robust.finger_thickness_m;
+    // Boxes as (closing, pad axis, approach) intervals relative to the centre.
+    let inner = 0.5 * opening;
+    let boxes = [
+        // the two fingers
+        [
+            [inner, inner + f],
+            [-half_pad, half_pad],
+            [-robust.finger_base_m, robust.finger_tip_m],
+        ],
+        [
+            [-inner - f, -inner],
+            [-half_pad, half_pad],
+            [-robust.finger_base_m, robust.finger_tip_m],
+        ],
+        // the palm
+        [
+            [-robust.palm_half_width_m, robust.palm_half_width_m],
+            [-robust.palm_half_height_m, robust.palm_half_height_m],
+            [
+                -robust.finger_base_m - robust.palm_depth_m,
+                -robust.finger_base_m,
+            ],
+        ],
+    ];
+    let mut lowest = f64::INFINITY;
+    for [bx, by, bz] in boxes {
+        for x in bx {
+            for y in by {
+                for z in bz {
+                    for back in [0.0, robust.pre_grasp_distance_m] {
+                        let p = centre + Vector3::new(x, y, z - back);
+                        lowest = lowest.min(plane.normal.dot(&p.coords) + plane.offset_m);
+                    }
+                }
+            }
+        }
+    }
+    lowest
+}
+
+/// How many of [`RobustParams`]' preferences a candidate misses (0 is best): the
+/// height band, the side clearance, the minimum width.
+fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustParams) -> usize {
+    let h = ctx.up_in_object.dot(&c.grasp_centre().coords);
+    let [low, high] = ctx.height_range_m;
+    let in_band = h >= low + robust.min_height_m && h <= high - robust.min_below_top_m;
+    let opening = (c.width + robust.open_margin_m).min(ctx.gripper_range_m);
+    let roomy = 0.5 * (opening - c.width) >= robust.min_side_clearance_m;
+    let wide = c.width >= robust.min_width_m;
+    usize::from(!in_band) + usize::from(!roomy) + usize::from(!wide)
+}
+
+/// Robust selection, before [`select_robust`]: each candidate's grasp depth, the
+/// deepest of `depth_offset_m`, 0 and −`max_pull_back_m` beyond the contacts' mean
+/// depth at which the fingers and palm clear the support plane by
+/// `support_clearance_m` ([`support_clearance`]); `clears_support` is false when none
+/// does (the offset is then left at `depth_offset_m`).
+pub fn assign_robust_depths(
+    candidates: &mut [Candidate],
+    ctx: &RobustContext,
+    robust: &RobustParams,
+) {
+    for c in candidates {
+        let offsets = [robust.depth_offset_m, 0.0, -robust.max_pull_back_m];
+        let clear = offsets.iter().copied().find(|&offset| {
+            let centre = Point3::new(c.centre_x, c.centre_y(), c.depth() + offset);
+            support_clearance(c, &centre, ctx, robust) >= robust.support_clearance_m
+        });
+        c.depth_offset_m = clear.unwrap_or(robust.depth_offset_m);
+        c.clears_support = clear.is_some();
+    }
+}
+
+/// Steps 6–7 as [`select_best`] (same limits, same failures), then the robust
+/// choice. Deviation from paper (see [`Selection::Robust`]):
+///
+/// 1. a candidate whose fingers or palm come within `support_clearance_m` of the
+///    removed support plane anywhere on the approach at every depth tried
+///    ([`assign_robust_depths`], which must run first) is rejected; all rejected →
+///    [`FailureReason::TableCollision`];
+/// 2. among the rest, the fewest missed preferences (centre at least
+///    `min_height_m` above the object's lowest point and `min_below_top_m` below its
+///    highest, `min_side_clearance_m` of opening each side, width at least
+///    `min_width_m`);
+/// 3. then the window centre nearest the centroid along the principal axis
+///    (|centre y|: the centroid height for an upright object, its middle for a
+///    lying one), then the paper's order (XOY angle, ΔZ, index).
+///
+/// Deterministic for a given candidate list.
+pub fn select_robust(
+    candidates: &[Candidate],
+    max_xoy_angle_rad: f64,
+    max_xoz_dz_m: f64,
+    ctx: &RobustContext,
+    robust: &RobustParams,
+) -> Result<usize, FailureReason> {
+    select_best(candidates, max_xoy_angle_rad, max_xoz_dz_m)?;
+    let mut best: Option<(usize, &Candidate)> = None;
+    for c in candidates
+        .iter()
+        .filter(|c| c.xoy_angle <= max_xoy_angle_rad && c.xoz_dz < max_xoz_dz_m)
+        .filter(|c| c.clears_support)
+    {
+        let missed = missed_preferences(c, ctx, robust);
+        best = Some(match best {
+            None => (missed, c),
+            Some((bm, b)) => {
+                let take = missed < bm
+                    || (missed == bm
+                        && match c.centre_y().abs().partial_cmp(&b.centre_y().abs()) {
+                            Some(std::cmp::Ordering::Less) => true,
+                            Some(std::cmp::Ordering::Greater) => false,
+                            _ => better(c, b),
+                        });
+                if take { (missed, c) } else { (bm, b) }
+            }
+        });
+    }
+    best.map(|(_, b)| b.index)
+        .ok_or(FailureReason::TableCollision)
+}
 
 /// Two angles closer than this (radians) are a tie in [`select_best`].
 pub const ANGLE_TIE_RAD: f64 = 1e-9;
@@ -37,6 +354,12 @@ pub struct Candidate {
     pub mean_z: [f64; 2],
     /// Step 7, eq. (10): ΔZ, metres; +∞ when a side has no contact point.
     pub xoz_dz: f64,
+    /// How far beyond [`Candidate::depth`] along `approach` the grasp centre goes,
+    /// metres: 0 for the paper's selection; set by [`assign_robust_depths`].
+    pub depth_offset_m: f64,
+    /// Whether the fingers and palm clear the removed support plane on the way in
+    /// (always true for the paper's selection, which does not check).
+    pub clears_support: bool,
 }
 
 impl Candidate {
@@ -48,6 +371,16 @@ impl Candidate {
     /// Depth of the grasp: the mean of the two sides' mean z, metres.
     pub fn depth(&self) -> f64 {
         0.5 * (self.mean_z[0] + self.mean_z[1])
+    }
+
+    /// The grasp centre, object frame: mid-window, at the contacts' mean depth
+    /// (eq. 9) plus [`Candidate::depth_offset_m`], metres.
+    pub fn grasp_centre(&self) -> Point3 {
+        Point3::new(
+            self.centre_x,
+            self.centre_y(),
+            self.depth() + self.depth_offset_m,
+        )
     }
 }
 
@@ -135,6 +468,8 @@ pub fn candidates(zone: &GraspableZone, sums: &ContactSums, len: usize) -> Vec<C
             num_contacts: [nl, nr],
             mean_z,
             xoz_dz,
+            depth_offset_m: 0.0,
+            clears_support: true,
         });
     }
     out
@@ -213,7 +548,95 @@ mod tests {
             num_contacts: [3, 3],
             mean_z: [0.0, dz],
             xoz_dz: dz,
+            depth_offset_m: 0.0,
+            clears_support: true,
         }
+    }
+
+    /// A context with the table `height_m` below the object-frame origin, up = `up`.
+    fn ctx_with_table(up: Vector3, height_m: f64) -> RobustContext {
+        let up = up.normalize();
+        RobustContext {
+            up_in_object: up,
+            height_range_m: [-height_m, 0.1],
+            support_in_object: Some(SupportInObject {
+                normal: up,
+                offset_m: height_m,
+            }),
+            gripper_range_m: 0.085,
+            finger_pad_height_m: 0.02,
+        }
+    }
+
+    #[test]
+    fn fingers_that_would_meet_the_table_are_rejected() {
+        let robust = RobustParams::default();
+        // The approach (object +Z) straight down, or 45° down like a camera looking down
+        // on a flat object; the grasp centre 1 mm above the table: even pulled back by
+        // `max_pull_back_m` the fingertips stay within `support_clearance_m` of it.
+        let down = -Vector3::z();
+        let tilted = Vector3::new(0.0, 1.0, -1.0).normalize();
+        for (up, name) in [(down, "straight down"), (tilted, "45° down")] {
+            let ctx = ctx_with_table(up, 0.001);
+            let mut low = vec![cand(0, 0.0, 0.001, 0.0)];
+            low[0].mean_z = [0.0, 0.0];
+            assign_robust_depths(&mut low, &ctx, &robust);
+            assert!(!low[0].clears_support, "{name}");
+            assert_eq!(
+                select_robust(&low, 0.39, 0.02, &ctx, &robust),
+                Err(FailureReason::TableCollision),
+                "{name}"
+            );
+            // The paper's rule does not look at the table.
+            assert_eq!(select_best(&low, 0.39, 0.02), Ok(0));
+            // 8 cm above the table the fingers clear it, at the full depth offset.
+            let ctx = ctx_with_table(up, 0.08);
+            assign_robust_depths(&mut low, &ctx, &robust);
+            assert!(low[0].clears_support, "{name}");
+            assert_eq!(low[0].depth_offset_m, robust.depth_offset_m);
+            assert_eq!(select_robust(&low, 0.39, 0.02, &ctx, &robust), Ok(0));
+        }
+        // Sideways approach (up = object +Y): the fingertips stay level with the centre,
+        // so only the palm's half-height (2 cm) matters.
+        let ctx = ctx_with_table(Vector3::y(), 0.025);
+        let mut side = vec![cand(0, 0.0, 0.001, 0.0)];
+        assign_robust_depths(&mut side, &ctx, &robust);
+        assert!(side[0].clears_support);
+        let ctx = ctx_with_table(Vector3::y(), 0.02);
+        assign_robust_depths(&mut side, &ctx, &robust);
+        assert!(!side[0].clears_support);
+        // Without a support plane nothing is rejected.
+        let mut free = ctx;
+        free.support_in_object = None;
+        assign_robust_depths(&mut side, &free, &robust);
+        assert!(side[0].clears_support);
+    }
+
+    #[test]
+    fn robust_prefers_the_middle_and_finger_room() {
+        let robust = RobustParams::default();
+        let ctx = RobustContext {
+            up_in_object: Vector3::y(),
+            height_range_m: [-0.1, 0.1],
+            support_in_object: None,
+            gripper_range_m: 0.085,
+            finger_pad_height_m: 0.02,
+        };
+        let mut c = vec![
+            cand(0, 0.001, 0.001, -0.09), // smallest angle, but 1 cm above the bottom
+            cand(1, 0.02, 0.001, 0.04),
+            cand(2, 0.03, 0.001, -0.02), // nearest the centroid
+            cand(3, 0.0005, 0.001, 0.0), // at the centroid but too wide for finger room
+        ];
+        c[3].width = 0.08;
+        assign_robust_depths(&mut c, &ctx, &robust);
+        assert_eq!(select_best(&c, 0.39, 0.02), Ok(3));
+        assert_eq!(select_robust(&c, 0.39, 0.02, &ctx, &robust), Ok(2));
+        // Steps 6–7 fail the same way under both rules.
+        assert_eq!(
+            select_robust(&c, 0.0001, 0.02, &ctx, &robust),
+            Err(FailureReason::UnbalancedXoy)
+        );
     }
 
     #[test]

@@ -13,10 +13,11 @@ use super::grasp::{
 use super::object_frame::ObjectFrame;
 use super::params::PlannerParams;
 use super::pca::{self, Pca};
-use super::select::{self, Candidate};
+use super::select::{self, Candidate, RobustContext, Selection, SupportInObject};
 use super::trace::{PlanOutcome, PlanTrace};
 use super::{force_balance, graspable_zone};
 use crate::cloud::UpSource;
+use crate::cloud::filter::Plane;
 use crate::geom::{Point3, Vector3};
 use crate::report::{StageReport, millis_since};
 
@@ -59,6 +60,7 @@ pub fn plan_object(
         camera_in_world,
         up_in_world,
         true,
+        None,
         params,
         start,
     );
@@ -122,11 +124,14 @@ impl Failure {
 /// `up_known`: `up_in_world` is a witness of up (a removed table, a known pose
 /// or a given up), not the guess of a cloud with no pose; only then may it
 /// stand in for an ambiguous principal axis ([`PlannerParams::axis_fallback`]).
+/// `support_plane` is the table step 1 removed, world frame, if any (the robust
+/// selection keeps the gripper off it).
 pub(super) fn plan_checked(
     points_in_world: &[Point3],
     camera_in_world: &Point3,
     up_in_world: &Vector3,
     up_known: bool,
+    support_plane: Option<&Plane>,
     params: &PlannerParams,
     start: Instant,
 ) -> PlanOutcome {
@@ -137,6 +142,7 @@ pub(super) fn plan_checked(
         camera_in_world,
         up_in_world,
         up_known,
+        support_plane,
         params,
         &mut stages,
         &mut views,
@@ -179,6 +185,7 @@ fn run_steps(
     camera_in_world: &Point3,
     up_in_world: &Vector3,
     up_known: bool,
+    support_plane: Option<&Plane>,
     params: &PlannerParams,
     stages: &mut Vec<StageReport>,
     views: &mut Vec<ViewReport>,
@@ -204,6 +211,7 @@ fn run_steps(
         &axis,
         camera_in_world,
         up_in_world,
+        support_plane,
         params,
         &mut trace,
         stages,
@@ -250,6 +258,7 @@ fn run_steps(
             &axis,
             &camera,
             up_in_world,
+            support_plane,
             params,
             &mut turned,
             &mut scratch,
@@ -360,6 +369,7 @@ fn run_view(
     axis_in_world: &Vector3,
     camera_in_world: &Point3,
     up_in_world: &Vector3,
+    support_plane: Option<&Plane>,
     params: &PlannerParams,
     trace: &mut PlanTrace,
     stages: &mut Vec<StageReport>,
@@ -377,7 +387,10 @@ fn run_view(
     record(stages, graspable_zone_step(params, trace))?; // step 5, eq. (4)
     stages.push(xoy_balance_step(params, trace)); // step 6, eq. (5)
     stages.push(xoz_balance_step(params, trace)); // step 7, eq. (9)–(10)
-    record(stages, select_step(params, trace))
+    record(
+        stages,
+        select_step(params, up_in_world, support_plane, trace),
+    )
 }
 
 /// Step 3 input: the principal axis by PCA, eq. (1)–(2) (risk 1 when there is none).
@@ -663,14 +676,50 @@ fn xoz_balance_step(params: &PlannerParams, trace: &PlanTrace) -> StageReport {
     StageReport::since("xoz_balance", t, passing, detail)
 }
 
-/// The best candidate that passes steps 6 and 7 ([`select::select_best`]).
-fn select_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()> {
+/// The best candidate that passes steps 6 and 7: the paper's rule
+/// ([`select::select_best`]) or the robust default ([`select::select_robust`]).
+fn select_step(
+    params: &PlannerParams,
+    up_in_world: &Vector3,
+    support_plane: Option<&Plane>,
+    trace: &mut PlanTrace,
+) -> Step<()> {
     let t = Instant::now();
-    let chosen = select::select_best(
-        &trace.candidates,
-        params.max_xoy_angle_rad,
-        params.max_xoz_dz_m,
-    );
+    let chosen = match (params.selection, trace.frame) {
+        (Selection::Robust, Some(frame)) => {
+            let to_object = |v: &Vector3| {
+                Vector3::new(
+                    frame.x_in_world.dot(v),
+                    frame.y_in_world.dot(v),
+                    frame.z_in_world.dot(v),
+                )
+            };
+            let support_in_object = support_plane.map(|plane| SupportInObject {
+                normal: to_object(&plane.normal),
+                offset_m: plane.signed_distance(&frame.origin_in_world),
+            });
+            let ctx = RobustContext::new(
+                &trace.points_in_object,
+                &to_object(up_in_world),
+                support_in_object,
+                params.gripper_range_m,
+                params.finger_pad_height_m,
+            );
+            select::assign_robust_depths(&mut trace.candidates, &ctx, &params.robust);
+            select::select_robust(
+                &trace.candidates,
+                params.max_xoy_angle_rad,
+                params.max_xoz_dz_m,
+                &ctx,
+                &params.robust,
+            )
+        }
+        _ => select::select_best(
+            &trace.candidates,
+            params.max_xoy_angle_rad,
+            params.max_xoz_dz_m,
+        ),
+    };
     let chosen = match chosen {
         Ok(i) => i,
         Err(reason) => {
@@ -681,7 +730,8 @@ fn select_step(params: &PlannerParams, trace: &mut PlanTrace) -> Step<()> {
     trace.chosen = Some(chosen);
     let c = &trace.candidates[chosen];
     let detail = format!(
-        "candidate {chosen} at y = {:.4} m: angle {:.4} rad, ΔZ {:.5} m, width {:.4} m",
+        "{} selection: candidate {chosen} at y = {:.4} m: angle {:.4} rad, ΔZ {:.5} m, width {:.4} m",
+        params.selection.as_str(),
         c.centre_y(),
         c.xoy_angle,
         c.xoz_dz,
@@ -819,8 +869,9 @@ fn grasp_of(
     };
     let chosen = trace.chosen.and_then(|i| trace.candidates.get(i));
     if let (None, Some(c), Some(frame)) = (trace.failure, chosen, trace.frame) {
-        // The grasp centre in the object frame: mid-window, mean contact depth.
-        let position_in_object = Point3::new(c.centre_x, c.centre_y(), c.depth());
+        // The grasp centre in the object frame: mid-window, mean contact depth
+        // (robust: its depth offset, select::assign_robust_depths).
+        let position_in_object = c.grasp_centre();
         let position_in_world = frame.to_world(&position_in_object);
         grasp.status = GraspStatus::Ok;
         grasp.position = Some(position_in_world.coords.into());

@@ -413,6 +413,7 @@ fn failure_rank(f: FailureReason) -> u8 {
         FailureReason::TooWide | FailureReason::ShortGraspableZone => 3,
         FailureReason::UnbalancedXoy => 4,
         FailureReason::UnbalancedXoz => 5,
+        FailureReason::TableCollision => 6,
     }
 }
 
