@@ -78,7 +78,7 @@ pub struct PlannerParams {
     /// Deviation from paper: the paper stops at risk 1; an object standing on
     /// a table has its support normal as a natural axis, and both real mug
     /// scans then get a grasp across the body (README "On the real scans").
-    /// `false` is the paper's step 3.
+    /// `false`, or `selection = "paper"`, is the paper's step 3.
     pub axis_fallback: bool,
     /// When the eq. (3) view gives no grasp in steps 4–7, turn the viewpoint
     /// (and so the closing direction) about the principal axis by up to this
@@ -87,6 +87,7 @@ pub struct PlannerParams {
     /// applied to one view, kept within the part of the object this camera
     /// saw; where eq. (3)'s closing direction crosses a mug's handle, a turn
     /// closes across the body instead. The first turn that passes wins.
+    /// `selection = "paper"` never turns ([`Self::view_turn_max_rad()`]).
     pub view_turn_max_rad: f64,
     /// Step Δθ between the turned viewpoints, radians (default 15° = π/12).
     pub view_turn_step_rad: f64,
@@ -146,6 +147,24 @@ impl PlannerParams {
         "view_turn_max_rad",
         "view_turn_step_rad",
     ];
+
+    /// Whether step 3 may take up as the axis of a round view: [`Self::axis_fallback`]
+    /// under the robust selection; never under `selection = "paper"`, which is the paper's
+    /// step 3 exactly (risk 1).
+    pub fn uses_axis_fallback(&self) -> bool {
+        self.axis_fallback && self.selection == Selection::Robust
+    }
+
+    /// The largest turn of the closing direction about the axis after a failed eq. (3)
+    /// view, radians: [`Self::view_turn_max_rad`] under the robust selection; 0 (the
+    /// paper's single view) under `selection = "paper"`.
+    pub fn view_turn_max_rad(&self) -> f64 {
+        if self.selection == Selection::Robust {
+            self.view_turn_max_rad
+        } else {
+            0.0
+        }
+    }
 
     /// Set one field from text (the CLI's `--param KEY=VALUE`), then check it.
     /// An unknown key gives [`PlanError::UnknownParam`], a value that does not

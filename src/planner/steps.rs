@@ -231,7 +231,7 @@ fn run_steps(
         first.reason,
         FailureReason::EmptyCloud | FailureReason::NoPrincipalAxis | FailureReason::TooNearCamera
     );
-    let thetas = turn_angles(params.view_turn_max_rad, params.view_turn_step_rad);
+    let thetas = turn_angles(params.view_turn_max_rad(), params.view_turn_step_rad);
     if !turnable || thetas.is_empty() {
         return (trace, *camera_in_world);
     }
@@ -423,7 +423,7 @@ fn pca_step(
     {
         Ok(p) => p,
         Err(pca::PcaFailure::Ambiguous { ratio, min_ratio })
-            if params.axis_fallback && up_known =>
+            if params.uses_axis_fallback() && up_known =>
         {
             let pca = pca::principal_components(points_in_world)
                 .expect("principal_axis saw points, so there are some");
