@@ -153,6 +153,9 @@ struct ExperimentArgs {
     /// Worker threads (default: rayon's, one per core). The files do not depend on it.
     #[arg(long, value_name = "N")]
     threads: Option<usize>,
+    /// Also write every trial for a replay in another simulator (crosscheck/README.md).
+    #[arg(long, value_name = "DIR")]
+    export_trials: Option<PathBuf>,
 }
 
 fn main() -> ExitCode {
@@ -393,6 +396,10 @@ fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
         eprintln!("wrote {}", path.display());
     }
     print!("{}", files.summary_md());
+    if let Some(dir) = &args.export_trials {
+        let n = pcagrasp::experiment::export::export_trials(&exp, &results, dir)?;
+        eprintln!("exported {n} trials to {}", dir.display());
+    }
     eprintln!("{:.1} s", results.wall_s);
     Ok(ExitCode::SUCCESS)
 }

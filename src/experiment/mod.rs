@@ -18,10 +18,12 @@
 //! - [`tables`] and [`summary`]: the result files as text (pure functions of the results).
 //! - [`write`]: the result folder ([`write_results`]), each file written through a
 //!   temporary file and a rename, with the git revision in `metadata.json`.
+//! - [`export`]: every trial written for a replay in another simulator (`--export-trials`).
 //! - [`stats`]: Wilson interval and Spearman ρ (its p-value from `statrs`' Student t).
 
 pub mod config;
 mod error;
+pub mod export;
 pub mod runner;
 pub mod stats;
 pub mod summary;

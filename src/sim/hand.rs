@@ -77,9 +77,9 @@ impl Grip {
 }
 
 /// Stiffness of the emulated gear, N/m: a 1.4 N sideways load shifts the fingers 0.07 mm.
-const GRIP_STIFFNESS_N_M: f64 = 5.0e3;
+pub(super) const GRIP_STIFFNESS_N_M: f64 = 5.0e3;
 /// Damping of the finger motors, N·s/m (about critical for 0.1 kg fingers).
-const GRIP_DAMPING_N_S_M: f64 = 40.0;
+pub(super) const GRIP_DAMPING_N_S_M: f64 = 40.0;
 
 // Per-finger loops index several parallel arrays (fingers, axes, origins) at once.
 #[allow(clippy::needless_range_loop)]

@@ -5,6 +5,7 @@
 //! - [`params`]: the trial's tuning ([`TrialParams`]).
 //! - [`trial`]: the trial protocol, one function per phase ([`run_trial`]).
 //! - [`outcome`]: what a trial reports ([`TrialOutcome`], [`TrialStatus`], [`Phase`]).
+//! - [`replay`]: what a second simulator needs to replay a trial (`crosscheck/`).
 //! - [`error`]: the area's errors ([`SimError`], [`GripperLoadError`]).
 //! - [`GraspPose`]: the pose fields of a contract grasp that physics executes.
 //! - `world` and `hand` (private): the rapier world of one trial, and the gripper in it.
@@ -20,6 +21,7 @@ pub mod gripper;
 mod hand;
 pub mod outcome;
 pub mod params;
+pub mod replay;
 pub mod trial;
 mod world;
 
