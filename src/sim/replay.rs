@@ -149,6 +149,8 @@ pub struct GripperExport {
     pub finger_axes_in_palm: [[f64; 3]; 2],
     /// Widest opening, metres.
     pub max_opening_m: f64,
+    /// Finger-pad height along the pad-height axis, metres.
+    pub finger_pad_height_m: f64,
     /// `approach` in the palm frame.
     pub approach_in_palm: [f64; 3],
     /// `closing` in the palm frame.
@@ -217,6 +219,7 @@ pub fn gripper_export(gripper: &Gripper, p: &TrialParams) -> GripperExport {
         finger_links: [f[0].link_name.clone(), f[1].link_name.clone()],
         finger_axes_in_palm: [f[0].axis_in_palm, f[1].axis_in_palm],
         max_opening_m: gripper.max_opening_m,
+        finger_pad_height_m: gripper.finger_pad_height_m,
         approach_in_palm: gripper.approach_in_palm,
         closing_in_palm: gripper.closing_in_palm,
         tcp_in_palm_m: gripper.tcp_in_palm,
