@@ -454,6 +454,32 @@ def run(sc, root, t, s, out):
 
 
 # ---------------------------------------------------------------- driver
+def likely_reason(t, res):
+    """A one-line reason for a disagreement, from what each simulator measured. Heuristic:
+    a reason it names is a fact measured in this trial; "not explained" says so."""
+    r = t["rapier_outcome"]
+    g = t["gripper"]
+    pen = (r.get("max_finger_penetration_m") or 0.0) * 1000.0
+    force = max(r.get("grip_force_n") or [0.0])
+    gap_rule = t["success_rule"]["min_gap_fraction"] * g["max_opening_m"]
+    if pen >= 10.0:
+        return f"rapier unreliable: a finger sank {pen:.0f} mm into the object (tunnelling)"
+    if force > 1.1 * g["squeeze_force_n"]:
+        return f"rapier unreliable: grip force {force:.0f} N over the {g['squeeze_force_n']:.0f} N squeeze"
+    gaps = [r.get("final_gap_m"), res.get("final_gap_m")]
+    if all(x is not None for x in gaps) and min(gaps) <= gap_rule < max(gaps) and max(gaps) - gap_rule < 0.003:
+        return (f"threshold: final gaps {1000 * gaps[0]:.1f} (rapier) / {1000 * gaps[1]:.1f} mm (PyBullet) "
+                f"straddle the {1000 * gap_rule:.1f} mm rule; PyBullet's collision margin keeps the pads apart")
+    if r.get("grip_force_n") and max(r["grip_force_n"]) < 1.0:
+        return "rapier: no finger force at the end of closing (the pads closed beside the object)"
+    lost = r.get("fall_off_phase") or res.get("fall_off_phase") or "-"
+    slip_r, slip_p = r.get("slip_m"), res.get("slip_m")
+    def mm(x):
+        return "-" if x is None else f"{1000 * x:.0f} mm"
+    return f"not explained: lost in {lost}; slip {mm(slip_r)} (rapier) vs {mm(slip_p)} (PyBullet)"
+
+
+
 VERDICTS = ("success", "dropped", "slipped", "unreachable", "refused")
 
 
@@ -508,6 +534,7 @@ def main():
             "rapier_reason": r.get("reason", ""), "pybullet_reason": res.get("reason", ""),
             "rapier_slip_m": r.get("slip_m"), "pybullet_slip_m": res.get("slip_m"),
             "pybullet_max_penetration_m": res.get("max_penetration_m"),
+            "likely_reason": likely_reason(t, res) if comparable and (ours == "success") != (theirs == "success") else "",
         })
         print(f"{row['trial_dir']}: rapier {ours}, pybullet {theirs}", file=sys.stderr)
     if not out_rows:
@@ -527,11 +554,15 @@ def main():
           " (refused trials agree by construction)")
     print(f"  of the simulated trials: {agree_sim}/{len(sim)} = {100.0 * agree_sim / max(len(sim), 1):.1f} %")
     print(f"same status: {sum(r['agree_status'] for r in comp)}/{len(comp)}")
+    print()
+    print("| trial | rapier | PyBullet | phase lost | likely reason |")
+    print("|---|---|---|---|---|")
     for r in sim:
         if not r["agree_success"]:
-            print(f"  disagree {r['trial_dir']}: rapier {r['rapier_status']} "
-                  f"({r['rapier_fall_off_phase'] or '-'}; {r['rapier_reason']}), pybullet "
-                  f"{r['pybullet_status']} ({r['pybullet_fall_off_phase'] or '-'}; {r['pybullet_reason']})")
+            phase = r["rapier_fall_off_phase"] or r["pybullet_fall_off_phase"] or "end (judge)"
+            print(f"| {r['trial_dir'].split('/')[-1]} | {r['rapier_status']} | {r['pybullet_status']} "
+                  f"| {phase} | {r['likely_reason']} |")
+    print()
     print(f"wrote {path}")
 
 
