@@ -121,7 +121,7 @@ def object_urdf(root, o):
 
 
 class Scene:
-    def __init__(self, root, t, gui=False, pad_torsion=True):
+    def __init__(self, root, t, gui=False, pad_torsion=False):
         self.t = t
         self.pad_torsion = pad_torsion
         self.cid = pb.connect(pb.GUI if gui else pb.DIRECT)
@@ -211,11 +211,10 @@ class Scene:
         self.finger_links = set(self.joints)  # PyBullet: link index = joint index
         self.link_masses = {-1: info[0]}
         mu = t["friction"]["finger_object"]
-        # PyBullet gives a flat pad on a curved or faceted object one contact point, which
-        # cannot resist a turn about the contact normal; rapier's manifold keeps points up to
-        # the pad's ends (torque up to mu N h/2), and a rubber pad has a patch. Torsional
-        # friction mu h/2 (a length: torque limit per newton of normal force; PyBullet
-        # multiplies it with the object's 1.0) stands in for it. --point-contacts turns it off.
+        # Optional (--pad-torsion): torsional friction mu h/2 at each pad contact (a length:
+        # torque limit per newton of normal force; PyBullet multiplies it with the object's
+        # 1.0), the torque rapier's manifold can carry with points at the pad's ends. Over
+        # the 140 physics_validation trials it changed no verdict (crosscheck/README.md).
         spin = mu * g["finger_pad_height_m"] / 2.0 if self.pad_torsion else 0.0
         for k, j in enumerate(self.joints):
             pb.changeDynamics(self.gripper, j, mass=g["finger_mass_kg"][k], physicsClientId=c)
@@ -307,7 +306,7 @@ class Scene:
 
 
 # ---------------------------------------------------------------- the protocol
-def replay(root, t, gui=False, pad_torsion=True):
+def replay(root, t, gui=False, pad_torsion=False):
     out = {"status": None, "reason": "", "fall_off_phase": None}
     s = t["schedule"]
     if s is None:
@@ -488,8 +487,8 @@ def main():
     ap.add_argument("dir", help="folder written by --export-trials")
     ap.add_argument("--only", default="", help="replay only trial folders containing this")
     ap.add_argument("--gui", action="store_true", help="watch in the PyBullet GUI")
-    ap.add_argument("--point-contacts", action="store_true",
-                    help="no torsional pad friction (PyBullet's bare point contacts)")
+    ap.add_argument("--pad-torsion", action="store_true",
+                    help="add torsional friction mu*h/2 at the pads (default: PyBullet's own contacts)")
     ap.add_argument("--verdicts", default="verdicts.csv",
                     help="file name of the verdict table in DIR (default verdicts.csv)")
     a = ap.parse_args()
@@ -512,8 +511,8 @@ def main():
             sys.exit(f"replay.py: {path}: {e}")
         if t.get("schema") != SCHEMA:
             sys.exit(f"replay.py: {path}: field `schema`: expected {SCHEMA!r}, got {t.get('schema')!r}")
-        res = replay(root, t, a.gui, not a.point_contacts)
-        name = "pybullet_point_outcome.json" if a.point_contacts else "pybullet_outcome.json"
+        res = replay(root, t, a.gui, a.pad_torsion)
+        name = "pybullet_torsion_outcome.json" if a.pad_torsion else "pybullet_outcome.json"
         tmp = os.path.join(root, row["trial_dir"], "." + name + ".tmp")
         with open(tmp, "w") as f:
             json.dump(res, f, indent=1)

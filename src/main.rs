@@ -39,6 +39,48 @@ enum Command {
     /// Run an experiment file (experiments/*.toml): scan → plan → physics for every object
     /// and seeded viewpoint; write CSV, summary and metadata into results/.
     Experiment(ExperimentArgs),
+    /// Robustness sweep (experiments/robustness.toml): every planned grasp of the base
+    /// experiment again under each friction, mass factor and perturbed pose.
+    Robustness(RobustnessArgs),
+    /// Soak: many trials of the planned grasps under random friction and grip force; exit 1
+    /// on a NaN, a body leaving the scene, or a trial over 100 ms on-CPU.
+    Soak(SoakArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct RobustnessArgs {
+    /// The sweep file (experiments/robustness.toml).
+    config: PathBuf,
+    /// Output folder (default: results/robustness).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads (default: one per core). The files do not depend on it.
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+}
+
+#[derive(clap::Args, Debug)]
+struct SoakArgs {
+    /// The experiment whose planned grasps are soaked (experiments/physics_validation.toml).
+    config: PathBuf,
+    /// Number of trials.
+    #[arg(long, default_value_t = 10_000)]
+    trials: usize,
+    /// Seed of the friction and force draws.
+    #[arg(long, default_value_t = 2017)]
+    seed: u64,
+    /// Friction range MIN,MAX.
+    #[arg(long, value_name = "MIN,MAX", default_value = "0.2,1.0")]
+    friction: String,
+    /// Grip force range MIN,MAX per finger, newtons.
+    #[arg(long, value_name = "MIN,MAX", default_value = "5,60")]
+    force: String,
+    /// Write soak.csv here.
+    #[arg(long, value_name = "FILE")]
+    csv: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -167,6 +209,8 @@ fn main() -> ExitCode {
         Command::Grasp(args) => cmd_grasp(args),
         Command::Execute(args) => cmd_execute(args),
         Command::Experiment(args) => cmd_experiment(args),
+        Command::Robustness(args) => cmd_robustness(args),
+        Command::Soak(args) => cmd_soak(args),
     };
     result.unwrap_or_else(|err| {
         eprintln!("pcagrasp: {err:#}");
@@ -402,4 +446,94 @@ fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     }
     eprintln!("{:.1} s", results.wall_s);
     Ok(ExitCode::SUCCESS)
+}
+
+/// A rayon pool of `threads` workers (`None`: one per core).
+fn pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        anyhow::ensure!(n >= 1, "--threads must be at least 1");
+        b = b.num_threads(n);
+    }
+    Ok(b.build()?)
+}
+
+fn cmd_robustness(args: RobustnessArgs) -> anyhow::Result<ExitCode> {
+    use pcagrasp::experiment::robustness::{Robustness, run_robustness, write_robustness};
+    let r = Robustness::load(&args.config)?;
+    let out = args
+        .out
+        .unwrap_or_else(|| PathBuf::from("results/robustness"));
+    let t0 = std::time::Instant::now();
+    let res = pool(args.threads)?.install(|| run_robustness(&r))?;
+    for path in write_robustness(&res, &out)? {
+        eprintln!("wrote {}", path.display());
+    }
+    eprintln!(
+        "{} sweep trials, {:.1} s",
+        res.records.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `MIN,MAX` as two numbers.
+fn range(flag: &str, text: &str) -> anyhow::Result<(f64, f64)> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let [a, b] = parts[..] else {
+        anyhow::bail!("--{flag}: expected MIN,MAX, got {text:?}");
+    };
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .with_context(|| format!("--{flag}: {s:?} is not a number"))
+    };
+    Ok((num(a)?, num(b)?))
+}
+
+fn cmd_soak(args: SoakArgs) -> anyhow::Result<ExitCode> {
+    use pcagrasp::experiment::Experiment;
+    use pcagrasp::experiment::soak::{
+        SoakParams, TRIAL_BUDGET_MS, run_soak, soak_csv, summarize_soak,
+    };
+    let exp = Experiment::load(&args.config)?;
+    let p = SoakParams {
+        num_trials: args.trials,
+        seed: args.seed,
+        friction: range("friction", &args.friction)?,
+        force_n: range("force", &args.force)?,
+    };
+    anyhow::ensure!(p.num_trials >= 1, "--trials must be at least 1");
+    let t0 = std::time::Instant::now();
+    let (_, records) = pool(args.threads)?.install(|| run_soak(&exp, &p))?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    if let Some(path) = &args.csv {
+        pcagrasp::files::write_atomic(path, soak_csv(&records).as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
+    let s = summarize_soak(&records);
+    println!(
+        "soak: {} trials ({} s), {} successes, {} NaN, {} left the scene (farthest body {:.3} m)",
+        s.trials,
+        wall_s.round(),
+        s.successes,
+        s.non_finite,
+        s.left_scene,
+        s.max_body_distance_m
+    );
+    println!(
+        "wall ms per trial: median {:.1}, p99 {:.1}, max {:.1}; over {TRIAL_BUDGET_MS} ms: {}",
+        s.wall_ms[0], s.wall_ms[1], s.wall_ms[2], s.over_budget.0
+    );
+    if let (Some(c), Some(n)) = (s.cpu_ms, s.over_budget.1) {
+        println!(
+            "on-CPU ms per trial: median {:.1}, p99 {:.1}, max {:.1}; over {TRIAL_BUDGET_MS} ms: {n}",
+            c[0], c[1], c[2]
+        );
+    }
+    let cpu_over = s.over_budget.1.unwrap_or(s.over_budget.0);
+    Ok(exit_code(
+        s.non_finite == 0 && s.left_scene == 0 && cpu_over == 0,
+    ))
 }

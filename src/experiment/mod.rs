@@ -19,12 +19,16 @@
 //! - [`write`]: the result folder ([`write_results`]), each file written through a
 //!   temporary file and a rename, with the git revision in `metadata.json`.
 //! - [`export`]: every trial written for a replay in another simulator (`--export-trials`).
+//! - [`robustness`]: the robustness sweep (friction, mass, perturbed grasps; `pcagrasp robustness`).
+//! - [`soak`]: many trials under random friction and force, checked for NaN and escapes.
 //! - [`stats`]: Wilson interval and Spearman ρ (its p-value from `statrs`' Student t).
 
 pub mod config;
 mod error;
 pub mod export;
+pub mod robustness;
 pub mod runner;
+pub mod soak;
 pub mod stats;
 pub mod summary;
 pub mod tables;

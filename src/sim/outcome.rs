@@ -96,6 +96,13 @@ pub struct TrialOutcome {
     pub simulated_time_s: f64,
     /// Physics steps simulated.
     pub steps: u64,
+    /// Farthest any body (object, gripper links, mocap) got from the world origin over the
+    /// trial, metres (0 when nothing was simulated).
+    #[serde(default)]
+    pub max_body_distance_m: f64,
+    /// Lowest world z any body's origin reached, metres (`None` when nothing was simulated).
+    #[serde(default)]
+    pub min_body_z_m: Option<f64>,
     /// Wall time of the whole trial, milliseconds (the only non-deterministic field).
     pub wall_ms: f64,
 }
@@ -128,6 +135,8 @@ impl TrialOutcome {
             settle_time_s: 0.0,
             simulated_time_s: 0.0,
             steps: 0,
+            max_body_distance_m: 0.0,
+            min_body_z_m: None,
             wall_ms: 0.0,
         }
     }

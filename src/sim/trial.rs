@@ -467,6 +467,8 @@ fn finished(mut out: TrialOutcome, sim: Option<&Sim>, start: Instant) -> TrialOu
     if let Some(sim) = sim {
         out.steps = sim.steps;
         out.simulated_time_s = sim.time_s;
+        out.max_body_distance_m = sim.max_body_distance_m;
+        out.min_body_z_m = sim.min_body_z_m.is_finite().then_some(sim.min_body_z_m);
     }
     out.wall_ms = millis_since(start);
     out

@@ -59,6 +59,10 @@ pub(super) struct Sim {
     pub(super) max_finger_penetration_m: f64,
     /// Bodies besides the object and the table, with the name a NaN error gives them.
     pub(super) extra_bodies: Vec<(RigidBodyHandle, &'static str)>,
+    /// Farthest any body's origin got from the world origin so far, metres.
+    pub(super) max_body_distance_m: f64,
+    /// Lowest any body's origin got so far, world z, metres.
+    pub(super) min_body_z_m: f64,
 }
 
 // Per-finger loops index parallel arrays at once.
@@ -156,6 +160,8 @@ impl Sim {
             max_penetration_m: 0.0,
             max_finger_penetration_m: 0.0,
             extra_bodies: Vec::new(),
+            max_body_distance_m: 0.0,
+            min_body_z_m: f64::INFINITY,
         })
     }
 
@@ -198,6 +204,12 @@ impl Sim {
             if !check(&self.world.bodies[h]) {
                 return Err(non_finite(name));
             }
+        }
+        // Whether anything leaves the scene (README, "Soak").
+        for h in std::iter::once(self.object).chain(self.extra_bodies.iter().map(|(h, _)| *h)) {
+            let t = to_vec(self.world.bodies[h].position().translation);
+            self.max_body_distance_m = self.max_body_distance_m.max(t.norm());
+            self.min_body_z_m = self.min_body_z_m.min(t.z);
         }
         self.steps += 1;
         self.time_s = self.steps as f64 * self.world.integration_parameters.dt as f64;
