@@ -124,8 +124,8 @@ fn export_round_trips() {
             Some(s) => {
                 scheduled += 1;
                 let last = s.approach.last().expect("approach steps");
-                for k in 0..7 {
-                    assert!((last[k] - s.world_from_palm_grasp[k]).abs() < 1e-12);
+                for (a, b) in last.iter().zip(&s.world_from_palm_grasp) {
+                    assert!((a - b).abs() < 1e-12);
                 }
                 let top = s.lift.last().expect("lift steps");
                 assert!((top[2] - s.world_from_palm_grasp[2] - params.lift_height_m).abs() < 1e-12);
