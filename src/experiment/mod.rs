@@ -22,13 +22,19 @@
 //!   ([`plan_with_viewpoint_changes`], `pcagrasp grasp --max-views K`).
 //! - [`paper`]: the reproduction of the paper's Tables I–IV and Figs. 6 and 27
 //!   (`pcagrasp reproduce`).
+//! - [`export`]: every trial written for a replay in another simulator (`--export-trials`).
+//! - [`robustness`]: the robustness sweep (friction, mass, perturbed grasps; `pcagrasp robustness`).
+//! - [`soak`]: many trials under random friction and force, checked for NaN and escapes.
 //! - [`stats`]: Wilson interval and Spearman ρ (its p-value from `statrs`' Student t).
 
 pub mod closed_loop;
 pub mod config;
 mod error;
+pub mod export;
 pub mod paper;
+pub mod robustness;
 pub mod runner;
+pub mod soak;
 pub mod stats;
 pub mod summary;
 pub mod tables;
