@@ -21,7 +21,7 @@ use super::runner::{ExperimentResults, TrialRecord};
 use super::stats::{Spearman, Z_95, spearman, wilson_interval};
 
 /// Column names of `trials.csv`, in order (snake_case, SI units in the suffix).
-pub const TRIALS_COLUMNS: [&str; 32] = [
+pub const TRIALS_COLUMNS: [&str; 35] = [
     "object",
     "viewpoint",
     "seed",
@@ -54,6 +54,9 @@ pub const TRIALS_COLUMNS: [&str; 32] = [
     "rise_m",
     "grip_force_n",
     "steps",
+    "max_penetration_phase",
+    "max_grip_force_n",
+    "status_if_valid",
 ];
 
 pub(crate) fn f6(x: f64) -> String {
@@ -71,6 +74,7 @@ pub(crate) fn status_name(s: TrialStatus) -> &'static str {
         TrialStatus::Slipped => "slipped",
         TrialStatus::Unreachable => "unreachable",
         TrialStatus::Refused => "refused",
+        TrialStatus::Invalid => "invalid",
     }
 }
 
@@ -142,6 +146,13 @@ pub fn trials_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
             opt6(o.rise_m),
             opt6(o.hold_grip_force_n.map(|f| (f[0] + f[1]) / 2.0)),
             o.steps.to_string(),
+            o.max_penetration_phase
+                .map(|p| serde_name(&p))
+                .unwrap_or_default(),
+            opt6(o.max_grip_force_n),
+            o.status_if_valid
+                .map(|s| status_name(s).to_string())
+                .unwrap_or_default(),
         ];
         w.write_record(&row).map_err(csv_err)?;
     }

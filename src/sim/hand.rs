@@ -23,7 +23,7 @@ pub(super) struct Hand {
     /// Colliders of each finger.
     pub(super) finger_colliders: [Vec<ColliderHandle>; 2],
     /// Every gripper collider (palm and fingers).
-    colliders: Vec<ColliderHandle>,
+    pub(super) colliders: Vec<ColliderHandle>,
     /// Opening axis of each finger, palm frame.
     axes_in_palm: [Vector3; 2],
     /// Position of each finger's link origin at q = 0, palm frame.
@@ -46,32 +46,33 @@ pub(super) struct Grip {
     stiffness: f64,
     /// Motor damping, N·s/m.
     damping: f64,
-    /// Motor force cap per finger, N (the gear's strength, not the squeeze).
+    /// Motor force cap per finger, N: the URDF effort (the actuator's strength; the squeeze
+    /// is the smaller `force`).
     max_force: f64,
     /// Whether the target sits at the squeeze-force floor (the fingers push with F).
     pub(super) at_force_limit: bool,
 }
 
 impl Grip {
-    /// Fingers held open at `q_m` each, metres, by motors capped at ten times the squeeze
-    /// `force_n`.
-    pub(super) fn open(q_m: f64, force_n: f64) -> Grip {
+    /// Fingers held open at `q_m` each, metres, by motors capped at `effort_n` per finger
+    /// (the URDF effort: no finger pushes harder than its actuator can).
+    pub(super) fn open(q_m: f64, effort_n: f64) -> Grip {
         Grip {
             target_q: q_m,
             squeeze: None,
             stiffness: GRIP_STIFFNESS_N_M,
             damping: GRIP_DAMPING_N_S_M,
-            max_force: 10.0 * force_n,
+            max_force: effort_n,
             at_force_limit: false,
         }
     }
 
     /// Fingers closing from `q_m` each at `speed_m_s`, squeezing with at most `force_n` per
-    /// finger.
-    pub(super) fn closing(q_m: f64, speed_m_s: f64, force_n: f64) -> Grip {
+    /// finger, the motors capped at `effort_n`.
+    pub(super) fn closing(q_m: f64, speed_m_s: f64, force_n: f64, effort_n: f64) -> Grip {
         Grip {
             squeeze: Some((speed_m_s, force_n)),
-            ..Grip::open(q_m, force_n)
+            ..Grip::open(q_m, effort_n)
         }
     }
 }

@@ -19,6 +19,11 @@ pub enum TrialStatus {
     Unreachable,
     /// Refused before simulation (`no_grasp`, or wider than the stroke).
     Refused,
+    /// The simulation is not a measurement: an interpenetration deeper than
+    /// `TrialParams::max_valid_penetration_m` or a finger force over the URDF effort by
+    /// more than `TrialParams::max_force_overshoot` (README, "Physics trial protocol").
+    /// Never a success; excluded from success rates and counted on its own.
+    Invalid,
 }
 
 /// A phase of the trial protocol.
@@ -65,6 +70,22 @@ pub struct TrialOutcome {
     pub max_penetration_m: Option<f64>,
     /// Deepest interpenetration between a finger and the object, metres.
     pub max_finger_penetration_m: Option<f64>,
+    /// Deepest contact point the solver saw in its contact manifolds, metres: over-estimates
+    /// the penetration of thin convex pieces met at an angle (`sim::world`).
+    pub max_contact_depth_m: Option<f64>,
+    /// The phase in which `max_penetration_m` was reached (`None`: no contact was seen).
+    pub max_penetration_phase: Option<Phase>,
+    /// Largest normal force of one finger on the object in one step, from the approach to
+    /// the end of the shake, newtons.
+    pub max_grip_force_n: Option<f64>,
+    /// Guarded approach: how far short of the grasp pose the gripper stopped at its first
+    /// contact, metres (`None`: it reached the grasp pose).
+    pub approach_short_m: Option<f64>,
+    /// What that first contact was with: `object` or `table`.
+    pub approach_stopped_by: Option<String>,
+    /// What the verdict would have been had the simulation been valid (`Some` only for
+    /// `invalid`).
+    pub status_if_valid: Option<TrialStatus>,
     /// When the object fell: seconds from the start of the lift to the first step without
     /// any finger contact that lasted to the end (`None` if it was never touched after
     /// closing, or is still touched).
@@ -114,6 +135,12 @@ impl TrialOutcome {
             slip_after_hold_m: None,
             max_penetration_m: None,
             max_finger_penetration_m: None,
+            max_contact_depth_m: None,
+            max_penetration_phase: None,
+            max_grip_force_n: None,
+            status_if_valid: None,
+            approach_short_m: None,
+            approach_stopped_by: None,
             fall_off_time_s: None,
             fall_off_phase: None,
             rise_m: None,
@@ -198,5 +225,70 @@ impl TrialOutcome {
                 self.fall_off_phase = Some(phase);
             }
         }
+    }
+}
+
+/// What makes a simulation a measurement, judged after the verdict.
+pub(super) struct Validity {
+    /// Deepest interpenetration of the object with anything, metres.
+    pub(super) max_penetration_m: f64,
+    /// Largest normal force of one finger on the object in one step, newtons.
+    pub(super) max_finger_force_n: f64,
+    /// The URDF effort of the weaker finger, newtons (infinite when unspecified).
+    pub(super) effort_n: f64,
+}
+
+impl TrialOutcome {
+    /// Turns the verdict into `invalid` when the simulation is not a measurement: the
+    /// object interpenetrated something deeper than `max_valid_penetration_m`, or a finger
+    /// pushed on it harder than (1 + `max_force_overshoot`) × the URDF effort. The verdict
+    /// it replaces is kept in `status_if_valid`, the reason says what broke.
+    pub(super) fn check_validity(&mut self, v: &Validity, p: &TrialParams) {
+        let mut why = Vec::new();
+        if v.max_penetration_m > p.max_valid_penetration_m {
+            why.push(format!(
+                "interpenetration {:.4} m over {:.4} m{}",
+                v.max_penetration_m,
+                p.max_valid_penetration_m,
+                match self.max_penetration_phase {
+                    Some(ph) => format!(" (in the {})", phase_name(ph)),
+                    None => String::new(),
+                }
+            ));
+        }
+        let force_limit = v.effort_n * (1.0 + p.max_force_overshoot);
+        if v.max_finger_force_n > force_limit {
+            why.push(format!(
+                "finger force {:.1} N over {:.1} N",
+                v.max_finger_force_n, force_limit
+            ));
+        }
+        if why.is_empty() {
+            return;
+        }
+        self.status_if_valid = Some(self.status);
+        self.status = TrialStatus::Invalid;
+        self.success = false;
+        self.reason = if self.reason.is_empty() {
+            why.join(", ")
+        } else {
+            format!(
+                "{}; the verdict would have been: {}",
+                why.join(", "),
+                self.reason
+            )
+        };
+    }
+}
+
+/// The snake_case name of a phase (its serde name).
+fn phase_name(p: Phase) -> &'static str {
+    match p {
+        Phase::Settle => "settle",
+        Phase::Approach => "approach",
+        Phase::Close => "close",
+        Phase::Lift => "lift",
+        Phase::Hold => "hold",
+        Phase::Shake => "shake",
     }
 }

@@ -32,6 +32,10 @@ pub struct TrialParams {
     pub opening_margin_m: f64,
     /// Mean approach speed, m/s (default 0.1).
     pub approach_speed_m_s: f64,
+    /// Guarded approach: stop the approach at the first contact of the gripper with the
+    /// object or the table and close from there (default true). `false` drives the palm
+    /// to the grasp pose whatever it meets (the protocol before the guard).
+    pub guarded_approach: bool,
     /// Closing speed of each finger, m/s (default 0.05; capped by the URDF `velocity`).
     pub closing_speed_m_s: f64,
     /// Grip force per finger, newtons (default 20; capped by the URDF `effort`).
@@ -75,6 +79,12 @@ pub struct TrialParams {
     /// the soft-contact pitfall; also evens out the Franka hand's 0.015/0.15 kg typo).
     /// `None` keeps the URDF inertials.
     pub finger_mass_kg: Option<f64>,
+    /// Validity: deepest interpenetration of the object with anything that still counts as
+    /// a measurement, metres (default 0.002). A deeper one makes the trial `invalid`.
+    pub max_valid_penetration_m: f64,
+    /// Validity: how far one finger's normal force on the object may exceed the URDF
+    /// effort, as a fraction (default 0.10); beyond it the trial is `invalid`.
+    pub max_force_overshoot: f64,
 }
 
 impl Default for TrialParams {
@@ -90,6 +100,7 @@ impl Default for TrialParams {
             pregrasp_distance_m: 0.05,
             opening_margin_m: 0.02,
             approach_speed_m_s: 0.1,
+            guarded_approach: true,
             closing_speed_m_s: 0.05,
             grip_force_n: 20.0,
             max_close_time_s: 1.0,
@@ -109,6 +120,8 @@ impl Default for TrialParams {
             table_friction: 1.0,
             friction_override: None,
             finger_mass_kg: Some(0.1),
+            max_valid_penetration_m: 0.002,
+            max_force_overshoot: 0.10,
         }
     }
 }
@@ -156,6 +169,8 @@ impl TrialParams {
             ("table_friction", self.table_friction),
             ("friction_override", self.friction_override.unwrap_or(0.0)),
             ("finger_mass_kg", self.finger_mass_kg.unwrap_or(0.0)),
+            ("max_valid_penetration_m", self.max_valid_penetration_m),
+            ("max_force_overshoot", self.max_force_overshoot),
         ];
         for (field, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {

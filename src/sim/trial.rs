@@ -50,7 +50,7 @@ use crate::sim::error::SimError;
 use crate::sim::grasp_pose::GraspPose;
 use crate::sim::gripper::Gripper;
 use crate::sim::hand::{Grip, Hand};
-use crate::sim::outcome::{EndOfShake, Phase, TrialOutcome, TrialStatus};
+use crate::sim::outcome::{EndOfShake, Phase, TrialOutcome, TrialStatus, Validity};
 use crate::sim::params::TrialParams;
 use crate::sim::world::Sim;
 
@@ -96,7 +96,7 @@ pub fn run_trial(
     let hand = sim.insert_gripper(
         gripper,
         &setup.world_from_palm_pregrasp(),
-        &Grip::open(setup.opening_m / 2.0, setup.force_n),
+        &Grip::open(setup.opening_m / 2.0, setup.motor_cap_n),
         params,
     );
     if let Some(what) = sim.pregrasp_collision(&hand)? {
@@ -106,7 +106,10 @@ pub fn run_trial(
     }
 
     // 3. Approach.
-    approach(&mut sim, &hand, &setup)?;
+    if let Some(stop) = approach(&mut sim, &hand, &setup)? {
+        out.approach_short_m = Some(stop.short_m);
+        out.approach_stopped_by = Some(stop.what.to_string());
+    }
 
     // 4. Close.
     let (grip, closed) = close(&mut sim, &hand, &setup)?;
@@ -144,6 +147,9 @@ struct Setup<'a> {
     opening_m: f64,
     /// Squeeze per finger, newtons: `grip_force_n`, capped by the URDF effort.
     force_n: f64,
+    /// Cap of each finger motor, newtons: the URDF effort (ten times the squeeze when the
+    /// URDF leaves it unspecified).
+    motor_cap_n: f64,
     /// Steps of the settle window, also the least number of closing steps.
     window: u64,
 }
@@ -157,6 +163,14 @@ impl<'a> Setup<'a> {
             approach: g.approach,
             opening_m: (g.width + p.opening_margin_m).min(gripper.max_opening_m),
             force_n: p.grip_force_n.min(min_effort(gripper)),
+            motor_cap_n: {
+                let e = min_effort(gripper);
+                if e.is_finite() {
+                    e
+                } else {
+                    10.0 * p.grip_force_n
+                }
+            },
             window: steps_for(p.settle_window_s, p.dt_s).max(1),
         }
     }
@@ -219,20 +233,36 @@ fn settle(sim: &mut Sim, object: &ObjectModel, s: &Setup) -> Result<Rest, SimErr
     })
 }
 
+/// Where a guarded approach stopped.
+struct ApproachStop {
+    /// Distance left to the grasp pose along `approach`, metres.
+    short_m: f64,
+    /// What the gripper touched: `"object"` or `"table"`.
+    what: &'static str,
+}
+
 /// Phase 3: the mocap moves from the pre-grasp pose to the grasp pose (smooth-step) while
-/// the motors hold the fingers open.
-fn approach(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<(), SimError> {
+/// the motors hold the fingers open. Guarded (`guarded_approach`, the default): at the
+/// first step after which any gripper collider touches the object or the table, the
+/// mocap stays where it is and the approach ends there, as a force-guarded arm motion
+/// does; the palm is driven kinematically, so without the guard it pushes through
+/// whatever it meets with unbounded force.
+fn approach(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<Option<ApproachStop>, SimError> {
     let p = s.p;
     let n = steps_for(p.pregrasp_distance_m / p.approach_speed_m_s, p.dt_s).max(1);
     for i in 1..=n {
         let f = smoothstep(i as f64 / n as f64);
-        let target = Isometry3::from_parts(
-            (-s.approach * p.pregrasp_distance_m * (1.0 - f)).into(),
-            Default::default(),
-        ) * s.world_from_palm_grasp;
+        let short_m = p.pregrasp_distance_m * (1.0 - f);
+        let target = Isometry3::from_parts((-s.approach * short_m).into(), Default::default())
+            * s.world_from_palm_grasp;
         sim.tick(hand, Phase::Approach, Some(&target), None)?;
+        if p.guarded_approach && i < n {
+            if let Some(what) = sim.gripper_contact(hand) {
+                return Ok(Some(ApproachStop { short_m, what }));
+            }
+        }
     }
-    Ok(())
+    Ok(None)
 }
 
 /// The hand at the end of closing: the reference of every slip figure.
@@ -260,7 +290,7 @@ fn close(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<(Grip, Closed), SimErr
             .velocity_m_s
             .min(s.gripper.fingers[1].velocity_m_s),
     );
-    let mut grip = Grip::closing(s.opening_m / 2.0, speed, s.force_n);
+    let mut grip = Grip::closing(s.opening_m / 2.0, speed, s.force_n, s.motor_cap_n);
     let window = s.window;
     let cap = steps_for(p.max_close_time_s, p.dt_s).max(1);
     let mut gaps: VecDeque<f64> = Default::default();
@@ -432,6 +462,9 @@ fn judge(
     out.rotation_about_closing_rad = Some(twist_about(&delta, &closing_in_palm));
     out.max_penetration_m = Some(sim.max_penetration_m);
     out.max_finger_penetration_m = Some(sim.max_finger_penetration_m);
+    out.max_penetration_phase = sim.max_penetration_phase;
+    out.max_contact_depth_m = Some(sim.max_contact_depth_m);
+    out.max_grip_force_n = Some(sim.max_finger_force_n);
     let end = EndOfShake {
         touching,
         gap_m: sim.gap(hand),
@@ -445,6 +478,14 @@ fn judge(
         },
     };
     out.judge(&end, s.p, gripper.max_opening_m);
+    out.check_validity(
+        &Validity {
+            max_penetration_m: sim.max_penetration_m,
+            max_finger_force_n: sim.max_finger_force_n,
+            effort_n: min_effort(gripper),
+        },
+        s.p,
+    );
 }
 
 /// Signed angle of the twist of `delta` about the unit `axis` (swing-twist split), radians

@@ -41,6 +41,10 @@ pub(super) fn to_vec(v: Vector) -> Vector3 {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
+/// Manifold depth above which [`Sim::observe`] measures a pair's penetration exactly,
+/// metres (a quarter of the validity limit's default).
+const EXACT_DEPTH_FROM_M: f64 = 0.0005;
+
 /// The world of one trial and what the trial has measured in it so far.
 pub(super) struct Sim {
     pub(super) world: PhysicsWorld,
@@ -57,6 +61,13 @@ pub(super) struct Sim {
     pub(super) max_penetration_m: f64,
     /// Deepest interpenetration of a finger with the object so far, metres.
     pub(super) max_finger_penetration_m: f64,
+    /// Deepest contact point of the solver's contact manifolds so far, metres (an
+    /// over-estimate of the penetration for thin pieces, see [`Sim::observe`]).
+    pub(super) max_contact_depth_m: f64,
+    /// The phase of the step that saw `max_penetration_m` (`None` before any contact).
+    pub(super) max_penetration_phase: Option<Phase>,
+    /// Largest normal force of one finger on the object in one step so far, newtons.
+    pub(super) max_finger_force_n: f64,
     /// Bodies besides the object and the table, with the name a NaN error gives them.
     pub(super) extra_bodies: Vec<(RigidBodyHandle, &'static str)>,
 }
@@ -155,6 +166,9 @@ impl Sim {
             time_s: 0.0,
             max_penetration_m: 0.0,
             max_finger_penetration_m: 0.0,
+            max_contact_depth_m: 0.0,
+            max_penetration_phase: None,
+            max_finger_force_n: 0.0,
             extra_bodies: Vec::new(),
         })
     }
@@ -220,7 +234,7 @@ impl Sim {
             self.squeeze(hand, grip);
         }
         self.step(phase)?;
-        self.observe(hand);
+        self.observe(hand, phase);
         Ok(())
     }
 
@@ -240,6 +254,39 @@ impl Sim {
                     (pair, other)
                 })
         })
+    }
+
+    /// What the gripper (palm or fingers) touches after this step, if anything: the
+    /// `"object"` or the `"table"`. Touching means a contact point at distance ≤ 0 or an
+    /// impulse this step (speculative contacts farther out do not count).
+    pub(super) fn gripper_contact(&self, hand: &Hand) -> Option<&'static str> {
+        let touches = |pair: &ContactPair| {
+            pair.total_impulse_magnitude() > 0.0
+                || pair
+                    .manifolds()
+                    .iter()
+                    .any(|m| m.points.iter().any(|pt| pt.dist <= 0.0))
+        };
+        for (pair, other) in self.object_contacts() {
+            if hand.colliders.contains(&other) && touches(pair) {
+                return Some("object");
+            }
+        }
+        for pair in self
+            .world
+            .narrow_phase
+            .contact_pairs_with(self.table_collider)
+        {
+            let other = if pair.collider1 == self.table_collider {
+                pair.collider2
+            } else {
+                pair.collider1
+            };
+            if hand.colliders.contains(&other) && touches(pair) {
+                return Some("table");
+            }
+        }
+        None
     }
 
     /// Whether each finger is in active contact with the object.
@@ -271,25 +318,76 @@ impl Sim {
         f
     }
 
-    /// Records the deepest penetrations of this step.
-    fn observe(&mut self, hand: &Hand) {
+    /// Records the deepest penetrations of this step (and its phase), the deepest contact
+    /// point the solver saw, and the largest finger force.
+    ///
+    /// The penetration of a pair is its exact depth (parry's `contact` query, the least
+    /// translation that separates the two shapes) at the poses after the step. The contact
+    /// manifold's own point depths are not used for it: for a thin convex piece met at an
+    /// angle (the 2 mm wall wedges of a hollow revolution, the slivers of a V-HACD mesh) the
+    /// clipped manifold points lie up to a pad's height beyond the face, 10–30 mm, while
+    /// the shapes overlap by about a millimetre (README, "Physics verdicts"). That manifold
+    /// figure is kept as `max_contact_depth_m`. The exact query runs only for pairs whose
+    /// manifold reports more than [`EXACT_DEPTH_FROM_M`]; below it the manifold's depth is
+    /// taken as it is.
+    fn observe(&mut self, hand: &Hand, phase: Phase) {
         let mut deepest = self.max_penetration_m;
         let mut deepest_finger = self.max_finger_penetration_m;
+        let mut deepest_contact = self.max_contact_depth_m;
+        let mut finger_force = [0.0f64; 2];
         for (pair, other) in self.object_contacts() {
-            let is_finger = hand.finger_colliders.iter().any(|f| f.contains(&other));
-            for m in pair.manifolds() {
-                for pt in &m.points {
-                    let depth = -(pt.dist as f64);
-                    if depth > deepest {
-                        deepest = depth;
-                    }
-                    if is_finger && depth > deepest_finger {
-                        deepest_finger = depth;
-                    }
-                }
+            let finger = hand
+                .finger_colliders
+                .iter()
+                .position(|f| f.contains(&other));
+            if let Some(k) = finger {
+                finger_force[k] += pair.total_impulse_magnitude() as f64 / hand.dt_s;
             }
+            let manifold_depth = pair
+                .manifolds()
+                .iter()
+                .flat_map(|m| m.points.iter())
+                .map(|pt| -(pt.dist as f64))
+                .fold(0.0, f64::max);
+            deepest_contact = deepest_contact.max(manifold_depth);
+            let depth = if manifold_depth > EXACT_DEPTH_FROM_M {
+                self.exact_depth(pair.collider1, pair.collider2)
+            } else {
+                manifold_depth
+            };
+            deepest = deepest.max(depth);
+            if finger.is_some() {
+                deepest_finger = deepest_finger.max(depth);
+            }
+        }
+        if deepest > self.max_penetration_m {
+            self.max_penetration_phase = Some(phase);
         }
         self.max_penetration_m = deepest;
         self.max_finger_penetration_m = deepest_finger;
+        self.max_contact_depth_m = deepest_contact;
+        self.max_finger_force_n = self
+            .max_finger_force_n
+            .max(finger_force[0])
+            .max(finger_force[1]);
+    }
+
+    /// Exact interpenetration depth of two colliders at their current poses, metres (0 when
+    /// they do not overlap).
+    pub(super) fn exact_depth(&self, a: ColliderHandle, b: ColliderHandle) -> f64 {
+        let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);
+        match rapier3d::parry::query::contact(
+            ca.position(),
+            ca.shape(),
+            cb.position(),
+            cb.shape(),
+            0.0,
+        ) {
+            Ok(Some(c)) => (-(c.dist as f64)).max(0.0),
+            // Separated, or a shape pair parry cannot query (all ours are convex): no overlap
+            // is known, so the manifold decides.
+            Ok(None) => 0.0,
+            Err(_) => 0.0,
+        }
     }
 }
