@@ -95,12 +95,30 @@ pub fn summary_md(
             s,
             "| success rate, all trials | every final grasp executed succeeded (Figs. 13–14, \
              Tables I–III) | {} |",
-            rate(all.successes, all.trials, all.wilson())
+            rate(all.successes, all.valid_trials(), all.wilson())
         );
         let _ = writeln!(
             s,
             "| success rate, planned grasps | (same) | {} |",
-            rate(all.successes, all.grasps_planned, all.planned_wilson())
+            rate(all.successes, all.valid_planned(), all.planned_wilson())
+        );
+        let mm = |x: Option<f64>| x.map_or("–".into(), |v| format!("{:.2} mm", 1e3 * v));
+        let _ = writeln!(
+            s,
+            "| invalid simulations (interpenetration over {:.1} mm or finger force over the \
+             URDF effort + {:.0} %), left out of both rates | (no physics) | {}/{} |",
+            1e3 * exp.trial.max_valid_penetration_m,
+            100.0 * exp.trial.max_force_overshoot,
+            all.invalid,
+            all.grasps_planned
+        );
+        let _ = writeln!(
+            s,
+            "| deepest interpenetration of the simulated trials: max, 99th percentile | (no \
+             physics) | {}, {} (n = {}) |",
+            mm(all.max_penetration_m()),
+            mm(all.p99_penetration_m()),
+            all.penetrations_m.len()
         );
         let _ = writeln!(
             s,
@@ -135,17 +153,18 @@ pub fn summary_md(
         );
         let _ = writeln!(
             s,
-            "| object | trials | planned | unreachable | successes | success rate (95 % Wilson) |\n\
-             |---|---:|---:|---:|---:|---|"
+            "| object | trials | planned | unreachable | invalid | successes | success rate of valid trials (95 % Wilson) |\n\
+             |---|---:|---:|---:|---:|---:|---|"
         );
         for g in groups.iter().filter(|g| g.friction == label) {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} |",
                 g.object,
                 g.trials,
                 g.grasps_planned,
                 g.unreachable,
+                g.invalid,
                 g.successes,
                 match g.wilson() {
                     Some((lo, hi)) => format!(

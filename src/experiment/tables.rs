@@ -179,6 +179,12 @@ pub struct GroupSummary {
     pub unreachable: usize,
     /// Successful trials.
     pub successes: usize,
+    /// Trials whose simulation was not a measurement (`invalid`: interpenetration or
+    /// finger force over its limit); excluded from the success rates.
+    pub invalid: usize,
+    /// The deepest interpenetration of each simulated trial (every trial that reached the
+    /// approach), metres.
+    pub penetrations_m: Vec<f64>,
 }
 
 impl GroupSummary {
@@ -196,21 +202,54 @@ impl GroupSummary {
         if r.outcome.success {
             self.successes += 1;
         }
+        if r.outcome.status == TrialStatus::Invalid {
+            self.invalid += 1;
+        }
+        if let Some(p) = r.outcome.max_penetration_m {
+            self.penetrations_m.push(p);
+        }
     }
 
-    /// Successes / trials (a `no_grasp` counts as a failed trial).
+    /// Trials with a verdict: all but the `invalid` ones.
+    pub fn valid_trials(&self) -> usize {
+        self.trials - self.invalid
+    }
+
+    /// Planned grasps with a verdict: all but the `invalid` ones.
+    pub fn valid_planned(&self) -> usize {
+        self.grasps_planned - self.invalid
+    }
+
+    /// Successes / valid trials (a `no_grasp` counts as a failed trial, an `invalid` one
+    /// not at all).
     pub fn success_rate(&self) -> Option<f64> {
-        (self.trials > 0).then(|| self.successes as f64 / self.trials as f64)
+        (self.valid_trials() > 0).then(|| self.successes as f64 / self.valid_trials() as f64)
     }
 
     /// 95 % Wilson interval of [`GroupSummary::success_rate`].
     pub fn wilson(&self) -> Option<(f64, f64)> {
-        wilson_interval(self.successes, self.trials, Z_95)
+        wilson_interval(self.successes, self.valid_trials(), Z_95)
     }
 
-    /// 95 % Wilson interval of successes / grasps planned.
+    /// 95 % Wilson interval of successes / valid planned grasps.
     pub fn planned_wilson(&self) -> Option<(f64, f64)> {
-        wilson_interval(self.successes, self.grasps_planned, Z_95)
+        wilson_interval(self.successes, self.valid_planned(), Z_95)
+    }
+
+    /// The deepest interpenetration over the group's simulated trials, metres.
+    pub fn max_penetration_m(&self) -> Option<f64> {
+        self.penetrations_m.iter().copied().reduce(f64::max)
+    }
+
+    /// The 99th percentile of the trials' deepest interpenetrations (nearest rank), metres.
+    pub fn p99_penetration_m(&self) -> Option<f64> {
+        let mut v = self.penetrations_m.clone();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let rank = (0.99 * v.len() as f64).ceil() as usize;
+        Some(v[rank.clamp(1, v.len()) - 1])
     }
 }
 
@@ -255,6 +294,9 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
         "success_rate_of_planned",
         "planned_wilson_low",
         "planned_wilson_high",
+        "invalid",
+        "max_penetration_m",
+        "p99_penetration_m",
     ])
     .map_err(csv_err)?;
     for g in groups {
@@ -263,7 +305,7 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
             .planned_wilson()
             .map_or((None, None), |(a, b)| (Some(a), Some(b)));
         let planned_rate =
-            (g.grasps_planned > 0).then(|| g.successes as f64 / g.grasps_planned as f64);
+            (g.valid_planned() > 0).then(|| g.successes as f64 / g.valid_planned() as f64);
         w.write_record([
             g.friction.clone(),
             g.object.clone(),
@@ -278,6 +320,9 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
             opt6(planned_rate),
             opt6(plo),
             opt6(phi),
+            g.invalid.to_string(),
+            opt6(g.max_penetration_m()),
+            opt6(g.p99_penetration_m()),
         ])
         .map_err(csv_err)?;
     }

@@ -75,9 +75,12 @@ pub struct TrialOutcome {
     pub max_contact_depth_m: Option<f64>,
     /// The phase in which `max_penetration_m` was reached (`None`: no contact was seen).
     pub max_penetration_phase: Option<Phase>,
-    /// Largest normal force of one finger on the object in one step, from the approach to
-    /// the end of the shake, newtons.
+    /// Largest normal force of one finger on the object, as a mean over the settle window
+    /// (0.05 s), from the approach to the end of the shake, newtons. The validity bound.
     pub max_grip_force_n: Option<f64>,
+    /// Largest normal force of one finger on the object in a single step, newtons (an
+    /// impulse over one step: knocks and contact changes make it large; reported only).
+    pub peak_finger_force_n: Option<f64>,
     /// Guarded approach: how far short of the grasp pose the gripper stopped at its first
     /// contact, metres (`None`: it reached the grasp pose).
     pub approach_short_m: Option<f64>,
@@ -138,6 +141,7 @@ impl TrialOutcome {
             max_contact_depth_m: None,
             max_penetration_phase: None,
             max_grip_force_n: None,
+            peak_finger_force_n: None,
             status_if_valid: None,
             approach_short_m: None,
             approach_stopped_by: None,
@@ -232,7 +236,8 @@ impl TrialOutcome {
 pub(super) struct Validity {
     /// Deepest interpenetration of the object with anything, metres.
     pub(super) max_penetration_m: f64,
-    /// Largest normal force of one finger on the object in one step, newtons.
+    /// Largest mean normal force of one finger on the object over the settle window,
+    /// newtons.
     pub(super) max_finger_force_n: f64,
     /// The URDF effort of the weaker finger, newtons (infinite when unspecified).
     pub(super) effort_n: f64,

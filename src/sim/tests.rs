@@ -6,7 +6,7 @@ use rapier3d::prelude::Vector;
 use crate::geom::{Isometry3, Point3, UnitQuaternion, Vector3};
 use crate::planner::{Grasp, GraspError};
 use crate::sim::fixtures::{box_object, cup_object};
-use crate::sim::trial::{smoothstep, steps_for};
+use crate::sim::trial::{settle, smoothstep, steps_for};
 use crate::sim::world::{Sim, from_pose, to_pose};
 use crate::sim::{Gripper, Phase, SimError, TrialParams, run_trial};
 
@@ -115,4 +115,87 @@ fn pose_conversion_round_trips() {
     let back = from_pose(&to_pose(&iso));
     assert!((back.translation.vector - iso.translation.vector).norm() < 1e-6);
     assert!(back.rotation.angle_to(&iso.rotation) < 1e-6);
+}
+
+/// A contract grasp in the world frame (status ok).
+fn grasp_at(position: [f64; 3], approach: [f64; 3], closing: [f64; 3], width: f64) -> Grasp {
+    serde_json::from_value(serde_json::json!({
+        "schema": "pcagrasp.grasp/1", "status": "ok", "failure": null, "frame": "world",
+        "position": position, "approach": approach, "closing": closing,
+        "width": width, "xoy_angle": 0.0, "xoz_dz": 0.0, "object_frame": null,
+        "camera": [0.6, 0.0, 0.3], "points": 10, "millis": 1.0
+    }))
+    .expect("valid grasp JSON")
+}
+
+#[test]
+fn a_finger_closing_on_a_3_mm_wall_does_not_tunnel() {
+    // A cup of 16 wedge pieces with a 3 mm wall, grasped across its rim from above: one
+    // finger outside the wall, one inside the cup, closing on the wall from both sides.
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
+    let (radius, height, wall) = (0.04, 0.09, 0.003);
+    let cup = cup_object(radius, height, wall, 16, 0.15, 0.6);
+    // The mid-wall radius of the wedge at angle 0 (area-preserving scale not used by the
+    // fixture: its polygon corners lie on the circle).
+    let mid = radius - wall / 2.0;
+    let g = grasp_at([mid, 0.0, height - 0.012], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], wall);
+    let p = TrialParams::default();
+    let out = run_trial(&cup, &Isometry3::identity(), &g, &gripper, &p).expect("trial runs");
+    let pen = out.max_penetration_m.expect("simulated");
+    assert!(pen < 0.002, "penetration {pen} m; {out:?}");
+    assert_ne!(out.status, crate::sim::TrialStatus::Invalid, "{}", out.reason);
+    // Had a finger passed the wall, the fingers would have shut (gap 0) or closed on a
+    // fraction of it; they stop on the 3 mm wall instead.
+    let gap = out.closed_gap_m.expect("closed");
+    assert!(gap > 0.002 && gap < 0.005, "gap at the end of closing {gap} m");
+}
+
+#[test]
+fn the_grip_force_stays_within_the_urdf_effort() {
+    // Asking for 100 N with a 40 N URDF effort: the squeeze is capped at the effort, and
+    // the largest windowed finger force stays within the effort + 10 %.
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
+    let effort = gripper.fingers[0].effort_n.min(gripper.fingers[1].effort_n);
+    let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+    let g = grasp_at([0.0, 0.0, 0.06], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+    for force in [20.0, 100.0] {
+        let p = TrialParams {
+            grip_force_n: force,
+            ..Default::default()
+        };
+        let out = run_trial(&object, &Isometry3::identity(), &g, &gripper, &p).expect("runs");
+        let max = out.max_grip_force_n.expect("simulated");
+        assert!(max <= 1.1 * effort, "{force} N asked: max {max} N; {out:?}");
+        let hold = out.hold_grip_force_n.expect("held");
+        let want = force.min(effort);
+        for f in hold {
+            assert!((f - want).abs() < 0.1 * want, "{force} N asked: hold {hold:?}");
+        }
+        assert_eq!(out.status, crate::sim::TrialStatus::Success, "{}", out.reason);
+    }
+}
+
+#[test]
+fn every_object_settles_on_the_table() {
+    // Every object file of objects/, standing at its rest pose, comes to rest (every point
+    // slower than 1 cm/s for the settle window) within the settle cap.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("objects");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .expect("objects/ exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 14, "{files:?}");
+    let p = TrialParams::default();
+    let mut unsettled = Vec::new();
+    for f in &files {
+        let object = crate::objects::load_object(f).expect("object loads");
+        let mut sim = Sim::new(&object, &Isometry3::identity(), &p).expect("valid object");
+        let rest = settle(&mut sim, &object, &p).expect("no NaN");
+        if !(rest.settled && rest.speed_m_s < p.settle_speed_m_s) {
+            unsettled.push(format!("{} ({:.4} m/s)", object.name, rest.speed_m_s));
+        }
+    }
+    assert!(unsettled.is_empty(), "not at rest after {} s: {unsettled:?}", p.max_settle_time_s);
 }

@@ -52,7 +52,7 @@ use crate::sim::gripper::Gripper;
 use crate::sim::hand::{Grip, Hand};
 use crate::sim::outcome::{EndOfShake, Phase, TrialOutcome, TrialStatus, Validity};
 use crate::sim::params::TrialParams;
-use crate::sim::world::Sim;
+use crate::sim::world::{Sim, from_pose, to_vec};
 
 /// Runs one trial of `grasp` (world frame, the contract's JSON) on `object` placed at
 /// `world_from_body`, with `gripper`, following the protocol of the module docs.
@@ -88,7 +88,7 @@ pub fn run_trial(
     let mut sim = Sim::new(object, world_from_body, params)?;
 
     // 1. Settle.
-    let rest = settle(&mut sim, object, &setup)?;
+    let rest = settle(&mut sim, object, params)?;
     out.settled = rest.settled;
     out.settle_time_s = sim.time_s;
 
@@ -193,26 +193,40 @@ impl<'a> Setup<'a> {
 }
 
 /// The object at rest on the table, before the gripper appears.
-struct Rest {
+pub(super) struct Rest {
     /// Whether it came to rest before `max_settle_time_s`.
-    settled: bool,
+    pub(super) settled: bool,
     /// Height of its centre of mass, metres.
-    com_z_m: f64,
+    pub(super) com_z_m: f64,
+    /// Fastest point speed bound (|v| + |ω| r) at the last step, m/s.
+    pub(super) speed_m_s: f64,
 }
 
 /// Phase 1: step until every point of the object moves slower than `settle_speed_m_s` for
 /// the settle window, or the time cap.
-fn settle(sim: &mut Sim, object: &ObjectModel, s: &Setup) -> Result<Rest, SimError> {
-    let p = s.p;
+pub(super) fn settle(
+    sim: &mut Sim,
+    object: &ObjectModel,
+    p: &TrialParams,
+) -> Result<Rest, SimError> {
+    let window = steps_for(p.settle_window_s, p.dt_s).max(1);
+    // The farthest point of the object from its centre of mass bounds every point's speed:
+    // |v_point| ≤ |v_com| + |ω| r.
+    let com_in_body = {
+        let b = &sim.world.bodies[sim.object];
+        let world_from_body = from_pose(b.position());
+        world_from_body.inverse() * Point3::from(to_vec(b.center_of_mass()))
+    };
     let settle_radius = object
         .convex_parts
         .iter()
         .flatten()
-        .map(|v| v.coords.norm())
+        .map(|v| (v - com_in_body).norm())
         .fold(0.0, f64::max);
     let cap = steps_for(p.max_settle_time_s, p.dt_s).max(1);
     let mut calm = 0u64;
     let mut settled = false;
+    let mut last_speed = f64::INFINITY;
     for _ in 0..cap {
         sim.step(Phase::Settle)?;
         let b = &sim.world.bodies[sim.object];
@@ -222,7 +236,8 @@ fn settle(sim: &mut Sim, object: &ObjectModel, s: &Setup) -> Result<Rest, SimErr
         } else {
             0
         };
-        if calm >= s.window {
+        last_speed = speed;
+        if calm >= window {
             settled = true;
             break;
         }
@@ -230,6 +245,7 @@ fn settle(sim: &mut Sim, object: &ObjectModel, s: &Setup) -> Result<Rest, SimErr
     Ok(Rest {
         settled,
         com_z_m: sim.world.bodies[sim.object].center_of_mass().z as f64,
+        speed_m_s: last_speed,
     })
 }
 
@@ -465,6 +481,7 @@ fn judge(
     out.max_penetration_phase = sim.max_penetration_phase;
     out.max_contact_depth_m = Some(sim.max_contact_depth_m);
     out.max_grip_force_n = Some(sim.max_finger_force_n);
+    out.peak_finger_force_n = Some(sim.peak_finger_force_n);
     let end = EndOfShake {
         touching,
         gap_m: sim.gap(hand),

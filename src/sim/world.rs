@@ -67,7 +67,14 @@ pub(super) struct Sim {
     /// The phase of the step that saw `max_penetration_m` (`None` before any contact).
     pub(super) max_penetration_phase: Option<Phase>,
     /// Largest normal force of one finger on the object in one step so far, newtons.
+    pub(super) peak_finger_force_n: f64,
+    /// Largest mean normal force of one finger on the object over `force_window` steps,
+    /// newtons.
     pub(super) max_finger_force_n: f64,
+    /// Steps of the force mean (the settle window).
+    pub(super) force_window: usize,
+    /// The last `force_window` per-step finger forces, newtons.
+    recent_forces: std::collections::VecDeque<[f64; 2]>,
     /// Bodies besides the object and the table, with the name a NaN error gives them.
     pub(super) extra_bodies: Vec<(RigidBodyHandle, &'static str)>,
 }
@@ -168,7 +175,10 @@ impl Sim {
             max_finger_penetration_m: 0.0,
             max_contact_depth_m: 0.0,
             max_penetration_phase: None,
+            peak_finger_force_n: 0.0,
             max_finger_force_n: 0.0,
+            force_window: (p.settle_window_s / p.dt_s).round().max(1.0) as usize,
+            recent_forces: Default::default(),
             extra_bodies: Vec::new(),
         })
     }
@@ -319,7 +329,8 @@ impl Sim {
     }
 
     /// Records the deepest penetrations of this step (and its phase), the deepest contact
-    /// point the solver saw, and the largest finger force.
+    /// point the solver saw, and the largest finger forces: per step (an impulse over one
+    /// step, which a knock makes large) and as a mean over the settle window (the grip).
     ///
     /// The penetration of a pair is its exact depth (parry's `contact` query, the least
     /// translation that separates the two shapes) at the poses after the step. The contact
@@ -366,10 +377,22 @@ impl Sim {
         self.max_penetration_m = deepest;
         self.max_finger_penetration_m = deepest_finger;
         self.max_contact_depth_m = deepest_contact;
-        self.max_finger_force_n = self
-            .max_finger_force_n
+        self.peak_finger_force_n = self
+            .peak_finger_force_n
             .max(finger_force[0])
             .max(finger_force[1]);
+        self.recent_forces.push_back(finger_force);
+        if self.recent_forces.len() > self.force_window {
+            self.recent_forces.pop_front();
+        }
+        if self.recent_forces.len() == self.force_window {
+            let n = self.force_window as f64;
+            let (a, b) = self
+                .recent_forces
+                .iter()
+                .fold((0.0, 0.0), |(a, b), f| (a + f[0], b + f[1]));
+            self.max_finger_force_n = self.max_finger_force_n.max(a / n).max(b / n);
+        }
     }
 
     /// Exact interpenetration depth of two colliders at their current poses, metres (0 when
