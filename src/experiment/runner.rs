@@ -242,6 +242,7 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
     let jobs: Vec<(usize, usize)> = (0..objects.len())
         .flat_map(|o| (0..exp.viewpoints_per_object).map(move |v| (o, v)))
         .collect();
+    let progress = Progress::new(jobs.len() * exp.frictions.len());
     let results: Vec<Result<Vec<TrialRecord>, ExperimentError>> = jobs
         .par_iter()
         .map(|&(object_index, viewpoint)| {
@@ -273,11 +274,14 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
                         friction_override: *friction,
                         ..exp.trial.clone()
                     };
-                    trial.execute(friction_index, &params)
+                    let record = trial.execute(friction_index, &params);
+                    progress.inc();
+                    record
                 })
                 .collect()
         })
         .collect();
+    progress.finish();
     let mut records = Vec::with_capacity(jobs.len() * exp.frictions.len());
     for r in results {
         records.extend(r?);
@@ -314,6 +318,56 @@ pub fn run_experiment_on(
         .build()
         .map_err(|e| ExperimentError::Threads(e.to_string()))?;
     pool.install(|| run_experiment(exp))
+}
+
+/// The terminal progress bar of an experiment (trials done, rate, ETA): drawn on stderr
+/// only when stderr is a terminal, and only once the run has lasted a second; nothing in
+/// a pipe, a file or a test.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    start: Instant,
+    terminal: bool,
+    shown: std::sync::atomic::AtomicBool,
+}
+
+impl Progress {
+    fn new(num_trials: usize) -> Progress {
+        use std::io::IsTerminal;
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(num_trials as u64),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} trials, {per_sec}, ETA {eta}",
+            )
+            .expect("a valid indicatif template"),
+        );
+        Progress {
+            bar,
+            start: Instant::now(),
+            terminal: std::io::stderr().is_terminal(),
+            shown: false.into(),
+        }
+    }
+
+    /// One trial done.
+    fn inc(&self) {
+        use std::sync::atomic::Ordering;
+        if self.terminal
+            && self.start.elapsed().as_secs_f64() > 1.0
+            && !self.shown.swap(true, Ordering::Relaxed)
+        {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+        self.bar.inc(1);
+    }
+
+    /// Clears the bar.
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
 }
 
 /// A planned scan about to be executed in physics (once per friction).

@@ -65,8 +65,9 @@ pub struct TrialOutcome {
     pub slip_after_hold_m: Option<f64>,
     /// Signed rotation about the closing axis (the twist part of that rotation), radians.
     pub rotation_about_closing_rad: Option<f64>,
-    /// Deepest interpenetration of the object with anything (fingers, palm, table) over the
-    /// whole trial, metres.
+    /// Deepest interpenetration of the object with anything (fingers, palm, table) from the
+    /// approach to the end of the shake, metres: the exact depth of each touching pair after
+    /// each step (`sim::world`, `Sim::observe`).
     pub max_penetration_m: Option<f64>,
     /// Deepest interpenetration between a finger and the object, metres.
     pub max_finger_penetration_m: Option<f64>,
@@ -116,6 +117,9 @@ pub struct TrialOutcome {
     pub settled: bool,
     /// Simulated time spent settling, seconds.
     pub settle_time_s: f64,
+    /// Speed bound of the object's fastest point (|v| + |ω| r about the centre of mass) at
+    /// the end of the settle phase, m/s.
+    pub settle_speed_m_s: Option<f64>,
     /// Simulated time in total, seconds.
     pub simulated_time_s: f64,
     /// Physics steps simulated.
@@ -157,6 +161,7 @@ impl TrialOutcome {
             hold_jitter_m_s: None,
             settled: false,
             settle_time_s: 0.0,
+            settle_speed_m_s: None,
             simulated_time_s: 0.0,
             steps: 0,
             wall_ms: 0.0,

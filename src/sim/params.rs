@@ -33,8 +33,10 @@ pub struct TrialParams {
     /// Mean approach speed, m/s (default 0.1).
     pub approach_speed_m_s: f64,
     /// Guarded approach: stop the approach at the first contact of the gripper with the
-    /// object or the table and close from there (default true). `false` drives the palm
-    /// to the grasp pose whatever it meets (the protocol before the guard).
+    /// object or the table and close from there (default false: drive the palm to the
+    /// grasp pose whatever it meets). Measured on `experiments/physics_validation.toml`
+    /// (README, "Physics verdicts"): with the guard 44 of 111 trials are invalid, without
+    /// it 39, so it does not address the deep contacts and stays off.
     pub guarded_approach: bool,
     /// Closing speed of each finger, m/s (default 0.05; capped by the URDF `velocity`).
     pub closing_speed_m_s: f64,
@@ -100,7 +102,7 @@ impl Default for TrialParams {
             pregrasp_distance_m: 0.05,
             opening_margin_m: 0.02,
             approach_speed_m_s: 0.1,
-            guarded_approach: true,
+            guarded_approach: false,
             closing_speed_m_s: 0.05,
             grip_force_n: 20.0,
             max_close_time_s: 1.0,

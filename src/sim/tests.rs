@@ -138,16 +138,29 @@ fn a_finger_closing_on_a_3_mm_wall_does_not_tunnel() {
     // The mid-wall radius of the wedge at angle 0 (area-preserving scale not used by the
     // fixture: its polygon corners lie on the circle).
     let mid = radius - wall / 2.0;
-    let g = grasp_at([mid, 0.0, height - 0.012], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], wall);
+    let g = grasp_at(
+        [mid, 0.0, height - 0.012],
+        [0.0, 0.0, -1.0],
+        [1.0, 0.0, 0.0],
+        wall,
+    );
     let p = TrialParams::default();
     let out = run_trial(&cup, &Isometry3::identity(), &g, &gripper, &p).expect("trial runs");
     let pen = out.max_penetration_m.expect("simulated");
     assert!(pen < 0.002, "penetration {pen} m; {out:?}");
-    assert_ne!(out.status, crate::sim::TrialStatus::Invalid, "{}", out.reason);
+    assert_ne!(
+        out.status,
+        crate::sim::TrialStatus::Invalid,
+        "{}",
+        out.reason
+    );
     // Had a finger passed the wall, the fingers would have shut (gap 0) or closed on a
     // fraction of it; they stop on the 3 mm wall instead.
     let gap = out.closed_gap_m.expect("closed");
-    assert!(gap > 0.002 && gap < 0.005, "gap at the end of closing {gap} m");
+    assert!(
+        gap > 0.002 && gap < 0.005,
+        "gap at the end of closing {gap} m"
+    );
 }
 
 #[test]
@@ -169,9 +182,17 @@ fn the_grip_force_stays_within_the_urdf_effort() {
         let hold = out.hold_grip_force_n.expect("held");
         let want = force.min(effort);
         for f in hold {
-            assert!((f - want).abs() < 0.1 * want, "{force} N asked: hold {hold:?}");
+            assert!(
+                (f - want).abs() < 0.1 * want,
+                "{force} N asked: hold {hold:?}"
+            );
         }
-        assert_eq!(out.status, crate::sim::TrialStatus::Success, "{}", out.reason);
+        assert_eq!(
+            out.status,
+            crate::sim::TrialStatus::Success,
+            "{}",
+            out.reason
+        );
     }
 }
 
@@ -197,5 +218,9 @@ fn every_object_settles_on_the_table() {
             unsettled.push(format!("{} ({:.4} m/s)", object.name, rest.speed_m_s));
         }
     }
-    assert!(unsettled.is_empty(), "not at rest after {} s: {unsettled:?}", p.max_settle_time_s);
+    assert!(
+        unsettled.is_empty(),
+        "not at rest after {} s: {unsettled:?}",
+        p.max_settle_time_s
+    );
 }

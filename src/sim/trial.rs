@@ -30,7 +30,9 @@
 //! 6. **Judge** at the end of the shake: success if both fingers touch the object, the
 //!    finger gap is over 10 % of the stroke, the object has risen ≥ 8 cm, and its slip
 //!    relative to the palm since the end of closing is < 2 cm and < 20°. Not held → `dropped`;
-//!    held but moved too much in the hand → `slipped`.
+//!    held but moved too much in the hand → `slipped`. Then validity: an interpenetration
+//!    deeper than 2 mm, or a finger force (0.05 s mean) over the URDF effort + 10 %, turns
+//!    any verdict into `invalid` (README, "Physics verdicts").
 //!
 //! Deterministic: rapier without its `parallel` feature, fixed steps, no RNG; the same inputs
 //! give a bit-identical [`TrialOutcome`] except `wall_ms`.
@@ -91,6 +93,7 @@ pub fn run_trial(
     let rest = settle(&mut sim, object, params)?;
     out.settled = rest.settled;
     out.settle_time_s = sim.time_s;
+    out.settle_speed_m_s = Some(rest.speed_m_s);
 
     // 2. Pre-grasp check.
     let hand = sim.insert_gripper(
@@ -258,10 +261,10 @@ struct ApproachStop {
 }
 
 /// Phase 3: the mocap moves from the pre-grasp pose to the grasp pose (smooth-step) while
-/// the motors hold the fingers open. Guarded (`guarded_approach`, the default): at the
+/// the motors hold the fingers open. Guarded (`guarded_approach`): at the
 /// first step after which any gripper collider touches the object or the table, the
 /// mocap stays where it is and the approach ends there, as a force-guarded arm motion
-/// does; the palm is driven kinematically, so without the guard it pushes through
+/// does (off by default, see `TrialParams::guarded_approach`); the palm is driven kinematically, so without the guard it pushes through
 /// whatever it meets with unbounded force.
 fn approach(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<Option<ApproachStop>, SimError> {
     let p = s.p;
