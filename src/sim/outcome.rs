@@ -117,8 +117,8 @@ pub struct TrialOutcome {
     pub settled: bool,
     /// Simulated time spent settling, seconds.
     pub settle_time_s: f64,
-    /// Speed bound of the object's fastest point (|v| + |ω| r about the centre of mass) at
-    /// the end of the settle phase, m/s.
+    /// Mean speed bound of the object's fastest point over the last settle window
+    /// (|Δcom| + θ r about the centre of mass, over 0.05 s) at the end of settling, m/s.
     pub settle_speed_m_s: Option<f64>,
     /// Simulated time in total, seconds.
     pub simulated_time_s: f64,

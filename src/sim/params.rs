@@ -19,9 +19,10 @@ pub struct TrialParams {
     pub length_unit_m: f64,
     /// Contact natural frequency, Hz (default 120; rapier's 30 Hz is too soft, pitfall 1).
     pub contact_natural_frequency_hz: f64,
-    /// Settle: the object counts as at rest below this point speed, m/s (default 0.01).
+    /// Settle: the object counts as at rest when its fastest point's mean speed over the
+    /// settle window is below this, m/s (default 0.01).
     pub settle_speed_m_s: f64,
-    /// Settle: it must stay at rest this long, seconds (default 0.05).
+    /// Settle: the window of that mean speed, seconds (default 0.05).
     pub settle_window_s: f64,
     /// Settle: give up waiting after this long and go on, seconds (default 1.0).
     pub max_settle_time_s: f64,

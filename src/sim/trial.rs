@@ -6,7 +6,8 @@
 //!    wider than (`width ≥ max_opening_m`) → status `refused`.
 //! 1. **Settle**: the object (one rigid body, one convex collider per part, the mass split by
 //!    volume) is placed at `world_from_body` on a fixed table whose top is z = 0, and
-//!    stepped until every point of it moves slower than 1 cm/s for 0.05 s (capped).
+//!    stepped until every point of it has moved less than 1 cm/s × 0.05 s over the last
+//!    0.05 s (its mean speed; capped).
 //! 2. **Pre-grasp**: the gripper appears with its TCP 5 cm back along `approach` from
 //!    `position`, its `closing` axis along the grasp's `closing`, fingers opened to
 //!    `width + opening_margin_m` (at most the stroke). If any gripper collider intersects the
@@ -201,7 +202,7 @@ pub(super) struct Rest {
     pub(super) settled: bool,
     /// Height of its centre of mass, metres.
     pub(super) com_z_m: f64,
-    /// Fastest point speed bound (|v| + |ω| r) at the last step, m/s.
+    /// Mean speed bound of the fastest point over the last settle window, m/s.
     pub(super) speed_m_s: f64,
 }
 
@@ -212,9 +213,9 @@ pub(super) fn settle(
     object: &ObjectModel,
     p: &TrialParams,
 ) -> Result<Rest, SimError> {
-    let window = steps_for(p.settle_window_s, p.dt_s).max(1);
-    // The farthest point of the object from its centre of mass bounds every point's speed:
-    // |v_point| ≤ |v_com| + |ω| r.
+    let window = steps_for(p.settle_window_s, p.dt_s).max(1) as usize;
+    // The farthest point of the object from its centre of mass bounds every point's
+    // motion: |Δp| ≤ |Δcom| + θ r for a turn by θ.
     let com_in_body = {
         let b = &sim.world.bodies[sim.object];
         let world_from_body = from_pose(b.position());
@@ -227,22 +228,30 @@ pub(super) fn settle(
         .map(|v| (v - com_in_body).norm())
         .fold(0.0, f64::max);
     let cap = steps_for(p.max_settle_time_s, p.dt_s).max(1);
-    let mut calm = 0u64;
+    // The criterion is the mean speed over the settle window (how far the fastest point
+    // moved in it, divided by its length), not the instantaneous velocity: an object at
+    // rest on soft contacts keeps a velocity jitter of about 0.1–0.2 m/s point speed with
+    // zero mean (measured on the bottles of objects/), which never drops below 1 cm/s for
+    // a whole window although the object does not move.
+    let mut poses: VecDeque<(Vector3, UnitQuaternion)> = VecDeque::with_capacity(window + 1);
     let mut settled = false;
     let mut last_speed = f64::INFINITY;
     for _ in 0..cap {
         sim.step(Phase::Settle)?;
         let b = &sim.world.bodies[sim.object];
-        let speed = b.linvel().length() as f64 + b.angvel().length() as f64 * settle_radius;
-        calm = if speed < p.settle_speed_m_s {
-            calm + 1
-        } else {
-            0
-        };
-        last_speed = speed;
-        if calm >= window {
-            settled = true;
-            break;
+        let now = (to_vec(b.center_of_mass()), from_pose(b.position()).rotation);
+        poses.push_back(now);
+        if poses.len() > window + 1 {
+            poses.pop_front();
+        }
+        if poses.len() == window + 1 {
+            let (com0, rot0) = poses[0];
+            let moved = (now.0 - com0).norm() + now.1.angle_to(&rot0) * settle_radius;
+            last_speed = moved / (window as f64 * p.dt_s);
+            if last_speed < p.settle_speed_m_s {
+                settled = true;
+                break;
+            }
         }
     }
     Ok(Rest {
