@@ -284,10 +284,11 @@ fn approach(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<Option<ApproachStop
         let target = Isometry3::from_parts((-s.approach * short_m).into(), Default::default())
             * s.world_from_palm_grasp;
         sim.tick(hand, Phase::Approach, Some(&target), None)?;
-        if p.guarded_approach && i < n {
-            if let Some(what) = sim.gripper_contact(hand) {
-                return Ok(Some(ApproachStop { short_m, what }));
-            }
+        if p.guarded_approach
+            && i < n
+            && let Some(what) = sim.gripper_contact(hand)
+        {
+            return Ok(Some(ApproachStop { short_m, what }));
         }
     }
     Ok(None)
