@@ -287,6 +287,7 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
                 .flat_map(move |v| (0..exp.rigs.len()).map(move |r| (o, v, r)))
         })
         .collect();
+    let progress = Progress::new(jobs.len() * exp.frictions.len());
     let results: Vec<Result<Vec<TrialRecord>, ExperimentError>> = jobs
         .par_iter()
         .map(|&(object_index, viewpoint, rig_index)| {
@@ -326,11 +327,13 @@ pub fn run_experiment(exp: &Experiment) -> Result<ExperimentResults, ExperimentE
                         ..exp.trial.clone()
                     };
                     records.push(trial.execute(friction_index, &params)?);
+                    progress.inc();
                 }
             }
             Ok(records)
         })
         .collect();
+    progress.finish();
     let mut records = Vec::with_capacity(jobs.len() * planners.len() * exp.frictions.len());
     for r in results {
         records.extend(r?);
@@ -367,6 +370,56 @@ pub fn run_experiment_on(
         .build()
         .map_err(|e| ExperimentError::Threads(e.to_string()))?;
     pool.install(|| run_experiment(exp))
+}
+
+/// The terminal progress bar of an experiment (trials done, rate, ETA): drawn on stderr
+/// only when stderr is a terminal, and only once the run has lasted a second; nothing in
+/// a pipe, a file or a test.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    start: Instant,
+    terminal: bool,
+    shown: std::sync::atomic::AtomicBool,
+}
+
+impl Progress {
+    fn new(num_trials: usize) -> Progress {
+        use std::io::IsTerminal;
+        let bar = indicatif::ProgressBar::with_draw_target(
+            Some(num_trials as u64),
+            indicatif::ProgressDrawTarget::hidden(),
+        );
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:30} {pos}/{len} trials, {per_sec}, ETA {eta}",
+            )
+            .expect("a valid indicatif template"),
+        );
+        Progress {
+            bar,
+            start: Instant::now(),
+            terminal: std::io::stderr().is_terminal(),
+            shown: false.into(),
+        }
+    }
+
+    /// One trial done.
+    fn inc(&self) {
+        use std::sync::atomic::Ordering;
+        if self.terminal
+            && self.start.elapsed().as_secs_f64() > 1.0
+            && !self.shown.swap(true, Ordering::Relaxed)
+        {
+            self.bar
+                .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        }
+        self.bar.inc(1);
+    }
+
+    /// Clears the bar.
+    fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
 }
 
 /// A planned scan about to be executed in physics (once per friction).

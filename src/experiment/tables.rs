@@ -24,7 +24,7 @@ use super::runner::{ExperimentResults, TrialRecord};
 use super::stats::{Spearman, Z_95, spearman, wilson_interval};
 
 /// Column names of `trials.csv`, in order (snake_case, SI units in the suffix).
-pub const TRIALS_COLUMNS: [&str; 34] = [
+pub const TRIALS_COLUMNS: [&str; 37] = [
     "object",
     "viewpoint",
     "rig",
@@ -59,6 +59,9 @@ pub const TRIALS_COLUMNS: [&str; 34] = [
     "rise_m",
     "grip_force_n",
     "steps",
+    "max_penetration_phase",
+    "max_grip_force_n",
+    "status_if_valid",
 ];
 
 pub(crate) fn f6(x: f64) -> String {
@@ -76,6 +79,7 @@ pub(crate) fn status_name(s: TrialStatus) -> &'static str {
         TrialStatus::Slipped => "slipped",
         TrialStatus::Unreachable => "unreachable",
         TrialStatus::Refused => "refused",
+        TrialStatus::Invalid => "invalid",
     }
 }
 
@@ -158,6 +162,13 @@ pub fn trials_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
             opt6(o.rise_m),
             opt6(o.hold_grip_force_n.map(|f| (f[0] + f[1]) / 2.0)),
             o.steps.to_string(),
+            o.max_penetration_phase
+                .map(|p| serde_name(&p))
+                .unwrap_or_default(),
+            opt6(o.max_grip_force_n),
+            o.status_if_valid
+                .map(|s| status_name(s).to_string())
+                .unwrap_or_default(),
         ];
         w.write_record(&row).map_err(csv_err)?;
     }
@@ -188,6 +199,12 @@ pub struct GroupSummary {
     pub unreachable: usize,
     /// Successful trials.
     pub successes: usize,
+    /// Trials whose simulation was not a measurement (`invalid`: interpenetration or
+    /// finger force over its limit); excluded from the success rates.
+    pub invalid: usize,
+    /// The deepest interpenetration of each simulated trial (every trial that reached the
+    /// approach), metres.
+    pub penetrations_m: Vec<f64>,
 }
 
 impl GroupSummary {
@@ -205,21 +222,54 @@ impl GroupSummary {
         if r.outcome.success {
             self.successes += 1;
         }
+        if r.outcome.status == TrialStatus::Invalid {
+            self.invalid += 1;
+        }
+        if let Some(p) = r.outcome.max_penetration_m {
+            self.penetrations_m.push(p);
+        }
     }
 
-    /// Successes / trials (a `no_grasp` counts as a failed trial).
+    /// Trials with a verdict: all but the `invalid` ones.
+    pub fn valid_trials(&self) -> usize {
+        self.trials - self.invalid
+    }
+
+    /// Planned grasps with a verdict: all but the `invalid` ones.
+    pub fn valid_planned(&self) -> usize {
+        self.grasps_planned - self.invalid
+    }
+
+    /// Successes / valid trials (a `no_grasp` counts as a failed trial, an `invalid` one
+    /// not at all).
     pub fn success_rate(&self) -> Option<f64> {
-        (self.trials > 0).then(|| self.successes as f64 / self.trials as f64)
+        (self.valid_trials() > 0).then(|| self.successes as f64 / self.valid_trials() as f64)
     }
 
     /// 95 % Wilson interval of [`GroupSummary::success_rate`].
     pub fn wilson(&self) -> Option<(f64, f64)> {
-        wilson_interval(self.successes, self.trials, Z_95)
+        wilson_interval(self.successes, self.valid_trials(), Z_95)
     }
 
-    /// 95 % Wilson interval of successes / grasps planned.
+    /// 95 % Wilson interval of successes / valid planned grasps.
     pub fn planned_wilson(&self) -> Option<(f64, f64)> {
-        wilson_interval(self.successes, self.grasps_planned, Z_95)
+        wilson_interval(self.successes, self.valid_planned(), Z_95)
+    }
+
+    /// The deepest interpenetration over the group's simulated trials, metres.
+    pub fn max_penetration_m(&self) -> Option<f64> {
+        self.penetrations_m.iter().copied().reduce(f64::max)
+    }
+
+    /// The 99th percentile of the trials' deepest interpenetrations (nearest rank), metres.
+    pub fn p99_penetration_m(&self) -> Option<f64> {
+        let mut v = self.penetrations_m.clone();
+        if v.is_empty() {
+            return None;
+        }
+        v.sort_by(f64::total_cmp);
+        let rank = (0.99 * v.len() as f64).ceil() as usize;
+        Some(v[rank.clamp(1, v.len()) - 1])
     }
 }
 
@@ -268,6 +318,9 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
         "success_rate_of_planned",
         "planned_wilson_low",
         "planned_wilson_high",
+        "invalid",
+        "max_penetration_m",
+        "p99_penetration_m",
     ])
     .map_err(csv_err)?;
     for g in groups {
@@ -276,7 +329,7 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
             .planned_wilson()
             .map_or((None, None), |(a, b)| (Some(a), Some(b)));
         let planned_rate =
-            (g.grasps_planned > 0).then(|| g.successes as f64 / g.grasps_planned as f64);
+            (g.valid_planned() > 0).then(|| g.successes as f64 / g.valid_planned() as f64);
         w.write_record([
             g.rig.clone(),
             g.selection.clone(),
@@ -293,6 +346,9 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
             opt6(planned_rate),
             opt6(plo),
             opt6(phi),
+            g.invalid.to_string(),
+            opt6(g.max_penetration_m()),
+            opt6(g.p99_penetration_m()),
         ])
         .map_err(csv_err)?;
     }

@@ -6,7 +6,8 @@
 //!    wider than (`width ≥ max_opening_m`) → status `refused`.
 //! 1. **Settle**: the object (one rigid body, one convex collider per part, the mass split by
 //!    volume) is placed at `world_from_body` on a fixed table whose top is z = 0, and
-//!    stepped until every point of it moves slower than 1 cm/s for 0.05 s (capped).
+//!    stepped until every point of it has moved less than 1 cm/s × 0.05 s over the last
+//!    0.05 s (its mean speed; capped).
 //! 2. **Pre-grasp**: the gripper appears with its TCP 5 cm back along `approach` from
 //!    `position`, its `closing` axis along the grasp's `closing`, fingers opened to
 //!    `width + opening_margin_m` (at most the stroke). If any gripper collider intersects the
@@ -30,7 +31,9 @@
 //! 6. **Judge** at the end of the shake: success if both fingers touch the object, the
 //!    finger gap is over 10 % of the stroke, the object has risen ≥ 8 cm, and its slip
 //!    relative to the palm since the end of closing is < 2 cm and < 20°. Not held → `dropped`;
-//!    held but moved too much in the hand → `slipped`.
+//!    held but moved too much in the hand → `slipped`. Then validity: an interpenetration
+//!    deeper than 2 mm, or a finger force (0.05 s mean) over the URDF effort + 10 %, turns
+//!    any verdict into `invalid` (README, "Physics verdicts").
 //!
 //! Deterministic: rapier without its `parallel` feature, fixed steps, no RNG; the same inputs
 //! give a bit-identical [`TrialOutcome`] except `wall_ms`.
@@ -50,9 +53,9 @@ use crate::sim::error::SimError;
 use crate::sim::grasp_pose::GraspPose;
 use crate::sim::gripper::Gripper;
 use crate::sim::hand::{Grip, Hand};
-use crate::sim::outcome::{EndOfShake, Phase, TrialOutcome, TrialStatus};
+use crate::sim::outcome::{EndOfShake, Phase, TrialOutcome, TrialStatus, Validity};
 use crate::sim::params::TrialParams;
-use crate::sim::world::Sim;
+use crate::sim::world::{Sim, from_pose, to_vec};
 
 /// Runs one trial of `grasp` (world frame, the contract's JSON) on `object` placed at
 /// `world_from_body`, with `gripper`, following the protocol of the module docs.
@@ -88,15 +91,16 @@ pub fn run_trial(
     let mut sim = Sim::new(object, world_from_body, params)?;
 
     // 1. Settle.
-    let rest = settle(&mut sim, object, &setup)?;
+    let rest = settle(&mut sim, object, params)?;
     out.settled = rest.settled;
     out.settle_time_s = sim.time_s;
+    out.settle_speed_m_s = Some(rest.speed_m_s);
 
     // 2. Pre-grasp check.
     let hand = sim.insert_gripper(
         gripper,
         &setup.world_from_palm_pregrasp(),
-        &Grip::open(setup.opening_m / 2.0, setup.force_n),
+        &Grip::open(setup.opening_m / 2.0, setup.motor_cap_n),
         params,
     );
     if let Some(what) = sim.pregrasp_collision(&hand)? {
@@ -106,7 +110,10 @@ pub fn run_trial(
     }
 
     // 3. Approach.
-    approach(&mut sim, &hand, &setup)?;
+    if let Some(stop) = approach(&mut sim, &hand, &setup)? {
+        out.approach_short_m = Some(stop.short_m);
+        out.approach_stopped_by = Some(stop.what.to_string());
+    }
 
     // 4. Close.
     let (grip, closed) = close(&mut sim, &hand, &setup)?;
@@ -144,6 +151,9 @@ struct Setup<'a> {
     opening_m: f64,
     /// Squeeze per finger, newtons: `grip_force_n`, capped by the URDF effort.
     force_n: f64,
+    /// Cap of each finger motor, newtons: the URDF effort (ten times the squeeze when the
+    /// URDF leaves it unspecified).
+    motor_cap_n: f64,
     /// Steps of the settle window, also the least number of closing steps.
     window: u64,
 }
@@ -157,6 +167,14 @@ impl<'a> Setup<'a> {
             approach: g.approach,
             opening_m: (g.width + p.opening_margin_m).min(gripper.max_opening_m),
             force_n: p.grip_force_n.min(min_effort(gripper)),
+            motor_cap_n: {
+                let e = min_effort(gripper);
+                if e.is_finite() {
+                    e
+                } else {
+                    10.0 * p.grip_force_n
+                }
+            },
             window: steps_for(p.settle_window_s, p.dt_s).max(1),
         }
     }
@@ -179,60 +197,101 @@ impl<'a> Setup<'a> {
 }
 
 /// The object at rest on the table, before the gripper appears.
-struct Rest {
+pub(super) struct Rest {
     /// Whether it came to rest before `max_settle_time_s`.
-    settled: bool,
+    pub(super) settled: bool,
     /// Height of its centre of mass, metres.
-    com_z_m: f64,
+    pub(super) com_z_m: f64,
+    /// Mean speed bound of the fastest point over the last settle window, m/s.
+    pub(super) speed_m_s: f64,
 }
 
 /// Phase 1: step until every point of the object moves slower than `settle_speed_m_s` for
 /// the settle window, or the time cap.
-fn settle(sim: &mut Sim, object: &ObjectModel, s: &Setup) -> Result<Rest, SimError> {
-    let p = s.p;
+pub(super) fn settle(
+    sim: &mut Sim,
+    object: &ObjectModel,
+    p: &TrialParams,
+) -> Result<Rest, SimError> {
+    let window = steps_for(p.settle_window_s, p.dt_s).max(1) as usize;
+    // The farthest point of the object from its centre of mass bounds every point's
+    // motion: |Δp| ≤ |Δcom| + θ r for a turn by θ.
+    let com_in_body = {
+        let b = &sim.world.bodies[sim.object];
+        let world_from_body = from_pose(b.position());
+        world_from_body.inverse() * Point3::from(to_vec(b.center_of_mass()))
+    };
     let settle_radius = object
         .convex_parts
         .iter()
         .flatten()
-        .map(|v| v.coords.norm())
+        .map(|v| (v - com_in_body).norm())
         .fold(0.0, f64::max);
     let cap = steps_for(p.max_settle_time_s, p.dt_s).max(1);
-    let mut calm = 0u64;
+    // The criterion is the mean speed over the settle window (how far the fastest point
+    // moved in it, divided by its length), not the instantaneous velocity: an object at
+    // rest on soft contacts keeps a velocity jitter of about 0.1–0.2 m/s point speed with
+    // zero mean (measured on the bottles of objects/), which never drops below 1 cm/s for
+    // a whole window although the object does not move.
+    let mut poses: VecDeque<(Vector3, UnitQuaternion)> = VecDeque::with_capacity(window + 1);
     let mut settled = false;
+    let mut last_speed = f64::INFINITY;
     for _ in 0..cap {
         sim.step(Phase::Settle)?;
         let b = &sim.world.bodies[sim.object];
-        let speed = b.linvel().length() as f64 + b.angvel().length() as f64 * settle_radius;
-        calm = if speed < p.settle_speed_m_s {
-            calm + 1
-        } else {
-            0
-        };
-        if calm >= s.window {
-            settled = true;
-            break;
+        let now = (to_vec(b.center_of_mass()), from_pose(b.position()).rotation);
+        poses.push_back(now);
+        if poses.len() > window + 1 {
+            poses.pop_front();
+        }
+        if poses.len() == window + 1 {
+            let (com0, rot0) = poses[0];
+            let moved = (now.0 - com0).norm() + now.1.angle_to(&rot0) * settle_radius;
+            last_speed = moved / (window as f64 * p.dt_s);
+            if last_speed < p.settle_speed_m_s {
+                settled = true;
+                break;
+            }
         }
     }
     Ok(Rest {
         settled,
         com_z_m: sim.world.bodies[sim.object].center_of_mass().z as f64,
+        speed_m_s: last_speed,
     })
 }
 
+/// Where a guarded approach stopped.
+struct ApproachStop {
+    /// Distance left to the grasp pose along `approach`, metres.
+    short_m: f64,
+    /// What the gripper touched: `"object"` or `"table"`.
+    what: &'static str,
+}
+
 /// Phase 3: the mocap moves from the pre-grasp pose to the grasp pose (smooth-step) while
-/// the motors hold the fingers open.
-fn approach(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<(), SimError> {
+/// the motors hold the fingers open. Guarded (`guarded_approach`): at the
+/// first step after which any gripper collider touches the object or the table, the
+/// mocap stays where it is and the approach ends there, as a force-guarded arm motion
+/// does (off by default, see `TrialParams::guarded_approach`); the palm is driven kinematically, so without the guard it pushes through
+/// whatever it meets with unbounded force.
+fn approach(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<Option<ApproachStop>, SimError> {
     let p = s.p;
     let n = steps_for(p.pregrasp_distance_m / p.approach_speed_m_s, p.dt_s).max(1);
     for i in 1..=n {
         let f = smoothstep(i as f64 / n as f64);
-        let target = Isometry3::from_parts(
-            (-s.approach * p.pregrasp_distance_m * (1.0 - f)).into(),
-            Default::default(),
-        ) * s.world_from_palm_grasp;
+        let short_m = p.pregrasp_distance_m * (1.0 - f);
+        let target = Isometry3::from_parts((-s.approach * short_m).into(), Default::default())
+            * s.world_from_palm_grasp;
         sim.tick(hand, Phase::Approach, Some(&target), None)?;
+        if p.guarded_approach
+            && i < n
+            && let Some(what) = sim.gripper_contact(hand)
+        {
+            return Ok(Some(ApproachStop { short_m, what }));
+        }
     }
-    Ok(())
+    Ok(None)
 }
 
 /// The hand at the end of closing: the reference of every slip figure.
@@ -260,7 +319,7 @@ fn close(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<(Grip, Closed), SimErr
             .velocity_m_s
             .min(s.gripper.fingers[1].velocity_m_s),
     );
-    let mut grip = Grip::closing(s.opening_m / 2.0, speed, s.force_n);
+    let mut grip = Grip::closing(s.opening_m / 2.0, speed, s.force_n, s.motor_cap_n);
     let window = s.window;
     let cap = steps_for(p.max_close_time_s, p.dt_s).max(1);
     let mut gaps: VecDeque<f64> = Default::default();
@@ -432,6 +491,10 @@ fn judge(
     out.rotation_about_closing_rad = Some(twist_about(&delta, &closing_in_palm));
     out.max_penetration_m = Some(sim.max_penetration_m);
     out.max_finger_penetration_m = Some(sim.max_finger_penetration_m);
+    out.max_penetration_phase = sim.max_penetration_phase;
+    out.max_contact_depth_m = Some(sim.max_contact_depth_m);
+    out.max_grip_force_n = Some(sim.max_finger_force_n);
+    out.peak_finger_force_n = Some(sim.peak_finger_force_n);
     let end = EndOfShake {
         touching,
         gap_m: sim.gap(hand),
@@ -445,6 +508,14 @@ fn judge(
         },
     };
     out.judge(&end, s.p, gripper.max_opening_m);
+    out.check_validity(
+        &Validity {
+            max_penetration_m: sim.max_penetration_m,
+            max_finger_force_n: sim.max_finger_force_n,
+            effort_n: min_effort(gripper),
+        },
+        s.p,
+    );
 }
 
 /// Signed angle of the twist of `delta` about the unit `axis` (swing-twist split), radians
