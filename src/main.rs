@@ -216,6 +216,9 @@ struct GraspArgs {
     /// `views` lists every view tried. 1 = a single view.
     #[arg(long, value_name = "K", default_value_t = pcagrasp::experiment::closed_loop::DEFAULT_MAX_VIEWS)]
     max_views: usize,
+    /// Override a planner parameter, as for `plan` (e.g. `--param selection=paper`).
+    #[arg(long = "param", value_name = "KEY=VALUE")]
+    params: Vec<String>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -479,13 +482,19 @@ fn planner_params(args: &PlanArgs) -> anyhow::Result<PlannerParams> {
     if let Some(range) = args.gripper_range {
         params.set("gripper_range_m", &range.to_string())?;
     }
-    for kv in &args.params {
+    set_params(&mut params, &args.params)?;
+    Ok(params)
+}
+
+/// Apply every `--param KEY=VALUE` to `params`, in order.
+fn set_params(params: &mut PlannerParams, key_values: &[String]) -> anyhow::Result<()> {
+    for kv in key_values {
         let (key, value) = kv
             .split_once('=')
             .with_context(|| format!("--param {kv:?}: expected KEY=VALUE"))?;
         params.set(key.trim(), value)?;
     }
-    Ok(params)
+    Ok(())
 }
 
 /// Write `svgs` into `dir` (created if missing), each whole or not at all.
@@ -554,7 +563,10 @@ fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
     anyhow::ensure!(args.max_views >= 1, "--max-views: must be at least 1");
     let object = pcagrasp::objects::load_object(&args.object)?;
     let gripper = Gripper::from_urdf(Gripper::default_urdf_path())?;
+    let mut planner = gripper.planner_params();
+    set_params(&mut planner, &args.params)?;
     let report = run_grasp_trials(&GraspTrials {
+        planner,
         object: &object,
         camera_in_world: args.camera,
         rig: args.rig,

@@ -133,7 +133,15 @@ fn tiny_experiment_writes_header_and_rows() {
     for r in &rows {
         let status = &r[col("status")];
         assert!(
-            ["success", "dropped", "slipped", "unreachable", "refused"].contains(&status),
+            [
+                "success",
+                "dropped",
+                "slipped",
+                "unreachable",
+                "refused",
+                "invalid"
+            ]
+            .contains(&status),
             "{status}"
         );
         let planned = &r[col("plan_status")];

@@ -270,7 +270,7 @@ fn config_errors_name_the_file_and_the_key() {
         ),
         (
             "selection = \"paper\"",
-            "selection = \"robust\"",
+            "selection = \"sideways\"",
             "planner.selection",
         ),
         (

@@ -34,7 +34,10 @@ fn oatmeal_box_too_wide_at_the_first_view_grasped_at_the_second() {
         pcagrasp::objects::load_object(&common::object_file("oatmeal_box")).expect("loads");
     let scene = RayScene::new(&Scene::table_and_object(object.clone())).expect("scene");
     let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("gripper");
-    let planner = gripper.planner_params();
+    // The paper's story, with the paper's own selection (the robust default may already
+    // turn the closing direction at the first view and never need a second one).
+    let mut planner = gripper.planner_params();
+    planner.selection = pcagrasp::planner::Selection::Paper;
     let target = look_target(&object);
     let request = ScanRequest {
         object: &object,
@@ -131,7 +134,16 @@ fn grasp_command_max_views() {
     let object = object.to_str().expect("utf-8 path");
     let cam = first_camera(Point3::new(0.0, 0.0, 0.095));
     let cam = format!("{},{},{}", cam.x, cam.y, cam.z);
-    let one = common::run_pcagrasp(["grasp", object, "--camera", &cam, "--max-views", "1"]);
+    let one = common::run_pcagrasp([
+        "grasp",
+        object,
+        "--camera",
+        &cam,
+        "--max-views",
+        "1",
+        "--param",
+        "selection=paper",
+    ]);
     assert_eq!(
         one.status.code(),
         Some(1),
@@ -144,7 +156,16 @@ fn grasp_command_max_views() {
     assert!(json["grasp"]["next_view"]["camera"].is_array(), "{json}");
     assert_eq!(json["outcome"]["status"], "refused");
 
-    let three = common::run_pcagrasp(["grasp", object, "--camera", &cam, "--max-views", "3"]);
+    let three = common::run_pcagrasp([
+        "grasp",
+        object,
+        "--camera",
+        &cam,
+        "--max-views",
+        "3",
+        "--param",
+        "selection=paper",
+    ]);
     let stderr = String::from_utf8_lossy(&three.stderr);
     assert_ne!(three.status.code(), Some(2), "{stderr}");
     let json: serde_json::Value = serde_json::from_slice(&three.stdout).expect("JSON");
@@ -187,7 +208,12 @@ fn plan_on_a_recorded_cloud_suggests_the_next_view() {
         "{}",
         String::from_utf8_lossy(&scan.stderr)
     );
-    let out = common::run_pcagrasp(["plan", pcd.to_str().expect("utf-8")]);
+    let out = common::run_pcagrasp([
+        "plan",
+        pcd.to_str().expect("utf-8"),
+        "--param",
+        "selection=paper",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     let g: pcagrasp::Grasp = serde_json::from_slice(&out.stdout).expect("grasp JSON");
     assert_eq!(g.failure, Some(FailureReason::TooWide));

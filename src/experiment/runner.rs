@@ -498,8 +498,10 @@ pub struct GraspTrials<'a> {
     pub seed: u64,
     /// Number of trials (at least 1 for a report).
     pub num_trials: usize,
-    /// The gripper; the planner takes its [`Gripper::planner_params`].
+    /// The gripper that executes the grasps.
     pub gripper: &'a Gripper,
+    /// The planner's parameters (usually [`Gripper::planner_params`], with overrides).
+    pub planner: PlannerParams,
     /// The physics trial's parameters.
     pub trial: TrialParams,
     /// The dual rig's virtual-viewpoint search (paper Sec. V.B).
@@ -574,7 +576,7 @@ impl GraspTrialsReport {
 /// record.
 pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, ExperimentError> {
     let scene = scene_of(req.object)?;
-    let planner = req.gripper.planner_params();
+    let planner = &req.planner;
     let target = look_target(req.object);
     let records = (0..req.num_trials)
         .map(|k| {

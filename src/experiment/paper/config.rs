@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::experiment::config::RawViewpoints;
-use crate::planner::{PlanError, PlannerParams};
+use crate::planner::PlannerParams;
 use crate::sensor::{RigKind, ViewpointSampler};
 use crate::sim::TrialParams;
 
@@ -381,23 +381,6 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
                 if key == "selection" {
                     selection = value_text;
                 }
-            }
-            // INTEGRATION POINT (`selection = "paper" | "robust"` planner parameter): until the
-            // planner has the field, its only selection is the paper's (steps 6-7: the
-            // smallest XOY angle among the candidates with ΔZ < Z_dif_max,
-            // `planner::select::select_best`), so "paper" is exactly what runs; "robust"
-            // cannot be honoured and is refused rather than silently ignored.
-            Err(PlanError::UnknownParam { .. }) if key == "selection" => {
-                if value_text != "paper" {
-                    return Err(invalid(
-                        &field,
-                        format!(
-                            "{value_text:?}: this planner has only the paper's selection \
-                             (\"paper\")"
-                        ),
-                    ));
-                }
-                selection = value_text;
             }
             Err(e) => return Err(invalid(&field, e.to_string())),
         }
