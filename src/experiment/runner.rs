@@ -593,7 +593,7 @@ pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, Expe
                 rig: req.rig,
                 noise: req.noise,
                 seed,
-                planner: &planner,
+                planner,
                 views: &req.views,
             };
             // The dual rig answers occlusion with its virtual viewpoints between the two

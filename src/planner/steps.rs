@@ -180,6 +180,7 @@ fn record<T>(stages: &mut Vec<StageReport>, (report, result): Step<T>) -> Result
 /// Returns the trace of the view that gave the grasp (or of the camera's own
 /// view when none did, its failure in `trace.failure`) and the camera (real
 /// or virtual) its frame was built from.
+#[allow(clippy::too_many_arguments)]
 fn run_steps(
     points_in_world: &[Point3],
     camera_in_world: &Point3,
