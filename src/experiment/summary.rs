@@ -95,8 +95,8 @@ pub fn summary_md(
     if headed {
         let _ = writeln!(
             s,
-            "| rig | selection | friction | grasps planned | success, planned grasps | success, \
-             all trials |\n|---|---|---|---:|---|---|"
+            "| rig | selection | friction | grasps planned | invalid simulations | success, valid \
+             planned grasps | success, valid trials |\n|---|---|---|---:|---:|---|---|"
         );
         for &(rig, selection, label) in &sections {
             let all = groups.iter().find(|g| {
@@ -105,11 +105,12 @@ pub fn summary_md(
             let Some(all) = all else { continue };
             let _ = writeln!(
                 s,
-                "| {rig} | {selection} | {label} | {}/{} | {} | {} |",
+                "| {rig} | {selection} | {label} | {}/{} | {} | {} | {} |",
                 all.grasps_planned,
                 all.trials,
-                short_rate(all.successes, all.grasps_planned),
-                short_rate(all.successes, all.trials),
+                all.invalid,
+                short_rate(all.successes, all.valid_planned()),
+                short_rate(all.successes, all.valid_trials()),
             );
         }
         let _ = writeln!(s);
