@@ -320,8 +320,11 @@ pub fn timing_md(cfg: &PaperConfig, timing: &[TimingRow]) -> String {
     let repeats = timing.first().map(|t| t.plan_repeats).unwrap_or(0);
     let _ = writeln!(
         out,
-        "\nOurs: `planner::plan` (step 1 filtering and steps 3–7) on the fused cloud in memory, \
-         median of {repeats} plans per view, release build, this machine; the paper's times \
+        "\nOurs: the object's route in memory (for `virtual_views`: `planner::plan_dual`, step 1 \
+         on the head and hand clouds, fusion, PCA and every virtual viewpoint of Sec. V, as the \
+         paper's Table IV times its two-camera search), median of {repeats} plans per view, \
+         release build, this machine; points are those left after filtering both clouds; the \
+         paper's times \
          include its whole pipeline on its hardware (not stated), so the ratio compares \
          different systems, not only the method."
     );
