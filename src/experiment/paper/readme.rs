@@ -77,14 +77,16 @@ fn reasons(cfg: &PaperConfig) -> &'static str {
         }
         PaperKind::VirtualViews => {
             "The paper's Table III comes from its virtual-viewpoint search on a head + hand \
-             cloud of its Gazebo models; until that search is in the planner, ours is the \
-             single-view planner on our fused head + hand cloud (the table says so), so the \
-             comparison is of the figures' size only."
+             cloud of its Gazebo models; ours is the same search (Sec. V: both clouds filtered, \
+             fused, virtual viewpoints every 5° from the hand to the head camera, the smallest \
+             ΔZ of the best-XOY candidates) on our object models and our head-camera pose (the \
+             paper gives neither), so the comparison is of the figures' size only."
         }
         PaperKind::Timing => {
-            "Points: our fused head + hand cloud after step 1 of our object models, with the \
-             voxel edge set per object so that the count is near the paper's (the table gives \
-             the edge); times: our whole planning on this machine against the paper's whole \
+            "Points: our head + hand clouds after step 1 (each filtered, then fused) of our \
+             object models, with a voxel edge per object chosen to bring the count near the \
+             paper's (the table gives the edge; the spray bottle's paper view stays far below, \
+             its seeded views closer); times: our whole planning on this machine against the paper's whole \
              pipeline on its (unstated) hardware, so the ratio is of two systems."
         }
     }
