@@ -3,7 +3,7 @@
 //! # Layers
 //!
 //! [`geom`] → [`report`] → [`files`] → [`objects`] → [`cloud`] → [`sensor`] →
-//! [`planner`] → [`sim`] → [`experiment`] → `main.rs`: a module uses only
+//! [`planner`] → [`sim`] → [`experiment`] → the binary (`src/bin/pcagrasp/`): a module uses only
 //! those before it. Data flows objects → sensor → cloud → planner → sim →
 //! results; `cloud` comes before `sensor` because the sensor produces a
 //! [`Cloud`], and the planner never sees the simulated objects or physics.
