@@ -32,6 +32,7 @@ pub mod graspable_zone;
 pub mod object_frame;
 mod params;
 pub mod pca;
+mod per_step;
 mod pipeline;
 pub mod plot;
 pub mod plot3d;
@@ -40,6 +41,7 @@ pub mod repeat;
 pub mod select;
 mod steps;
 mod trace;
+mod view_turn;
 pub mod viewpoint_change;
 pub mod virtual_views;
 

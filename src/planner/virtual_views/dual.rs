@@ -1,0 +1,462 @@
+//! The two-camera pipeline (paper Sec. V, Fig. 18): [`plan_dual`] filters and fuses the head
+//! and hand clouds, [`plan_fused`] runs PCA once, the virtual viewpoints and the smallest-ΔZ
+//! choice on the fused cloud.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::view::{VirtualView, plan_view};
+use super::viewpoints::{VirtualViewParams, virtual_viewpoints};
+use crate::cloud::Cloud;
+use crate::cloud::filter::{FilterOutput, filter_scene};
+use crate::geom::{Point3, Vector3};
+use crate::planner::grasp::{
+    FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, ObjectFrameJson, PlaneJson,
+};
+use crate::planner::object_frame::ObjectFrame;
+use crate::planner::pca::{self, Pca};
+use crate::planner::steps::{check_camera, check_points, check_up};
+use crate::planner::{PlanError, PlannerParams};
+use crate::report::{StageReport, millis_since};
+
+/// The result of [`plan_dual`] / [`plan_fused`]: the final grasp (with `views`) and what
+/// every stage computed, for the pictures (`plot_virtual`) and tests.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DualPlanOutcome {
+    /// The contract's grasp, world frame; `views` holds one entry per virtual viewpoint.
+    pub grasp: Grasp,
+    /// The fused "big" partial cloud of the object (Fig. 18 g), world frame, metres.
+    pub fused_in_world: Vec<Point3>,
+    /// How many of `fused_in_world` came from the head camera (they come first).
+    pub num_head_points: usize,
+    /// PCA of the fused cloud (eq. 1–2), if it ran and found an axis.
+    pub pca: Option<Pca>,
+    /// The principal axis Y, signed to point up, world frame (unit), if found.
+    pub axis_in_world: Option<Vector3>,
+    /// Every virtual viewpoint, hand camera first.
+    pub views: Vec<VirtualView>,
+    /// Index into `views` of the final grasp's view.
+    pub chosen_view: Option<usize>,
+    /// The hand camera q_θ0 and the head camera q_θ1, world frame, metres.
+    pub hand_camera_in_world: Point3,
+    /// The head camera, world frame, metres.
+    pub head_camera_in_world: Point3,
+    /// Step 1 on the head camera's cloud ([`plan_dual`] only).
+    pub head_filter: Option<FilterOutput>,
+    /// Step 1 on the hand camera's cloud ([`plan_dual`] only).
+    pub hand_filter: Option<FilterOutput>,
+}
+
+/// Paper Sec. V on the head and hand clouds: filter each, fuse, PCA once, the virtual
+/// viewpoints, the final grasp with the smallest ΔZ (module docs).
+///
+/// Each cloud must carry its camera pose (`world_from_camera`, eq. 7): a PCD file's
+/// `VIEWPOINT`, as `pcagrasp scan --rig dual` writes them. "Up" (the principal axis's sign)
+/// is the normal of the table removed from the hand cloud, else from the head cloud, else
+/// world +Z. `millis` covers all of it, both filters included.
+///
+/// # Errors
+/// [`PlanError::UnknownCameraPose`] when a cloud has no pose, and the checks of
+/// [`plan`](crate::planner::plan) (non-finite points or cameras, bad parameters).
+pub fn plan_dual(
+    head: &Cloud,
+    hand: &Cloud,
+    params: &PlannerParams,
+    views: &VirtualViewParams,
+) -> Result<DualPlanOutcome, PlanError> {
+    let start = Instant::now();
+    params.validate()?;
+    views.validate()?;
+    let mut poses = [None, None];
+    for (i, (name, cloud)) in [("head", head), ("hand", hand)].into_iter().enumerate() {
+        let pose = cloud
+            .world_from_camera
+            .ok_or(PlanError::UnknownCameraPose { camera: name })?;
+        check_points(&cloud.points)?;
+        check_camera(&pose.translation.vector)?;
+        poses[i] = Some(pose);
+    }
+    // Step 1 on each cloud (Fig. 18 b, e), in the world frame (Fig. 18 c, f); the two
+    // cameras are independent, so they run side by side.
+    let filter_one = |cloud: &Cloud| {
+        let world_from_camera = cloud.world_from_camera_or_identity();
+        let points = cloud.points_in_world();
+        filter_scene(
+            &points,
+            &cloud.camera_in_world(),
+            &(world_from_camera * Vector3::z()),
+            Some(&cloud.up_in_world),
+            &params.filter,
+        )
+    };
+    let (head_filter, hand_filter) = rayon::join(|| filter_one(head), || filter_one(hand));
+    let up_in_world = hand_filter
+        .plane
+        .or(head_filter.plane)
+        .map(|fit| fit.plane.normal)
+        .unwrap_or(hand.up_in_world);
+    let plane = hand_filter.plane.or(head_filter.plane);
+    // Fig. 18 g: the "big" partial cloud, head points first.
+    let t = Instant::now();
+    let mut fused = Vec::with_capacity(head_filter.object.len() + hand_filter.object.len());
+    fused.extend_from_slice(&head_filter.object);
+    fused.extend_from_slice(&hand_filter.object);
+    let fusion = StageReport::since(
+        "fusion",
+        t,
+        fused.len(),
+        format!(
+            "{} head + {} hand object points",
+            head_filter.object.len(),
+            hand_filter.object.len()
+        ),
+    );
+    let mut stages: Vec<StageReport> = Vec::new();
+    for (prefix, f) in [("head", &head_filter), ("hand", &hand_filter)] {
+        stages.extend(f.stages.iter().map(|s| StageReport {
+            name: format!("{prefix}_{}", s.name),
+            ..s.clone()
+        }));
+    }
+    stages.push(fusion);
+    let num_head = head_filter.object.len();
+    let mut out = plan_fused_checked(
+        fused,
+        num_head,
+        &hand.camera_in_world(),
+        &head.camera_in_world(),
+        &up_in_world,
+        params,
+        views,
+    );
+    stages.append(&mut out.grasp.stages);
+    out.grasp.stages = stages;
+    out.grasp.support_plane = plane.map(|fit| PlaneJson {
+        normal: fit.plane.normal.into(),
+        offset: fit.plane.offset_m,
+    });
+    out.grasp.millis = millis_since(start);
+    out.head_filter = Some(head_filter);
+    out.hand_filter = Some(hand_filter);
+    Ok(out)
+}
+
+/// Paper Sec. V from the fused object cloud on (steps 3–7 of [`plan_dual`] without the
+/// filtering): `fused_in_world` is the "big" partial cloud, world frame, metres, its first
+/// `num_head_points` from the head camera; the two camera positions and "up" as in
+/// [`plan_dual`].
+///
+/// # Errors
+/// Non-finite points, cameras or up, or bad parameters.
+pub fn plan_fused(
+    fused_in_world: &[Point3],
+    num_head_points: usize,
+    hand_camera_in_world: &Point3,
+    head_camera_in_world: &Point3,
+    up_in_world: &Vector3,
+    params: &PlannerParams,
+    views: &VirtualViewParams,
+) -> Result<DualPlanOutcome, PlanError> {
+    let start = Instant::now();
+    params.validate()?;
+    views.validate()?;
+    check_points(fused_in_world)?;
+    check_camera(&hand_camera_in_world.coords)?;
+    check_camera(&head_camera_in_world.coords)?;
+    check_up(up_in_world)?;
+    let mut out = plan_fused_checked(
+        fused_in_world.to_vec(),
+        num_head_points.min(fused_in_world.len()),
+        hand_camera_in_world,
+        head_camera_in_world,
+        up_in_world,
+        params,
+        views,
+    );
+    out.grasp.millis = millis_since(start);
+    Ok(out)
+}
+
+/// Rank of a failure along the pipeline: the final `no_grasp` reports the failure of the
+/// view that got furthest.
+fn failure_rank(f: FailureReason) -> u8 {
+    match f {
+        FailureReason::EmptyCloud | FailureReason::TooNearCamera => 0,
+        FailureReason::NoPrincipalAxis => 1,
+        FailureReason::NoContour => 2,
+        FailureReason::TooWide | FailureReason::ShortGraspableZone => 3,
+        FailureReason::UnbalancedXoy => 4,
+        FailureReason::UnbalancedXoz => 5,
+        FailureReason::TableCollision => 6,
+    }
+}
+
+fn plan_fused_checked(
+    fused: Vec<Point3>,
+    num_head_points: usize,
+    hand_camera_in_world: &Point3,
+    head_camera_in_world: &Point3,
+    up_in_world: &Vector3,
+    params: &PlannerParams,
+    view_params: &VirtualViewParams,
+) -> DualPlanOutcome {
+    let mut stages = Vec::new();
+    let mut out = DualPlanOutcome {
+        grasp: empty_grasp(hand_camera_in_world, fused.len()),
+        fused_in_world: Vec::new(),
+        num_head_points,
+        pca: None,
+        axis_in_world: None,
+        views: Vec::new(),
+        chosen_view: None,
+        hand_camera_in_world: *hand_camera_in_world,
+        head_camera_in_world: *head_camera_in_world,
+        head_filter: None,
+        hand_filter: None,
+    };
+    let fail = |mut out: DualPlanOutcome, stages: Vec<StageReport>, f: FailureReason| {
+        out.grasp.failure = Some(f);
+        out.grasp.stages = stages;
+        out
+    };
+    if fused.is_empty() {
+        stages.push(StageReport {
+            name: "pca".into(),
+            millis: 0.0,
+            count: 0,
+            detail: "no points".into(),
+        });
+        out.fused_in_world = fused;
+        return fail(out, stages, FailureReason::EmptyCloud);
+    }
+    // Step 3, once: eq. (1)–(2) on the fused cloud.
+    let t = Instant::now();
+    let pca = match pca::principal_axis(&fused, params.min_points, params.min_eigen_ratio) {
+        Ok(p) => p,
+        Err(e) => {
+            stages.push(StageReport::since(
+                "pca",
+                t,
+                fused.len(),
+                format!("no principal axis: {e}"),
+            ));
+            out.fused_in_world = fused;
+            return fail(out, stages, FailureReason::NoPrincipalAxis);
+        }
+    };
+    let [l1, l2, l3] = pca.eigenvalues;
+    stages.push(StageReport::since(
+        "pca",
+        t,
+        fused.len(),
+        format!(
+            "λ = ({l1:.3e}, {l2:.3e}, {l3:.3e}) m², λ1/λ2 = {:.2}",
+            l1 / l2.max(1e-300)
+        ),
+    ));
+    // The axis's sign: the eq. (3) rule (toward up), shared by every view.
+    let t = Instant::now();
+    let Ok(hand_frame) = ObjectFrame::new(
+        pca.centroid,
+        &pca.eigenvectors[0],
+        hand_camera_in_world,
+        up_in_world,
+    ) else {
+        stages.push(StageReport::since(
+            "virtual_viewpoints",
+            t,
+            0,
+            "hand camera on the principal axis".into(),
+        ));
+        out.pca = Some(pca);
+        out.fused_in_world = fused;
+        return fail(out, stages, FailureReason::NoPrincipalAxis);
+    };
+    let axis = hand_frame.y_in_world;
+    out.axis_in_world = Some(axis);
+    let viewpoints = match virtual_viewpoints(
+        &pca.centroid,
+        &axis,
+        hand_camera_in_world,
+        head_camera_in_world,
+        view_params.step_rad,
+    ) {
+        Ok(v) => v,
+        Err(e) => {
+            stages.push(StageReport::since(
+                "virtual_viewpoints",
+                t,
+                0,
+                format!("{e:?}"),
+            ));
+            out.pca = Some(pca);
+            out.fused_in_world = fused;
+            return fail(out, stages, FailureReason::NoPrincipalAxis);
+        }
+    };
+    let theta_head = viewpoints.last().map_or(0.0, |v| v.theta_rad);
+    stages.push(StageReport::since(
+        "virtual_viewpoints",
+        t,
+        viewpoints.len(),
+        format!(
+            "{} viewpoints from the hand camera (θ0 = 0) to the head camera (θ1 = {:.2}°), Δθ = {:.2}°",
+            viewpoints.len(),
+            theta_head.to_degrees(),
+            view_params.step_rad.to_degrees()
+        ),
+    ));
+    // Steps 4–6 at every viewpoint (eq. 8, Figs. 21–24), in parallel, in order.
+    let t = Instant::now();
+    let views: Vec<VirtualView> = viewpoints
+        .par_iter()
+        .map(|vp| plan_view(&fused, &pca, &axis, up_in_world, vp, params))
+        .collect();
+    let in_g = views
+        .iter()
+        .filter(|v| {
+            v.candidate
+                .as_ref()
+                .is_some_and(|c| c.xoy_angle <= params.max_xoy_angle_rad)
+        })
+        .count();
+    stages.push(StageReport::since(
+        "xoy_balance_views",
+        t,
+        in_g,
+        format!(
+            "{in_g} of {} views have a best XOY candidate within {:.3} rad (the vector G)",
+            views.len(),
+            params.max_xoy_angle_rad
+        ),
+    ));
+    // Step 7 over G (eq. 9–10, Fig. 27): the smallest ΔZ.
+    let t = Instant::now();
+    let chosen = views
+        .iter()
+        .enumerate()
+        .filter_map(|(i, v)| {
+            let c = v.candidate.as_ref()?;
+            (c.xoy_angle <= params.max_xoy_angle_rad).then_some((i, c))
+        })
+        .min_by(|(i, a), (j, b)| {
+            a.xoz_dz
+                .total_cmp(&b.xoz_dz)
+                .then(a.xoy_angle.total_cmp(&b.xoy_angle))
+                .then(i.cmp(j))
+        })
+        .map(|(i, c)| (i, c.xoz_dz));
+    let num_points = fused.len();
+    out.grasp.views = views.iter().map(|v| v.report(num_points)).collect();
+    let failure = match chosen {
+        Some((_, dz)) if dz < params.max_xoz_dz_m => None,
+        Some(_) => Some(FailureReason::UnbalancedXoz),
+        None => views
+            .iter()
+            .filter_map(|v| v.failure)
+            .max_by_key(|f| failure_rank(*f))
+            .or(Some(FailureReason::TooWide)),
+    };
+    let detail = match (chosen, failure) {
+        (Some((i, dz)), None) => format!(
+            "view {i} (θ = {:.2}°): smallest ΔZ {dz:.5} m of {in_g}",
+            views[i].viewpoint.theta_rad.to_degrees()
+        ),
+        (Some((_, dz)), Some(_)) => format!(
+            "no grasp: smallest ΔZ {dz:.5} m ≥ {} m",
+            params.max_xoz_dz_m
+        ),
+        (None, f) => format!("no grasp: {f:?}"),
+    };
+    stages.push(StageReport::since(
+        "xoz_balance_views",
+        t,
+        usize::from(failure.is_none()),
+        detail,
+    ));
+    // The grasp: the chosen view's, else the hand view's frame for the record.
+    let shown = chosen.map(|(i, _)| i).unwrap_or(0);
+    let view = &views[shown];
+    let grasp = &mut out.grasp;
+    grasp.camera = view.viewpoint.camera_in_world.coords.into();
+    grasp.object_frame = view.frame.map(|f| ObjectFrameJson {
+        origin: f.origin_in_world.coords.into(),
+        x: f.x_in_world.into(),
+        y: f.y_in_world.into(),
+        z: f.z_in_world.into(),
+    });
+    grasp.failure = failure;
+    grasp.up = Some((*up_in_world).into());
+    if failure.is_some() {
+        grasp.detail = Some(dual_failure_detail(&views, chosen, params));
+    }
+    if let (None, Some(c), Some(frame)) = (failure, view.candidate.as_ref(), view.frame) {
+        grasp.status = GraspStatus::Ok;
+        grasp.position = view.position_in_world().map(|p| p.coords.into());
+        grasp.approach = Some(frame.z_in_world.into());
+        grasp.closing = Some(frame.x_in_world.into());
+        grasp.width = Some(c.width);
+        grasp.xoy_angle = Some(c.xoy_angle);
+        grasp.xoz_dz = Some(c.xoz_dz);
+        out.chosen_view = Some(shown);
+    }
+    grasp.stages = stages;
+    out.pca = Some(pca);
+    out.views = views;
+    out.fused_in_world = fused;
+    out
+}
+
+/// The `detail` sentence of a two-camera `no_grasp`: what the views found and what to change.
+fn dual_failure_detail(
+    views: &[VirtualView],
+    chosen: Option<(usize, f64)>,
+    params: &PlannerParams,
+) -> String {
+    match chosen {
+        Some((_, dz)) => format!(
+            "every virtual viewpoint's best XOY candidate has ΔZ of at least {:.1} mm, above \
+             Z_dif_max {:.1} mm: raise max_xoz_dz_m, or look from between the cameras' sides \
+             where the object's faces are seen whole",
+            dz * 1e3,
+            params.max_xoz_dz_m * 1e3
+        ),
+        None => format!(
+            "none of the {} virtual viewpoints between the hand and head cameras has a \
+             candidate within the gripper range {:.0} mm and the XOY limit {:.3} rad: a wider \
+             gripper, or cameras that see a narrower side of the object",
+            views.len(),
+            params.gripper_range_m * 1e3,
+            params.max_xoy_angle_rad
+        ),
+    }
+}
+
+/// A `no_grasp` grasp seen from the hand camera, to be filled in.
+fn empty_grasp(hand_camera_in_world: &Point3, num_points: usize) -> Grasp {
+    Grasp {
+        schema: GRASP_SCHEMA.to_string(),
+        status: GraspStatus::NoGrasp,
+        failure: None,
+        frame: GraspFrame::World,
+        position: None,
+        approach: None,
+        closing: None,
+        width: None,
+        xoy_angle: None,
+        xoz_dz: None,
+        object_frame: None,
+        camera: hand_camera_in_world.coords.into(),
+        points: num_points,
+        millis: 0.0,
+        stages: Vec::new(),
+        cluster: None,
+        support_plane: None,
+        views: Vec::new(),
+        next_view: None,
+        detail: None,
+        up: None,
+        up_source: None,
+    }
+}

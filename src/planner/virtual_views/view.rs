@@ -1,0 +1,138 @@
+//! One virtual viewpoint's plan (paper Sec. V.C–D, eq. 8, Figs. 21–24): its object frame
+//! and its best XOY candidate g_i.
+
+use super::viewpoints::VirtualViewpoint;
+use crate::geom::{Point3, Vector3};
+use crate::planner::concave_hull::{self, Xy};
+use crate::planner::force_balance::ContactSums;
+use crate::planner::graspable_zone;
+use crate::planner::object_frame::ObjectFrame;
+use crate::planner::pca::Pca;
+use crate::planner::select::{self, Candidate};
+use crate::planner::{FailureReason, GraspStatus, PlannerParams, ViewReport};
+
+/// What one virtual viewpoint gave (paper Sec. V.C–E): its eq. (8) frame and its best XOY
+/// candidate g_i (object frame of this view).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VirtualView {
+    /// The viewpoint.
+    pub viewpoint: VirtualViewpoint,
+    /// The virtual object frame of eq. (8) (right-handed, scene.md), `None` if it could not
+    /// be built.
+    pub frame: Option<ObjectFrame>,
+    /// The view's best XOY candidate g_i (steps 4–6), in this view's frame.
+    pub candidate: Option<Candidate>,
+    /// Every candidate's count (for the report), count.
+    pub num_candidates: usize,
+    /// Why this view gave no grasp, if so.
+    pub failure: Option<FailureReason>,
+}
+
+impl VirtualView {
+    /// The grasp centre of g_i in the world (mid-window, mean contact depth), metres.
+    pub fn position_in_world(&self) -> Option<Point3> {
+        let (c, frame) = (self.candidate.as_ref()?, self.frame.as_ref()?);
+        Some(frame.to_world(&Point3::new(c.centre_x, c.centre_y(), c.depth())))
+    }
+
+    /// The two contact points of g_i in the world: the fitted side lines at the window's
+    /// centre y, at each side's mean contact depth (left, right), metres.
+    pub fn contacts_in_world(&self) -> Option<[Point3; 2]> {
+        let (c, frame) = (self.candidate.as_ref()?, self.frame.as_ref()?);
+        let y = c.centre_y();
+        let depth = |z: f64| if z.is_finite() { z } else { c.depth() };
+        Some([
+            frame.to_world(&Point3::new(c.left_line.x_at(y), y, depth(c.mean_z[0]))),
+            frame.to_world(&Point3::new(c.right_line.x_at(y), y, depth(c.mean_z[1]))),
+        ])
+    }
+
+    /// This view as the grasp JSON's `views` entry.
+    pub fn report(&self, num_points: usize) -> ViewReport {
+        let c = self.candidate.as_ref();
+        ViewReport {
+            theta_rad: Some(self.viewpoint.theta_rad),
+            camera: self.viewpoint.camera_in_world.coords.into(),
+            status: if self.failure.is_none() {
+                GraspStatus::Ok
+            } else {
+                GraspStatus::NoGrasp
+            },
+            failure: self.failure,
+            xoy_angle: c.map(|c| c.xoy_angle),
+            xoz_dz: c.map(|c| c.xoz_dz).filter(|dz| dz.is_finite()),
+            width: c.map(|c| c.width),
+            position: self.position_in_world().map(|p| p.coords.into()),
+            points: num_points,
+            look_at: None,
+            next_view: None,
+            no_next_view: None,
+        }
+    }
+}
+
+/// Steps 4–6 at one virtual viewpoint: the eq. (8) frame, the fused cloud in it (Fig. 21),
+/// the concave hull, the scanlines and the XOY balance; g_i is the candidate with the
+/// smallest XOY angle ([`select::select_best`] with no limit, so its tie-breaks apply).
+pub(super) fn plan_view(
+    fused: &[Point3],
+    pca: &Pca,
+    axis_in_world: &Vector3,
+    up_in_world: &Vector3,
+    viewpoint: &VirtualViewpoint,
+    params: &PlannerParams,
+) -> VirtualView {
+    let mut view = VirtualView {
+        viewpoint: *viewpoint,
+        frame: None,
+        candidate: None,
+        num_candidates: 0,
+        failure: None,
+    };
+    // Eq. (8): Y = the principal axis, X = O_cV_p × O_cR_p, Z = X × Y (right-handed).
+    let Ok(frame) = ObjectFrame::new(
+        pca.centroid,
+        axis_in_world,
+        &viewpoint.camera_in_world,
+        up_in_world,
+    ) else {
+        view.failure = Some(FailureReason::NoPrincipalAxis);
+        return view;
+    };
+    view.frame = Some(frame);
+    let points_in_object: Vec<Point3> = fused.iter().map(|p| frame.to_object(p)).collect();
+    // Step 4.
+    let projection: Vec<Xy> = points_in_object.iter().map(|p| [p.x, p.y]).collect();
+    let projected = concave_hull::thin_projection(&projection, params.hull_grid_m);
+    let Ok(hull) = concave_hull::alpha_shape(&projected, params.hull_alpha_m) else {
+        view.failure = Some(FailureReason::NoContour);
+        return view;
+    };
+    // Step 5, eq. (4).
+    let Ok(zone) = graspable_zone::scan(&hull.edges, params.scan_step_m, params.gripper_range_m)
+    else {
+        view.failure = Some(FailureReason::TooWide);
+        return view;
+    };
+    // Step 6, eq. (5), with the contact sums of eq. (9) for step 7.
+    let window_len = select::window_len(params.finger_pad_height_m, params.scan_step_m);
+    let sums = ContactSums::new(&zone, &points_in_object, params.contact_band_m);
+    let candidates = select::candidates(&zone, &sums, window_len);
+    view.num_candidates = candidates.len();
+    match select::select_best(&candidates, f64::INFINITY, f64::INFINITY) {
+        Ok(i) => {
+            let c = candidates[i].clone();
+            view.failure = if !(c.xoy_angle <= params.max_xoy_angle_rad) {
+                Some(FailureReason::UnbalancedXoy)
+            } else if !(c.xoz_dz < params.max_xoz_dz_m) {
+                Some(FailureReason::UnbalancedXoz)
+            } else {
+                None
+            };
+            view.candidate = Some(c);
+        }
+        // Every candidate lacks a contact on one side (ΔZ = ∞), or there is none.
+        Err(reason) => view.failure = Some(reason),
+    }
+    view
+}
