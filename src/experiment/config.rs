@@ -400,16 +400,8 @@ impl TryFrom<RawExperiment> for Experiment {
             ));
         }
 
-        let name = match &raw.name {
-            Some(n) if n.is_empty() || n.contains(['/', '\\']) => {
-                return Err(invalid("name", format!("{n:?} is not a folder name")));
-            }
-            Some(n) => n.clone(),
-            None => file
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "experiment".into()),
-        };
+        let name = output_name(raw.name.as_deref(), &file, "experiment")
+            .map_err(|reason| invalid("name", reason))?;
 
         Ok(Experiment {
             name,
@@ -425,6 +417,29 @@ impl TryFrom<RawExperiment> for Experiment {
             trial: raw.trial,
             frictions,
         })
+    }
+}
+
+/// The output folder name `results/<name>` of an experiment or reproduction config: `name`
+/// when given (one path component: not empty, no separator, not `..`), else the file's stem,
+/// else `fallback`.
+///
+/// # Errors
+/// The reason, for the caller to attach to the field `name`.
+pub(crate) fn output_name(
+    name: Option<&str>,
+    file: &Path,
+    fallback: &str,
+) -> Result<String, String> {
+    match name {
+        Some(n) if n.is_empty() || n.contains(['/', '\\']) || n == ".." => {
+            Err(format!("{n:?} is not a folder name"))
+        }
+        Some(n) => Ok(n.to_owned()),
+        None => Ok(file
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| fallback.into())),
     }
 }
 

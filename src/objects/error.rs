@@ -12,7 +12,7 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum ObjectError {
     /// The file could not be read.
-    #[error("{file}: cannot read: {source}")]
+    #[error("{file}: cannot read")]
     Io {
         /// The file that failed.
         file: PathBuf,
@@ -127,7 +127,7 @@ pub enum ObjectError {
         problem: String,
     },
     /// Writing an export file failed.
-    #[error("{file}: cannot write: {source}")]
+    #[error("{file}: cannot write")]
     Write {
         /// The output file.
         file: PathBuf,

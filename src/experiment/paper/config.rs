@@ -559,16 +559,8 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
             "dz_vs_virtual_view needs kind = \"virtual_views\"".into(),
         ));
     }
-    let name = match &raw.name {
-        Some(n) if n.is_empty() || n.contains(['/', '\\']) || n == ".." => {
-            return Err(invalid("name", format!("{n:?} is not a folder name")));
-        }
-        Some(n) => n.clone(),
-        None => file
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "reproduction".into()),
-    };
+    let name = crate::experiment::config::output_name(raw.name.as_deref(), file, "reproduction")
+        .map_err(|reason| invalid("name", reason))?;
     Ok(PaperConfig {
         name,
         file: file.to_path_buf(),

@@ -10,7 +10,7 @@ use crate::experiment::ExperimentError;
 #[non_exhaustive]
 pub enum PaperError {
     /// A file could not be read or written.
-    #[error("{file}: {source}")]
+    #[error("{file}")]
     Io {
         /// The file.
         file: PathBuf,
