@@ -20,7 +20,7 @@ use crate::sim::grasp_pose::GraspPose;
 use crate::sim::gripper::Gripper;
 use crate::sim::hand::{GRIP_DAMPING_N_S_M, GRIP_STIFFNESS_N_M};
 use crate::sim::params::TrialParams;
-use crate::sim::trial::{smoothstep, steps_for};
+use crate::sim::trial::{shake_target, smoothstep, steps_for};
 use crate::sim::world::to_vec;
 
 /// A pose as `[x, y, z, qx, qy, qz, qw]` (metres; unit quaternion, PyBullet's order).
@@ -284,27 +284,8 @@ pub fn phase_schedule(
     // Phase 5c: the shake about the lifted TCP.
     let top = lifted(1.0);
     let tcp_lifted = top * Point3::from(Vector3::from(gripper.tcp_in_palm));
-    let omega = 2.0 * std::f64::consts::PI * p.shake_frequency_hz;
-    let ramp_s = 0.25 / p.shake_frequency_hz;
-    let third = 2.0 * std::f64::consts::PI / 3.0;
     let shake = (1..=steps_for(p.shake_time_s, p.dt_s))
-        .map(|i| {
-            let t = i as f64 * p.dt_s;
-            let env = smoothstep((t / ramp_s).min(1.0))
-                * smoothstep(((p.shake_time_s - t) / ramp_s).clamp(0.0, 1.0));
-            let a = p.shake_amplitude_m * env;
-            let offset = Vector3::new(
-                a * (omega * t).sin(),
-                a * (omega * t + third).sin(),
-                a * (omega * t + 2.0 * third).sin(),
-            );
-            let turn = UnitQuaternion::from_scaled_axis(
-                g.approach * p.shake_angle_rad * env * (omega * t).sin(),
-            );
-            let about_tcp = Isometry3::from_parts((tcp_lifted.coords + offset).into(), turn)
-                * shift(-tcp_lifted.coords);
-            pose_xyz_quat(&(about_tcp * top))
-        })
+        .map(|i| pose_xyz_quat(&shake_target(p, &g.approach, &top, &tcp_lifted, i)))
         .collect();
     let window = steps_for(p.settle_window_s, p.dt_s).max(1);
     Ok(Some(PhaseSchedule {

@@ -440,28 +440,43 @@ fn hold(
 fn shake(sim: &mut Sim, hand: &Hand, carry: &mut Carry, s: &Setup) -> Result<(), SimError> {
     let p = s.p;
     let lifted = s.world_from_palm_lifted(1.0);
-    let n = steps_for(p.shake_time_s, p.dt_s);
-    let omega = 2.0 * PI * p.shake_frequency_hz;
-    let ramp_s = 0.25 / p.shake_frequency_hz;
     let tcp_lifted = lifted * Point3::from(Vector3::from(s.gripper.tcp_in_palm));
-    for i in 1..=n {
-        let t = i as f64 * p.dt_s;
-        let env = smoothstep((t / ramp_s).min(1.0))
-            * smoothstep(((p.shake_time_s - t) / ramp_s).clamp(0.0, 1.0));
-        let a = p.shake_amplitude_m * env;
-        let offset = Vector3::new(
-            a * (omega * t).sin(),
-            a * (omega * t + 2.0 * PI / 3.0).sin(),
-            a * (omega * t + 4.0 * PI / 3.0).sin(),
-        );
-        let angle = p.shake_angle_rad * env * (omega * t).sin();
-        let turn = UnitQuaternion::from_scaled_axis(s.approach * angle);
-        // Turn about the approach axis through the lifted TCP, then translate.
-        let about_tcp = Isometry3::from_parts((tcp_lifted.coords + offset).into(), turn)
-            * Isometry3::from_parts((-tcp_lifted.coords).into(), Default::default());
-        carry.step(sim, hand, Phase::Shake, &(about_tcp * lifted))?;
+    for i in 1..=steps_for(p.shake_time_s, p.dt_s) {
+        let target = shake_target(p, &s.approach, &lifted, &tcp_lifted, i);
+        carry.step(sim, hand, Phase::Shake, &target)?;
     }
     Ok(())
+}
+
+/// The palm's target at step `i` (1-based) of the shake: from `world_from_palm_lifted` (the
+/// pose at the top of the lift), ±`shake_amplitude_m` along each world axis (phases 0°,
+/// 120°, 240°) and ±`shake_angle_rad` about `approach` through the lifted TCP, at
+/// `shake_frequency_hz`, ramped in and out over a quarter period. Shared with the replay
+/// export ([`super::replay`]) so that both follow the same schedule.
+pub(super) fn shake_target(
+    p: &TrialParams,
+    approach: &Vector3,
+    world_from_palm_lifted: &Isometry3,
+    tcp_lifted: &Point3,
+    i: u64,
+) -> Isometry3 {
+    let omega = 2.0 * PI * p.shake_frequency_hz;
+    let ramp_s = 0.25 / p.shake_frequency_hz;
+    let t = i as f64 * p.dt_s;
+    let env = smoothstep((t / ramp_s).min(1.0))
+        * smoothstep(((p.shake_time_s - t) / ramp_s).clamp(0.0, 1.0));
+    let a = p.shake_amplitude_m * env;
+    let offset = Vector3::new(
+        a * (omega * t).sin(),
+        a * (omega * t + 2.0 * PI / 3.0).sin(),
+        a * (omega * t + 4.0 * PI / 3.0).sin(),
+    );
+    let angle = p.shake_angle_rad * env * (omega * t).sin();
+    let turn = UnitQuaternion::from_scaled_axis(approach * angle);
+    // Turn about the approach axis through the lifted TCP, then translate.
+    let about_tcp = Isometry3::from_parts((tcp_lifted.coords + offset).into(), turn)
+        * Isometry3::from_parts((-tcp_lifted.coords).into(), Default::default());
+    about_tcp * world_from_palm_lifted
 }
 
 /// Phase 6: the figures at the end of the shake, relative to the hand at the end of
