@@ -62,6 +62,14 @@ pub use voxel::{VoxelGridParams, voxel_grid};
 use crate::geom::{Point3, Vector3};
 use crate::report::StageReport;
 
+/// Voxel buffers of more points than this (24 MB) are not kept for the next call.
+const MAX_RETAINED_VOXELS: usize = 1 << 20;
+
+thread_local! {
+    /// [`filter_scene`]'s voxel-grid output, kept between calls on this thread.
+    static VOXELS: std::cell::Cell<Vec<Point3>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
 /// Parameters of all step 1 stages; in config files, nested tables
 /// `[distance]`, `[voxel]`, `[plane]`, `[cluster]`.
 #[derive(Debug, Clone, PartialEq, Default, serde::Deserialize, serde::Serialize)]
@@ -155,13 +163,17 @@ pub fn filter_scene(
     );
 
     let started = Instant::now();
-    let voxels = if num_near == points_in_world.len() {
+    // The voxel centroids go to this thread's buffer of the last call: at
+    // ~3.4 MB for a 200 000-point scene at 2 mm, fresh pages (page faults)
+    // every call would cost more than the sort.
+    let mut voxels = VOXELS.take();
+    if num_near == points_in_world.len() {
         // All kept (and so all finite): skip the second range test.
         let all = |_: &Point3| true;
-        voxel::voxel_grid_where(points_in_world, all, bounds, num_near, &params.voxel)
+        voxel::voxel_grid_where(points_in_world, all, bounds, num_near, &params.voxel, &mut voxels);
     } else {
-        voxel::voxel_grid_where(points_in_world, keep, bounds, num_near, &params.voxel)
-    };
+        voxel::voxel_grid_where(points_in_world, keep, bounds, num_near, &params.voxel, &mut voxels);
+    }
     report(
         "voxel_grid",
         started.elapsed(),
@@ -175,8 +187,9 @@ pub fn filter_scene(
     // front) stays in the cloud but its inliers are left out of the next
     // fits, so that the table can still be found after it.
     let total = voxels.len();
-    let mut remaining = voxels;
-    let mut candidates: Option<Vec<Point3>> = None; // None: all of `remaining`
+    // None: all of `voxels` (no plane removed yet).
+    let mut removed: Option<Vec<Point3>> = None;
+    let mut candidates: Option<Vec<Point3>> = None; // None: all of `remaining`, below
     let mut removed_planes: Vec<PlaneFit> = Vec::new();
     let mut rejected_planes: Vec<PlaneFit> = Vec::new();
     let (mut fit_time, mut removal_time) = (Duration::ZERO, Duration::ZERO);
@@ -191,7 +204,8 @@ pub fn filter_scene(
     let min_inliers = params.plane.min_inlier_fraction * total as f64;
     for _ in 0..max_planes {
         let started = Instant::now();
-        let pool = candidates.as_deref().unwrap_or(&remaining);
+        let remaining = removed.as_deref().unwrap_or(&voxels);
+        let pool = candidates.as_deref().unwrap_or(remaining);
         if (pool.len() as f64) < min_inliers || pool.len() < 3 {
             break;
         }
@@ -205,7 +219,7 @@ pub fn filter_scene(
             break;
         };
         // The support test and the removal's survivors in one pass.
-        let (support, rest) = plane::support_and_rest(&remaining, &fit, &params.plane);
+        let (support, rest) = plane::support_and_rest(remaining, &fit, &params.plane);
         let level = plane::is_level(&fit.plane, up_in_world, &params.plane);
         if !(support && level) {
             let threshold = params.plane.distance_threshold_m;
@@ -229,11 +243,21 @@ pub fn filter_scene(
         fit_details.push(describe_plane(&fit, total, "removed"));
         let started = Instant::now();
         let margin = fit.removal_margin_m(&params.plane);
-        remaining = rest;
+        removed = Some(rest);
         candidates = candidates.map(|c| remove_plane(&c, &fit.plane, margin));
         removal_time += started.elapsed();
         removed_planes.push(fit);
     }
+    // The voxel buffer goes back for the next call, unless it is what remains.
+    let remaining = match removed {
+        Some(rest) => {
+            if voxels.capacity() <= MAX_RETAINED_VOXELS {
+                VOXELS.set(voxels);
+            }
+            rest
+        }
+        None => voxels,
+    };
     let detail = if !params.plane.enabled {
         "disabled".to_owned()
     } else if fit_details.is_empty() {

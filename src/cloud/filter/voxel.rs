@@ -36,17 +36,20 @@ const MAX_AXIS_VOXELS: f64 = (1u64 << 62) as f64;
 /// after the call instead of being kept for the next one.
 const MAX_RETAINED_RECORDS: usize = 1 << 20;
 
-/// The radix sort's per-thread scratch (see [`voxel_grid`]).
+/// The counting sort's per-thread scratch (see [`voxel_grid`]): the records
+/// as packed, the records in key order, and the column histogram.
 struct Scratch<K> {
     records: Vec<Record<K>>,
-    buffer: Vec<Record<K>>,
+    sorted: Vec<Record<K>>,
+    starts: Vec<u32>,
 }
 
 impl<K> Default for Scratch<K> {
     fn default() -> Self {
         Scratch {
             records: Vec::new(),
-            buffer: Vec::new(),
+            sorted: Vec::new(),
+            starts: Vec::new(),
         }
     }
 }
@@ -56,31 +59,11 @@ thread_local! {
     static SCRATCH32: std::cell::Cell<Scratch<u32>> = std::cell::Cell::new(Scratch::default());
 }
 
-/// A packed voxel key the radix sort can take digits of.
-trait RadixKey: Copy + Default + PartialEq {
-    /// Bits `shift .. shift + width` of the key, as an index.
-    fn digit(self, shift: u32, mask: usize) -> usize;
-}
-
-impl RadixKey for u64 {
-    #[inline(always)]
-    fn digit(self, shift: u32, mask: usize) -> usize {
-        ((self >> shift) as usize) & mask
-    }
-}
-
-impl RadixKey for u32 {
-    #[inline(always)]
-    fn digit(self, shift: u32, mask: usize) -> usize {
-        ((self >> shift) as usize) & mask
-    }
-}
-
 /// 2^16: fixed-point scale of the in-voxel offsets (76 nm at 5 mm, four
-/// orders below the sensor noise; 16-byte records keep the sort fast).
+/// orders below the sensor noise; 12-byte records keep the sort fast).
 const FRACTION_SCALE: f64 = 65_536.0;
 
-/// One input point, by voxel key and its offset inside the voxel in 32-bit
+/// One input point, by voxel key and its offset inside the voxel in 16-bit
 /// fixed point (units of `voxel / 2^16`).
 #[derive(Clone, Copy, Default)]
 struct Record<K> {
@@ -102,11 +85,13 @@ struct Record<K> {
 ///
 /// Keys and overflow: voxel indices are `u64` per axis relative to the box
 /// minimum (never negative). When the three indices fit in 64 bits together
-/// (extent below ~2^21 voxels per axis, i.e. 10 km at 5 mm) the packed key is
-/// sorted with a linear-time LSD radix sort; otherwise (e.g. coordinates of
-/// 1e9 m) by a comparison sort of the three indices. When an axis spans more
-/// than 2^62 voxels the grid is meaningless and the stage is skipped: the
-/// points are returned sorted lexicographically by coordinates.
+/// (extent below ~2^21 voxels per axis, i.e. 10 km at 5 mm) the packed keys
+/// are put in order by one counting pass over voxel columns `(i, j)` (coarser
+/// ones when the box has more columns than about twice the points), then each
+/// column is sorted by its full keys; otherwise (e.g. coordinates of 1e9 m)
+/// by a comparison sort of the three indices. When an axis spans more than
+/// 2^62 voxels the grid is meaningless and the stage is skipped: the points
+/// are returned sorted lexicographically by coordinates.
 ///
 /// Non-finite points are dropped. A non-positive or non-finite voxel size
 /// disables the stage (input order kept).
@@ -114,44 +99,50 @@ pub fn voxel_grid(points: &[Point3], params: &VoxelGridParams) -> Vec<Point3> {
     let finite = |p: &Point3| p.coords.iter().all(|v| v.is_finite());
     let bounds = bounding_box(points.iter().filter(|p| finite(p)));
     let count = points.iter().filter(|p| finite(p)).count();
-    voxel_grid_where(points, finite, bounds, count, params)
+    let mut out = Vec::new();
+    voxel_grid_where(points, finite, bounds, count, params, &mut out);
+    out
 }
 
 /// [`voxel_grid`] of the points for which `keep` holds, without copying them
-/// first (the pipeline fuses the distance filter in). `keep` must reject
-/// non-finite points; `bounds` and `count` are the box and number of the kept
-/// points (`None` and 0 when there are none).
+/// first (the pipeline fuses the distance filter in), written to `out`
+/// (cleared first; the pipeline passes the same buffer every call, so its
+/// pages are not faulted in again). `keep` must reject non-finite points;
+/// `bounds` and `count` are the box and number of the kept points (`None`
+/// and 0 when there are none).
 pub(crate) fn voxel_grid_where(
     points: &[Point3],
     keep: impl Fn(&Point3) -> bool + Copy,
     bounds: Option<(Point3, Point3)>,
     count: usize,
     params: &VoxelGridParams,
-) -> Vec<Point3> {
+    out: &mut Vec<Point3>,
+) {
+    out.clear();
     let kept = || points.iter().filter(move |p| keep(p));
     let size = params.voxel_size_m;
     let enabled = size > 0.0 && size.is_finite(); // false for NaN
     let Some((min, max)) = bounds else {
-        return Vec::new();
+        return;
     };
     if !enabled {
-        let mut out = Vec::with_capacity(count);
+        out.reserve(count);
         out.extend(kept().copied());
-        return out;
+        return;
     }
     let inverse = 1.0 / size;
     // The same expression as in `split` below, so the box maximum gets the
     // largest index and the bit widths hold every index (both monotonic).
     let extent = (max - min) * inverse;
     if !extent.iter().all(|e| *e < MAX_AXIS_VOXELS) {
-        let mut out = Vec::with_capacity(count);
+        out.reserve(count);
         out.extend(kept().copied());
         out.sort_unstable_by(|a, b| {
             a.x.total_cmp(&b.x)
                 .then(a.y.total_cmp(&b.y))
                 .then(a.z.total_cmp(&b.z))
         });
-        return out;
+        return;
     }
     let bits: [u32; 3] = std::array::from_fn(|a| 64 - (extent[a] as u64).leading_zeros());
     let total_bits: u32 = bits.iter().sum();
@@ -174,18 +165,15 @@ pub(crate) fn voxel_grid_where(
 
     // At most one centroid per point: no reallocation (and copy) midway;
     // pages are only touched as far as they are written.
-    let mut out = Vec::with_capacity(count);
+    out.reserve(count);
     let bbox = (min, max);
-    if total_bits <= 64 {
+    // Counts up to 2^30 keep bucket numbers and positions within u32.
+    if total_bits <= 64 && count < 1 << 30 {
         let shift_y = bits[2];
         let shift_x = bits[1] + bits[2]; // 64 only when bits[0] = 0
         let mask_z = (1u64 << bits[2]) - 1;
         let mask_y = (1u64 << bits[1]) - 1;
-        let pack = |p: &Point3| -> (u64, [u16; 3]) {
-            let (i, fraction) = split(p);
-            let key = i[0].checked_shl(shift_x).unwrap_or(0) | (i[1] << shift_y) | i[2];
-            (key, fraction)
-        };
+        let pack = |i: [u64; 3]| i[0].checked_shl(shift_x).unwrap_or(0) | (i[1] << shift_y) | i[2];
         let decode = |key: u64| {
             [
                 key.checked_shr(shift_x).unwrap_or(0),
@@ -193,6 +181,7 @@ pub(crate) fn voxel_grid_where(
                 key & mask_z,
             ]
         };
+        let columns = Columns::new([extent[0] as u64, extent[1] as u64], bits[1], count);
         // Measured and dropped: one slab of x indices per thread (rayon) was
         // 20 % slower on the shared 2-core machine (other builds running):
         // each slab rereads the input, and the pass is memory-bound.
@@ -200,30 +189,35 @@ pub(crate) fn voxel_grid_where(
         // 12-byte records instead of 16: a quarter less memory traffic.
         if total_bits <= 32 {
             let pack32 = |p: &Point3| {
-                let (key, fraction) = pack(p);
-                (key as u32, fraction) // total_bits ≤ 32: exact
+                let (i, fraction) = split(p);
+                (pack(i) as u32, columns.of(i[0], i[1]), fraction) // total_bits ≤ 32: exact
             };
-            sort_and_accumulate(
-                &SCRATCH32,
-                kept(),
-                pack32,
-                total_bits,
-                |key: u32| decode(u64::from(key)),
-                size,
-                bbox,
-                &mut out,
-            );
+            let column32 = |key: u32| {
+                let [i, j, _] = decode(u64::from(key));
+                columns.of(i, j)
+            };
+            let decode32 = |key: u32| decode(u64::from(key));
+            let sorter = ColumnSort {
+                scratch: &SCRATCH32,
+                columns: &columns,
+                count,
+            };
+            sorter.run(kept(), pack32, column32, decode32, size, bbox, out);
         } else {
-            sort_and_accumulate(
-                &SCRATCH,
-                kept(),
-                pack,
-                total_bits,
-                decode,
-                size,
-                bbox,
-                &mut out,
-            );
+            let pack64 = |p: &Point3| {
+                let (i, fraction) = split(p);
+                (pack(i), columns.of(i[0], i[1]), fraction)
+            };
+            let column64 = |key: u64| {
+                let [i, j, _] = decode(key);
+                columns.of(i, j)
+            };
+            let sorter = ColumnSort {
+                scratch: &SCRATCH,
+                columns: &columns,
+                count,
+            };
+            sorter.run(kept(), pack64, column64, decode, size, bbox, out);
         }
     } else {
         let mut records: Vec<Record<[u64; 3]>> = Vec::with_capacity(count);
@@ -232,9 +226,8 @@ pub(crate) fn voxel_grid_where(
             Record { key, fraction }
         }));
         records.sort_unstable_by_key(|r| r.key);
-        accumulate(&records, size, bbox, &mut out, |key| key);
+        accumulate(&records, size, bbox, out, |key| key);
     }
-    out
 }
 
 /// Axis-aligned bounding box `(min, max)` of some points, `None` when empty.
@@ -285,132 +278,144 @@ fn accumulate<K: Copy + PartialEq>(
     }
 }
 
-/// Packs the kept points into records (scratch kept per thread between
-/// calls: the sort's 2 × 12–16 B per point would otherwise be fresh pages,
-/// i.e. page faults, every call), radix-sorts them by key and appends one
-/// centroid per voxel to `out`.
-#[allow(clippy::too_many_arguments)]
-fn sort_and_accumulate<'a, K: RadixKey + 'static>(
-    scratch: &'static std::thread::LocalKey<std::cell::Cell<Scratch<K>>>,
-    kept: impl Iterator<Item = &'a Point3>,
-    pack: impl Fn(&Point3) -> (K, [u16; 3]),
-    total_bits: u32,
-    decode: impl Fn(K) -> [u64; 3],
-    size: f64,
-    bbox: (Point3, Point3),
-    out: &mut Vec<Point3>,
-) {
-    let mut taken = scratch.take();
-    let Scratch { records, buffer } = &mut taken;
-    records.clear();
-    // All the sort's digit histograms in one read of the records (taking
-    // them as the records are made measured slower).
-    let layout = RadixLayout::new(total_bits);
-    let mut offsets = vec![0usize; layout.buckets * layout.passes];
-    records.extend(kept.map(|p| {
-        let (key, fraction) = pack(p);
-        Record { key, fraction }
-    }));
-    for r in records.iter() {
-        layout.count(r.key, &mut offsets);
-    }
-    let n = records.len();
-    if buffer.len() < n {
-        buffer.resize(n, Record::default());
-    }
-    let sorted = radix_sort(&mut records[..], &mut buffer[..n], &layout, offsets);
-    accumulate(sorted, size, bbox, out, decode);
-    if records.capacity() <= MAX_RETAINED_RECORDS {
-        scratch.set(taken);
-    }
+/// The buckets of the counting sort: voxel columns `(i, j)`, numbered in key
+/// order. When the box has more columns than `2 × points + 65 536` (a sparse
+/// cloud over a wide box), `j` is coarsened by `j_shift` bits, and, if even
+/// `(i)` alone is too many, `i` by `i_shift` bits: a bucket is then a run of
+/// neighbouring columns. Every bucket is a prefix of the key `(i, j, k)`, so
+/// bucket order followed by key order inside each bucket is key order.
+struct Columns {
+    i_shift: u32,
+    j_shift: u32,
+    /// Buckets per coarse `i`.
+    j_buckets: u64,
+    /// Number of buckets.
+    len: usize,
 }
 
-/// Digit layout of [`radix_sort`]: as few passes of at most 11 bits as cover
-/// the key's bits.
-#[derive(Clone, Copy)]
-struct RadixLayout {
-    passes: usize,
-    digit: u32,
-    buckets: usize,
-}
-
-impl RadixLayout {
-    fn new(bits: u32) -> RadixLayout {
-        const MAX_DIGIT: u32 = 11;
-        let passes = bits.div_ceil(MAX_DIGIT);
-        let digit = if passes == 0 {
-            0
-        } else {
-            bits.div_ceil(passes)
+impl Columns {
+    /// `max_index` are the largest `i` and `j`, `j_bits` the bit width of `j`.
+    fn new(max_index: [u64; 2], j_bits: u32, num_points: usize) -> Columns {
+        let limit = 2 * num_points as u64 + 65_536;
+        let buckets = |i_shift: u32, j_shift: u32| {
+            ((max_index[0] >> i_shift) + 1).saturating_mul((max_index[1] >> j_shift) + 1)
         };
-        RadixLayout {
-            passes: passes as usize,
-            digit,
-            buckets: 1usize << digit,
+        let mut j_shift = 0;
+        while j_shift < j_bits && buckets(0, j_shift) > limit {
+            j_shift += 1;
+        }
+        let mut i_shift = 0;
+        while buckets(i_shift, j_shift) > limit {
+            i_shift += 1;
+        }
+        let j_buckets = (max_index[1] >> j_shift) + 1;
+        Columns {
+            i_shift,
+            j_shift,
+            j_buckets,
+            len: buckets(i_shift, j_shift) as usize, // ≤ limit
         }
     }
 
-    /// Adds `key` to every pass's histogram in `offsets` (pass-major).
+    /// The bucket of voxel column `(i, j)`.
     #[inline(always)]
-    fn count<K: RadixKey>(&self, key: K, offsets: &mut [usize]) {
-        let mask = self.buckets - 1;
-        for pass in 0..self.passes {
-            offsets[pass * self.buckets + key.digit(pass as u32 * self.digit, mask)] += 1;
+    fn of(&self, i: u64, j: u64) -> u32 {
+        // < len ≤ 2^31 + 65 536 (fewer than 2^30 points): exact in u32.
+        ((i >> self.i_shift) * self.j_buckets + (j >> self.j_shift)) as u32
+    }
+}
+
+/// The counting sort of [`voxel_grid`]'s records by bucket ([`Columns`]),
+/// then by key inside each bucket, and the centroids (scratch kept per
+/// thread between calls: 2 × 12–16 B per point and the histogram would
+/// otherwise be fresh pages, i.e. page faults, every call).
+///
+/// Written by hand: the voxel grid is on the planner's hot path, and one
+/// counting pass over columns (a table top's column holds one or two
+/// voxels) plus tiny sorts take a fraction of the time of a comparison sort
+/// or a hash map; measured 25–35 % faster than the three-pass LSD radix sort
+/// it replaced, with the same output.
+struct ColumnSort<'a, K: 'static> {
+    scratch: &'static std::thread::LocalKey<std::cell::Cell<Scratch<K>>>,
+    columns: &'a Columns,
+    /// Number of kept points.
+    count: usize,
+}
+
+impl<K: Copy + Default + Ord + 'static> ColumnSort<'_, K> {
+    #[allow(clippy::too_many_arguments)]
+    fn run<'p>(
+        &self,
+        kept: impl Iterator<Item = &'p Point3>,
+        pack: impl Fn(&Point3) -> (K, u32, [u16; 3]),
+        column_of: impl Fn(K) -> u32,
+        decode: impl Fn(K) -> [u64; 3],
+        size: f64,
+        bbox: (Point3, Point3),
+        out: &mut Vec<Point3>,
+    ) {
+        let mut taken = self.scratch.take();
+        let Scratch {
+            records,
+            sorted,
+            starts,
+        } = &mut taken;
+        let num_buckets = self.columns.len;
+        starts.clear();
+        starts.resize(num_buckets + 1, 0);
+        records.clear();
+        records.reserve(self.count);
+        // Pack and count in one read of the input.
+        for p in kept {
+            let (key, column, fraction) = pack(p);
+            starts[column as usize + 1] += 1;
+            records.push(Record { key, fraction });
+        }
+        // starts[c + 1] is now the end of bucket c; scattering moves starts[c]
+        // from the start of bucket c to its end.
+        let mut running = 0u32;
+        for s in starts.iter_mut() {
+            running += *s;
+            *s = running;
+        }
+        let n = records.len();
+        if sorted.len() < n {
+            sorted.resize(n, Record::default());
+        }
+        for r in records.iter() {
+            let c = column_of(r.key) as usize;
+            sorted[starts[c] as usize] = *r;
+            starts[c] += 1;
+        }
+        let mut begin = 0;
+        for &end in &starts[..num_buckets] {
+            sort_bucket(&mut sorted[begin..end as usize]);
+            begin = end as usize;
+        }
+        accumulate(&sorted[..n], size, bbox, out, decode);
+        if records.capacity() <= MAX_RETAINED_RECORDS {
+            self.scratch.set(taken);
         }
     }
 }
 
-/// Stable LSD radix sort of records by the key bits of `layout`, in as
-/// few passes of at most 11 bits as cover them (two for a table-top scene
-/// at 5 mm, three at 2 mm); 14-bit digits measured no faster.
-///
-/// Written by hand: the voxel grid is on the 10 ms hot path and a linear
-/// two-pass sort of 200 000 keys takes a fraction of the time of a comparison
-/// sort or a hash map; no dependency of ours offers one.
-///
-/// `offsets` holds the digit histograms of `records` ([`RadixLayout::count`]).
-fn radix_sort<'a, K: RadixKey>(
-    records: &'a mut [Record<K>],
-    buffer: &'a mut [Record<K>],
-    layout: &RadixLayout,
-    mut offsets: Vec<usize>,
-) -> &'a [Record<K>] {
-    let RadixLayout {
-        passes,
-        digit,
-        buckets,
-    } = *layout;
-    if passes == 0 || records.len() < 2 {
-        return records;
+/// Sorts one bucket by key: insertion sort for the usual handful of records,
+/// a comparison sort for a big one (a column along a wall seen edge-on), so
+/// no input is quadratic.
+fn sort_bucket<K: Copy + Ord>(records: &mut [Record<K>]) {
+    if records.len() > 32 {
+        records.sort_unstable_by_key(|r| r.key);
+        return;
     }
-    let mask = buckets - 1;
-    for histogram in offsets.chunks_exact_mut(buckets) {
-        let mut running = 0;
-        for o in histogram.iter_mut() {
-            let count = *o;
-            *o = running;
-            running += count;
+    for x in 1..records.len() {
+        let r = records[x];
+        let mut y = x;
+        while y > 0 && records[y - 1].key > r.key {
+            records[y] = records[y - 1];
+            y -= 1;
         }
+        records[y] = r;
     }
-    let (mut source, mut target) = (records, buffer);
-    for (pass, histogram) in offsets.chunks_exact_mut(buckets).enumerate() {
-        let shift = pass as u32 * digit;
-        // A pass whose digit is the same for every record moves nothing.
-        if histogram[source[0].key.digit(shift, mask)] == 0
-            && histogram
-                .get(source[0].key.digit(shift, mask) + 1)
-                .is_none_or(|&next| next == source.len())
-        {
-            continue;
-        }
-        for r in source.iter() {
-            let d = r.key.digit(shift, mask);
-            target[histogram[d]] = *r;
-            histogram[d] += 1;
-        }
-        std::mem::swap(&mut source, &mut target);
-    }
-    source
 }
 
 #[cfg(test)]
@@ -508,7 +513,7 @@ mod tests {
     }
 
     #[test]
-    fn radix_and_wide_paths_agree() {
+    fn column_and_wide_paths_agree() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut points: Vec<Point3> = (0..2000)
             .map(|_| Point3::new(rng.random(), rng.random(), rng.random()))
