@@ -60,11 +60,17 @@ use crate::report::millis_since;
 pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanError> {
     let start = Instant::now();
     // The input is checked here, once; the filters keep only finite points
-    // and the steps after them check nothing again.
+    // and the steps after them check nothing again. The errors come in the
+    // order: parameters, a non-finite point, the camera, up.
     params.validate()?;
-    check_points(&cloud.points)?;
     let world_from_camera = cloud.world_from_camera_or_identity();
-    check_camera(&world_from_camera.translation.vector)?;
+    let camera_ok = check_camera(&world_from_camera.translation.vector);
+    let up_ok = check_up(&cloud.up_in_world);
+    if camera_ok.is_err() || up_ok.is_err() {
+        check_points(&cloud.points)?;
+        camera_ok?;
+        up_ok?;
+    }
     // Step 2; a world-frame cloud is used in place, not copied.
     let points_in_world: Cow<'_, [Point3]> = match cloud.frame {
         CloudFrame::World => Cow::Borrowed(&cloud.points),
@@ -72,7 +78,6 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
     };
     let camera_in_world = cloud.camera_in_world();
     let view_axis_in_world = world_from_camera * Vector3::z();
-    check_up(&cloud.up_in_world)?;
     let filtered = filter_scene(
         &points_in_world,
         &camera_in_world,
@@ -80,6 +85,11 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
         Some(&cloud.up_in_world),
         &params.filter,
     );
+    // The range gate keeps finite points only: when it kept them all, no
+    // point is non-finite, and the 200 000 points need no second read.
+    if filtered.num_in_range < cloud.points.len() {
+        check_points(&cloud.points)?;
+    }
     let (up_in_world, up_source) = match &filtered.plane {
         Some(fit) => (fit.plane.normal, UpSource::SupportPlane),
         None => (cloud.up_in_world, cloud.up_source),

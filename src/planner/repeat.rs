@@ -98,14 +98,29 @@ pub fn plan_repeated(
     num_warm: usize,
 ) -> Result<(PlanOutcome, RepeatTiming), PlanError> {
     let cold = plan(cloud, params)?;
-    let mut warm: Vec<PlanOutcome> = Vec::with_capacity(num_warm);
+    // Only the times of the warm runs are kept, not their outcomes: holding N
+    // outcomes (each with its filtered clouds) would make every run allocate
+    // fresh memory, i.e. page faults a warm run in a planner process never has.
+    let mut totals: Vec<f64> = Vec::with_capacity(num_warm);
+    let mut stage_millis: Vec<Vec<f64>> =
+        vec![Vec::with_capacity(num_warm); cold.grasp.stages.len()];
     let mut identical = true;
+    let mut last = None;
     for _ in 0..num_warm {
         let run = plan(cloud, params)?;
         identical &= same_grasp(&run, &cold);
-        warm.push(run);
+        totals.push(run.grasp.millis);
+        for ((v, stage), reference) in stage_millis
+            .iter_mut()
+            .zip(&run.grasp.stages)
+            .zip(&cold.grasp.stages)
+        {
+            if stage.name == reference.name {
+                v.push(stage.millis);
+            }
+        }
+        last = Some(run);
     }
-    let totals: Vec<f64> = warm.iter().map(|o| o.grasp.millis).collect();
     let stats = |mut v: Vec<f64>| {
         let min = v.iter().copied().fold(f64::INFINITY, f64::min);
         let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -116,14 +131,8 @@ pub fn plan_repeated(
         .grasp
         .stages
         .iter()
-        .enumerate()
-        .map(|(i, stage)| {
-            let v: Vec<f64> = warm
-                .iter()
-                .filter_map(|o| o.grasp.stages.get(i))
-                .filter(|s| s.name == stage.name)
-                .map(|s| s.millis)
-                .collect();
+        .zip(stage_millis)
+        .map(|(stage, v)| {
             let (millis_median, millis_min, millis_max) = stats(v);
             StageTiming {
                 name: stage.name.clone(),
@@ -143,7 +152,7 @@ pub fn plan_repeated(
         millis_max,
         stages,
     };
-    Ok((warm.pop().unwrap_or(cold), timing))
+    Ok((last.unwrap_or(cold), timing))
 }
 
 /// Whether two outcomes carry the same grasp, wall times aside.

@@ -64,7 +64,13 @@ pub(crate) fn in_range(
     let c = camera_in_world.coords;
     move |p: &Point3| {
         let d_sq = (p.coords - c).norm_squared();
-        d_sq >= min_sq && d_sq <= max_sq && p.coords.iter().all(|v| v.is_finite())
+        // A finite d_sq comes only from finite coordinates (of point and
+        // camera), so the point's are looked at only when it is not (an
+        // infinite coordinate, or an overflow with the far gate off); a NaN
+        // fails both comparisons. Same verdict as testing them first.
+        d_sq >= min_sq
+            && d_sq <= max_sq
+            && (d_sq.is_finite() || p.coords.iter().all(|v| v.is_finite()))
     }
 }
 

@@ -109,6 +109,8 @@ pub struct FilterOutput {
     pub clusters: Vec<Cluster>,
     /// Index into `clusters` of the object.
     pub chosen_cluster: Option<usize>,
+    /// Points the range gate kept (finite ones within range).
+    pub num_in_range: usize,
     /// One report per stage: `distance_filter`, `voxel_grid`,
     /// `ransac_plane`, `plane_removal`, `clustering`.
     pub stages: Vec<StageReport>,
@@ -170,9 +172,23 @@ pub fn filter_scene(
     if num_near == points_in_world.len() {
         // All kept (and so all finite): skip the second range test.
         let all = |_: &Point3| true;
-        voxel::voxel_grid_where(points_in_world, all, bounds, num_near, &params.voxel, &mut voxels);
+        voxel::voxel_grid_where(
+            points_in_world,
+            all,
+            bounds,
+            num_near,
+            &params.voxel,
+            &mut voxels,
+        );
     } else {
-        voxel::voxel_grid_where(points_in_world, keep, bounds, num_near, &params.voxel, &mut voxels);
+        voxel::voxel_grid_where(
+            points_in_world,
+            keep,
+            bounds,
+            num_near,
+            &params.voxel,
+            &mut voxels,
+        );
     }
     report(
         "voxel_grid",
@@ -339,6 +355,7 @@ pub fn filter_scene(
         remaining,
         clusters,
         chosen_cluster,
+        num_in_range: num_near,
         stages,
     }
 }
