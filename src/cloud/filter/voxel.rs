@@ -512,6 +512,52 @@ mod tests {
         assert_eq!(out, vec![points[2], points[0], points[1]]);
     }
 
+    /// The centroids by a map from voxel index to point sums: the reference.
+    fn reference_centroids(points: &[Point3], size: f64) -> Vec<Point3> {
+        let (min, _) = bounding_box(points.iter()).expect("points");
+        let mut voxels = std::collections::BTreeMap::<[u64; 3], Vec<Point3>>::new();
+        for p in points {
+            let index = std::array::from_fn(|a| ((p[a] - min[a]) / size) as u64);
+            voxels.entry(index).or_default().push(*p);
+        }
+        voxels
+            .values()
+            .map(|v| {
+                Point3::from(
+                    v.iter().map(|p| p.coords).sum::<crate::geom::Vector3>() / v.len() as f64,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn coarse_buckets_and_big_columns_keep_key_order() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        // A sparse cloud in a wide box: 3 000 points over 10^4 × 10^4 columns
+        // (more than 2 × points + 65 536), so the buckets are coarsened.
+        let sparse: Vec<Point3> = (0..3000)
+            .map(|_| {
+                Point3::new(
+                    rng.random_range(0.0..10.0),
+                    rng.random_range(0.0..10.0),
+                    rng.random_range(0.0..0.01),
+                )
+            })
+            .collect();
+        // A vertical line: every point in one column, 4 000 voxels deep.
+        let line: Vec<Point3> = (0..8000)
+            .map(|_| Point3::new(0.0005, 0.0005, rng.random_range(0.0..4.0)))
+            .collect();
+        for points in [sparse, line] {
+            let out = voxel_grid(&points, &params(0.001));
+            let reference = reference_centroids(&points, 0.001);
+            assert_eq!(out.len(), reference.len());
+            for (a, b) in out.iter().zip(&reference) {
+                assert_near(a, b, 1e-7);
+            }
+        }
+    }
+
     #[test]
     fn column_and_wide_paths_agree() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
