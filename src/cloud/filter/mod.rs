@@ -229,13 +229,20 @@ pub fn filter_scene(
             min_inlier_fraction: min_inliers / pool.len() as f64,
             ..params.plane.clone()
         };
-        let fit = fit_dominant_plane(pool, camera_in_world, &adjusted);
-        let Some(fit) = fit else {
+        // The support test and the removal's survivors in one pass, folded
+        // into the fit's last pass when the fit sees all remaining points.
+        let fitted = if candidates.is_none() {
+            plane::fit_with_support(pool, camera_in_world, &adjusted, &params.plane)
+        } else {
+            fit_dominant_plane(pool, camera_in_world, &adjusted).map(|fit| {
+                let (support, rest) = plane::support_and_rest(remaining, &fit, &params.plane);
+                (fit, support, rest)
+            })
+        };
+        let Some((fit, support, rest)) = fitted else {
             fit_time += started.elapsed();
             break;
         };
-        // The support test and the removal's survivors in one pass.
-        let (support, rest) = plane::support_and_rest(remaining, &fit, &params.plane);
         let level = plane::is_level(&fit.plane, up_in_world, &params.plane);
         if !(support && level) {
             let threshold = params.plane.distance_threshold_m;

@@ -192,6 +192,20 @@ pub fn fit_dominant_plane(
     camera_in_world: &Point3,
     params: &PlaneParams,
 ) -> Option<PlaneFit> {
+    let plane = dominant_plane(points, camera_in_world, params)?;
+    let mut pass = InlierPass::new(params.distance_threshold_m);
+    for p in points {
+        pass.add(plane.signed_distance(p));
+    }
+    pass.fit(plane, points.len(), params)
+}
+
+/// The RANSAC hypothesis of [`fit_dominant_plane`], refit and oriented to the camera.
+fn dominant_plane(
+    points: &[Point3],
+    camera_in_world: &Point3,
+    params: &PlaneParams,
+) -> Option<Plane> {
     let n = points.len();
     if n < 3 {
         return None;
@@ -244,31 +258,114 @@ pub fn fit_dominant_plane(
             offset_m: -plane.offset_m,
         };
     }
-    // The noise estimate uses the inliers on the far side only: nothing real
-    // lies under a table, so their spread is the depth noise alone, not
-    // inflated by a thin object lying on the table within the threshold.
-    let (num_inliers, num_below, sum_sq_below) = points
-        .iter()
-        .map(|p| plane.signed_distance(p))
-        .filter(|s| s.abs() <= threshold)
-        .fold((0usize, 0usize, 0.0f64), |(k, b, q), s| {
+    Some(plane)
+}
+
+/// The inlier count and noise of [`fit_dominant_plane`], one signed distance at a time.
+struct InlierPass {
+    threshold: f64,
+    num_inliers: usize,
+    num_below: usize,
+    sum_sq_below: f64,
+}
+
+impl InlierPass {
+    fn new(threshold: f64) -> InlierPass {
+        InlierPass {
+            threshold,
+            num_inliers: 0,
+            num_below: 0,
+            sum_sq_below: 0.0,
+        }
+    }
+
+    #[inline(always)]
+    fn add(&mut self, s: f64) {
+        if s.abs() <= self.threshold {
+            self.num_inliers += 1;
+            // The noise estimate uses the inliers on the far side only:
+            // nothing real lies under a table, so their spread is the depth
+            // noise alone, not inflated by a thin object lying on the table
+            // within the threshold.
             if s <= 0.0 {
-                (k + 1, b + 1, q + s * s)
-            } else {
-                (k + 1, b, q)
+                self.num_below += 1;
+                self.sum_sq_below += s * s;
             }
-        });
-    let rms_m = if num_below > 0 {
-        (sum_sq_below / num_below as f64).sqrt()
+        }
+    }
+
+    /// The fit, or `None` when the inliers are less than `min_inlier_fraction` of `n`.
+    fn fit(&self, plane: Plane, n: usize, params: &PlaneParams) -> Option<PlaneFit> {
+        let rms_m = if self.num_below > 0 {
+            (self.sum_sq_below / self.num_below as f64).sqrt()
+        } else {
+            0.0
+        };
+        let fraction = self.num_inliers as f64 / n as f64;
+        (fraction >= params.min_inlier_fraction).then_some(PlaneFit {
+            plane,
+            num_inliers: self.num_inliers,
+            rms_m,
+        })
+    }
+}
+
+/// [`fit_dominant_plane`] with `fit_params`, then [`support_and_rest`] with
+/// `params` on the same points, its pass folded into the fit's last one: the
+/// margin is not known until that pass ends (it scales with the inliers'
+/// noise), so the pass keeps the points above the margin's floor
+/// (`removal_margin_m`, which the margin never undercuts) and the counts that
+/// do not depend on it, and the few points above the floor settle the rest.
+/// Same verdict, survivors and fit as the two calls; one read of the voxel
+/// cloud fewer.
+pub(crate) fn fit_with_support(
+    points: &[Point3],
+    camera_in_world: &Point3,
+    fit_params: &PlaneParams,
+    params: &PlaneParams,
+) -> Option<(PlaneFit, bool, Vec<Point3>)> {
+    let plane = dominant_plane(points, camera_in_world, fit_params)?;
+    let floor = if params.removal_margin_m.is_nan() {
+        f64::NEG_INFINITY
     } else {
-        0.0
+        params.removal_margin_m
     };
-    let fraction = num_inliers as f64 / n as f64;
-    (fraction >= params.min_inlier_fraction).then_some(PlaneFit {
-        plane,
-        num_inliers,
-        rms_m,
-    })
+    let (band, far_depth) = (params.support_band_m, params.support_far_depth_m);
+    let mut pass = InlierPass::new(fit_params.distance_threshold_m);
+    let mut far_or_deep = 0usize; // within the band and deeper than far_depth
+    let mut above_floor = Vec::new();
+    for p in points {
+        let s = plane.signed_distance(p);
+        pass.add(s);
+        if s.abs() <= band && s < -far_depth {
+            far_or_deep += 1;
+        }
+        if s > floor {
+            above_floor.push(*p);
+        }
+    }
+    let fit = pass.fit(plane, points.len(), fit_params)?;
+    let margin = fit.removal_margin_m(params);
+    // `SideCounts::add` on every point: the ones above the margin (all among
+    // `above_floor`, as margin ≥ floor) are camera side when within the band,
+    // and were counted as far side above when also deeper than far_depth
+    // (a negative margin), which they are not.
+    let mut counts = SideCounts {
+        far_side: far_or_deep,
+        ..SideCounts::default()
+    };
+    above_floor.retain(|p| {
+        let s = plane.signed_distance(p);
+        let above = s > margin;
+        if above && s.abs() <= band {
+            counts.camera_side += 1;
+            if s < -far_depth {
+                counts.far_side -= 1;
+            }
+        }
+        above
+    });
+    Some((fit, counts.is_support(params), above_floor))
 }
 
 /// RANSAC's adaptive hypothesis count N = ln(1 − p) / ln(1 − w³) for a

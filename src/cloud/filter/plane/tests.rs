@@ -151,3 +151,59 @@ fn only_level_planes_are_tables_when_up_is_known() {
     assert!(is_level(&wall, None, &params));
     assert!(is_level(&wall, Some(&Vector3::zeros()), &params));
 }
+
+#[test]
+fn the_folded_support_pass_matches_the_fit_then_the_support_test() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    // A noisy table (z = 0), a box standing on it and a body 5–9 cm under it.
+    let mut points = Vec::new();
+    for _ in 0..6000 {
+        let (x, y) = (rng.random_range(-0.4..0.4), rng.random_range(-0.3..0.3));
+        points.push(Point3::new(x, y, gaussian(&mut rng, 0.002)));
+    }
+    for _ in 0..1500 {
+        let (x, y) = (rng.random_range(-0.05..0.05), rng.random_range(-0.05..0.05));
+        points.push(Point3::new(x, y, rng.random_range(0.0..0.12)));
+    }
+    for _ in 0..500 {
+        let (x, y) = (rng.random_range(-0.1..0.1), rng.random_range(-0.1..0.1));
+        points.push(Point3::new(x, y, rng.random_range(-0.09..-0.05)));
+    }
+    let camera = Point3::new(0.0, -0.6, 0.5);
+    // The defaults, a negative margin floor (points deeper than far_depth
+    // above the margin), a NaN floor, and a wide far depth.
+    let variants = [
+        PlaneParams::default(),
+        PlaneParams {
+            removal_margin_m: -0.07,
+            noise_margin_sigmas: -100.0,
+            ..PlaneParams::default()
+        },
+        PlaneParams {
+            removal_margin_m: f64::NAN,
+            ..PlaneParams::default()
+        },
+        PlaneParams {
+            support_far_depth_m: 0.0,
+            support_band_m: 0.06,
+            ..PlaneParams::default()
+        },
+    ];
+    for params in &variants {
+        let fit = fit_dominant_plane(&points, &camera, params).expect("the table");
+        let (support, rest) = support_and_rest(&points, &fit, params);
+        let folded = fit_with_support(&points, &camera, params, params).expect("the table");
+        assert_eq!(folded.0, fit, "{params:?}");
+        assert_eq!(folded.1, support, "{params:?}");
+        assert_eq!(folded.2, rest, "{params:?}");
+    }
+    // The negative floor does move points between the sides.
+    let p = &variants[1];
+    let fit = fit_dominant_plane(&points, &camera, p).expect("the table");
+    let margin = fit.removal_margin_m(p);
+    assert!(margin < -p.support_far_depth_m);
+    assert!(points.iter().any(|q| {
+        let s = fit.plane.signed_distance(q);
+        s > margin && s < -p.support_far_depth_m
+    }));
+}
