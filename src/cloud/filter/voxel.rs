@@ -333,8 +333,8 @@ impl Columns {
 /// Written by hand: the voxel grid is on the planner's hot path, and one
 /// counting pass over columns (a table top's column holds one or two
 /// voxels) plus tiny sorts take a fraction of the time of a comparison sort
-/// or a hash map; measured 25–35 % faster than the three-pass LSD radix sort
-/// it replaced, with the same output.
+/// or a hash map; 26–37 % faster than the three-pass LSD radix sort it replaced in a
+/// stand-alone timing on the vase scene (README "Speed"), with the same output.
 struct ColumnSort<'a, K: 'static> {
     scratch: &'static std::thread::LocalKey<std::cell::Cell<Scratch<K>>>,
     columns: &'a Columns,
