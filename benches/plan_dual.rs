@@ -9,8 +9,10 @@
 //! hand camera sits where `plan_scene`'s side camera does, the head camera 1.35 m high and
 //! 0.7 m behind (the dual rig's default): 170.5° apart about the vase's axis, 36 viewpoints.
 //!
-//! Groups, same run: `dual/whole` (the target: under 20 ms), `dual/fused_only` (`plan_fused`:
-//! the viewpoint-dependent part on the already fused cloud), `dual/single_view_hand` (the
+//! Groups, same run: `dual/whole` (the default, robust selection: the target is under 20 ms),
+//! `dual/whole_paper` (the same with `selection = paper`: every view on the whole fused
+//! cloud, Sec. V exactly), `dual/fused_only` (`plan_fused`, default selection: the
+//! viewpoint-dependent part on the already fused cloud), `dual/single_view_hand` (the
 //! single-view `plan` on the hand cloud alone: the baseline).
 //!
 //! Run: `cargo bench --bench plan_dual`.
@@ -22,7 +24,7 @@ use pcagrasp::cloud::Cloud;
 use pcagrasp::cloud::filter::FilterParams;
 use pcagrasp::cloud::synthetic::{revolved_view, table_patch};
 use pcagrasp::geom::{Isometry3, Point3, Vector3};
-use pcagrasp::planner::{PlannerParams, VirtualViewParams, plan, plan_dual, plan_fused};
+use pcagrasp::planner::{PlannerParams, Selection, VirtualViewParams, plan, plan_dual, plan_fused};
 
 /// The vase of `benches/common/scene.rs`: (z, radius) metres before scaling.
 const VASE: [(f64, f64); 5] = [
@@ -106,13 +108,13 @@ fn bench(c: &mut Criterion) {
     let scale = 0.5 * (lo + hi);
     let (head_cloud, hand_cloud) = build(scale);
     let out = plan_dual(&head_cloud, &hand_cloud, &params, &views).expect("finite");
-    let up = out
+    let plane = out
         .hand_filter
         .as_ref()
         .and_then(|f| f.plane)
         .expect("a table")
-        .plane
-        .normal;
+        .plane;
+    let up = plane.normal;
     let single = plan(&hand_cloud, &params).expect("finite").grasp;
     eprintln!(
         "vase scale {scale:.3}: head {} + hand {} raw points; fused {} object points ({} head); \
@@ -130,6 +132,34 @@ fn bench(c: &mut Criterion) {
         single.failure,
         single.points
     );
+    // The robust selection's 3-D thinning (`robust_cell_m`) against the whole fused cloud in
+    // every view, and the paper's selection: the chosen grasp of each.
+    let paper = PlannerParams {
+        selection: Selection::Paper,
+        ..params.clone()
+    };
+    for (name, p, cell) in [
+        ("robust, whole cloud per view", &params, 0.0),
+        ("robust, default cell", &params, views.robust_cell_m),
+        ("robust, 5 mm cell", &params, 0.005),
+        ("paper", &paper, 0.0),
+    ] {
+        let v = VirtualViewParams {
+            robust_cell_m: cell,
+            ..views
+        };
+        let o = plan_dual(&head_cloud, &hand_cloud, p, &v).expect("finite");
+        let g = &o.grasp;
+        let detail = g
+            .stages
+            .iter()
+            .find(|s| s.name == "xoy_balance_views")
+            .map_or(String::new(), |s| s.detail.clone());
+        eprintln!(
+            "{name} ({cell} m): {:?} view {:?} width {:?} ΔZ {:?} position {:?}; {detail}",
+            g.status, o.chosen_view, g.width, g.xoz_dz, g.position
+        );
+    }
     let mut group = c.benchmark_group("dual");
     group.bench_function("whole", |b| {
         b.iter(|| {
@@ -137,6 +167,17 @@ fn bench(c: &mut Criterion) {
                 black_box(&head_cloud),
                 black_box(&hand_cloud),
                 &params,
+                &views,
+            )
+            .expect("finite")
+        })
+    });
+    group.bench_function("whole_paper", |b| {
+        b.iter(|| {
+            plan_dual(
+                black_box(&head_cloud),
+                black_box(&hand_cloud),
+                &paper,
                 &views,
             )
             .expect("finite")
@@ -150,6 +191,7 @@ fn bench(c: &mut Criterion) {
                 &hand,
                 &head,
                 &up,
+                Some(&plane),
                 &params,
                 &views,
             )

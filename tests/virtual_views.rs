@@ -11,7 +11,7 @@ use pcagrasp::cloud::synthetic::{bottle_profile, revolved_view, table_patch};
 use pcagrasp::geom::{Isometry3, Point3, Vector3};
 use pcagrasp::objects::load_object;
 use pcagrasp::planner::virtual_views::{DualPlanOutcome, VirtualViewParams, plan_dual, plan_fused};
-use pcagrasp::planner::{FailureReason, GraspStatus, PlanError, PlannerParams};
+use pcagrasp::planner::{FailureReason, GraspStatus, PlanError, PlannerParams, Selection};
 use pcagrasp::sensor::{ObjectScan, RigKind, ScanParams, scan_object};
 use proptest::prelude::*;
 
@@ -28,6 +28,14 @@ fn camera_at(distance: f64, azimuth: f64, elevation: f64) -> Point3 {
     )
 }
 
+/// The paper's selection: Sec. V as written (the smallest ΔZ over G).
+fn paper() -> PlannerParams {
+    PlannerParams {
+        selection: Selection::Paper,
+        ..PlannerParams::default()
+    }
+}
+
 /// The fused object cloud of the water bottle seen from both cameras (head points first),
 /// 4 mm spacing, 0.5 mm depth noise.
 fn fused_bottle(head: &Point3, hand: &Point3) -> (Vec<Point3>, usize) {
@@ -37,10 +45,12 @@ fn fused_bottle(head: &Point3, hand: &Point3) -> (Vec<Point3>, usize) {
     (fused, num_head)
 }
 
+/// Plans the fused bottle with the paper's selection.
 fn plan_bottle(head: &Point3, hand: &Point3, step_deg: f64) -> DualPlanOutcome {
     let (fused, num_head) = fused_bottle(head, hand);
     let views = VirtualViewParams {
         step_rad: step_deg.to_radians(),
+        ..VirtualViewParams::default()
     };
     plan_fused(
         &fused,
@@ -48,14 +58,15 @@ fn plan_bottle(head: &Point3, hand: &Point3, step_deg: f64) -> DualPlanOutcome {
         hand,
         head,
         &Vector3::z(),
-        &PlannerParams::default(),
+        None,
+        &paper(),
         &views,
     )
     .expect("finite input")
 }
 
 /// The final grasp's ΔZ is the smallest of every view whose best XOY candidate passes the
-/// step 6 limit (the vector G), and it is one of the `views` entries.
+/// step 6 limit (the vector G), and it is one of the `views` entries (paper selection).
 fn check_final_is_min_dz(out: &DualPlanOutcome, params: &PlannerParams) {
     let g = &out.grasp;
     assert_eq!(g.views.len(), out.views.len());
@@ -107,7 +118,7 @@ fn bottle_from_hand_and_head_gives_the_smallest_dz_grasp() {
     );
     assert_eq!(out.views.len(), 34, "0, 5, …, 160°, then θ1 = 162.8°");
     assert!(g.width.unwrap() <= 0.085);
-    check_final_is_min_dz(&out, &PlannerParams::default());
+    check_final_is_min_dz(&out, &paper());
     // A coarser step searches a subset of the same circle (the views at 0 and θ1 agree).
     let coarse = plan_bottle(&head, &hand, 20.0);
     assert_eq!(coarse.views.len(), 10);
@@ -122,9 +133,21 @@ fn bad_input_is_a_typed_error() {
     let head = Point3::new(-0.7, 0.0, 1.35);
     let (mut fused, n) = fused_bottle(&head, &hand);
     let params = PlannerParams::default();
-    let bad_step = VirtualViewParams { step_rad: 0.0 };
+    let bad_step = VirtualViewParams {
+        step_rad: 0.0,
+        ..VirtualViewParams::default()
+    };
     assert!(matches!(
-        plan_fused(&fused, n, &hand, &head, &Vector3::z(), &params, &bad_step),
+        plan_fused(
+            &fused,
+            n,
+            &hand,
+            &head,
+            &Vector3::z(),
+            None,
+            &params,
+            &bad_step
+        ),
         Err(PlanError::InvalidParams {
             field: "step_rad",
             ..
@@ -133,11 +156,21 @@ fn bad_input_is_a_typed_error() {
     fused[7].x = f64::NAN;
     let views = VirtualViewParams::default();
     assert_eq!(
-        plan_fused(&fused, n, &hand, &head, &Vector3::z(), &params, &views).unwrap_err(),
+        plan_fused(
+            &fused,
+            n,
+            &hand,
+            &head,
+            &Vector3::z(),
+            None,
+            &params,
+            &views
+        )
+        .unwrap_err(),
         PlanError::NonFinite { index: 7 }
     );
     // An empty fused cloud is a no_grasp, not an error.
-    let out = plan_fused(&[], 0, &hand, &head, &Vector3::z(), &params, &views).unwrap();
+    let out = plan_fused(&[], 0, &hand, &head, &Vector3::z(), None, &params, &views).unwrap();
     assert_eq!(out.grasp.failure, Some(FailureReason::EmptyCloud));
     // A cloud without a pose cannot be placed by eq. (7).
     let posed = Cloud::in_world(
@@ -174,10 +207,11 @@ fn plan_dual_filters_each_cloud_then_fuses() {
             Isometry3::face_towards(camera, &target, &-Vector3::z()),
         )
     };
-    let params = PlannerParams::default();
+    let params = paper();
+    let (head_cloud, hand_cloud) = (scene(&head, 1), scene(&hand, 2));
     let out = plan_dual(
-        &scene(&head, 1),
-        &scene(&hand, 2),
+        &head_cloud,
+        &hand_cloud,
         &params,
         &VirtualViewParams::default(),
     )
@@ -209,6 +243,53 @@ fn plan_dual_filters_each_cloud_then_fuses() {
         assert!(g.stages.iter().any(|s| s.name == name), "stage {name}");
     }
     check_final_is_min_dz(&out, &params);
+    let robust = plan_dual(
+        &head_cloud,
+        &hand_cloud,
+        &PlannerParams::default(),
+        &VirtualViewParams::default(),
+    )
+    .expect("plans");
+    check_robust_final(&robust, &PlannerParams::default());
+}
+
+/// Under the robust selection the final grasp is the view whose robust choice passed with
+/// the fewest missed preferences, then the smallest ΔZ; it clears the table, and its centre
+/// is its candidate's robust grasp centre.
+fn check_robust_final(out: &DualPlanOutcome, params: &PlannerParams) {
+    let g = &out.grasp;
+    assert_eq!(g.status, GraspStatus::Ok, "{:?} {:?}", g.failure, g.detail);
+    let i = out.chosen_view.expect("ok grasp has a view");
+    let chosen = &out.views[i];
+    let c = chosen.candidate.as_ref().expect("chosen view has g_i");
+    assert!(chosen.failure.is_none() && c.clears_support);
+    assert!(c.xoy_angle <= params.max_xoy_angle_rad && c.xoz_dz < params.max_xoz_dz_m);
+    assert!(
+        [
+            0.0,
+            params.robust.depth_offset_m,
+            -params.robust.max_pull_back_m
+        ]
+        .contains(&c.depth_offset_m)
+    );
+    let key = |v: &pcagrasp::planner::virtual_views::VirtualView| {
+        (
+            v.missed_preferences,
+            v.candidate.as_ref().map_or(f64::INFINITY, |c| c.xoz_dz),
+        )
+    };
+    for v in out.views.iter().filter(|v| v.failure.is_none()) {
+        let (m, dz) = key(v);
+        assert!(
+            (m, dz) >= key(chosen),
+            "view θ = {} beats the chosen one: {m} missed, ΔZ {dz}",
+            v.viewpoint.theta_rad
+        );
+    }
+    let p = Point3::from(v(g.position.expect("position")));
+    let want = chosen.frame.unwrap().to_world(&c.grasp_centre());
+    assert!((p - want).norm() < 1e-12);
+    assert_eq!(Some(g.views[i].camera), Some(g.camera));
 }
 
 /// A simulated dual scan of the water bottle (ray-cast, noiseless), as the experiment
@@ -225,7 +306,7 @@ fn simulated_dual_scan_plans_across_the_bottle() {
     let ObjectScan::Dual(scan) = scan_object(&bottle, &params).expect("scans") else {
         panic!("dual rig");
     };
-    let planner = PlannerParams::default();
+    let planner = paper();
     let out = plan_dual(
         &scan.head,
         &scan.hand,
@@ -236,6 +317,15 @@ fn simulated_dual_scan_plans_across_the_bottle() {
     let g = &out.grasp;
     assert_eq!(g.status, GraspStatus::Ok, "{:?}", g.failure);
     check_final_is_min_dz(&out, &planner);
+    let robust = plan_dual(
+        &scan.head,
+        &scan.hand,
+        &PlannerParams::default(),
+        &VirtualViewParams::default(),
+    )
+    .expect("plans");
+    check_robust_final(&robust, &PlannerParams::default());
+    assert!(robust.grasp.width.unwrap() < 0.075);
     assert!(g.width.unwrap() < 0.075, "width {:?}", g.width);
     // The first viewpoint is the hand camera, the last the head camera.
     let first = out.views.first().unwrap().viewpoint.camera_in_world;
@@ -317,7 +407,7 @@ proptest! {
             prop_assert!(across.norm() >= r0.min(r1) - 1e-9 && across.norm() <= r0.max(r1) + 1e-9);
             prop_assert!(along >= hand_along.min(head_along) - 1e-9 && along <= hand_along.max(head_along) + 1e-9);
         }
-        check_final_is_min_dz(&out, &PlannerParams::default());
+        check_final_is_min_dz(&out, &paper());
     }
 
     /// A rigid motion of the whole scene (fused cloud, both cameras, up) moves the final
@@ -325,11 +415,11 @@ proptest! {
     #[test]
     fn rigid_motion_moves_the_final_grasp(motion in rigid_motion(), (hand, head) in rig_pose()) {
         let (fused, num_head) = fused_bottle(&head, &hand);
-        let params = PlannerParams::default();
         let views = VirtualViewParams::default();
-        let g0 = plan_fused(&fused, num_head, &hand, &head, &Vector3::z(), &params, &views).unwrap().grasp;
+        for params in [paper(), PlannerParams::default()] {
+        let g0 = plan_fused(&fused, num_head, &hand, &head, &Vector3::z(), None, &params, &views).unwrap().grasp;
         let moved: Vec<Point3> = fused.iter().map(|p| motion * p).collect();
-        let g1 = plan_fused(&moved, num_head, &(motion * hand), &(motion * head), &(motion * Vector3::z()), &params, &views)
+        let g1 = plan_fused(&moved, num_head, &(motion * hand), &(motion * head), &(motion * Vector3::z()), None, &params, &views)
             .unwrap()
             .grasp;
         prop_assert_eq!(g0.status, g1.status);
@@ -344,6 +434,7 @@ proptest! {
             }
             prop_assert!((g0.width.unwrap() - g1.width.unwrap()).abs() < 1e-3);
             prop_assert!((g0.xoz_dz.unwrap() - g1.xoz_dz.unwrap()).abs() < 1e-4);
+        }
         }
     }
 }

@@ -243,7 +243,7 @@ pub fn support_clearance(
 
 /// How many of [`RobustParams`]' preferences a candidate misses (0 is best): the
 /// height band, the side clearance, the minimum width.
-fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustParams) -> usize {
+pub fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustParams) -> usize {
     let h = ctx.up_in_object.dot(&c.grasp_centre().coords);
     let [low, high] = ctx.height_range_m;
     let in_band = h >= low + robust.min_height_m && h <= high - robust.min_below_top_m;

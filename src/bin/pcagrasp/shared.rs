@@ -25,6 +25,7 @@ pub fn print_grasp(grasp: &pcagrasp::Grasp) -> anyhow::Result<ExitCode> {
 pub fn view_params(step_deg: f64) -> anyhow::Result<VirtualViewParams> {
     let views = VirtualViewParams {
         step_rad: step_deg.to_radians(),
+        ..VirtualViewParams::default()
     };
     views.validate().context("--step-deg")?;
     Ok(views)

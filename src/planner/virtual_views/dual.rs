@@ -6,16 +6,18 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::view::{VirtualView, plan_view};
+use super::thin::voxel_thin;
+use super::view::{SharedViewInput, VirtualView, plan_view};
 use super::viewpoints::{VirtualViewParams, virtual_viewpoints};
 use crate::cloud::Cloud;
-use crate::cloud::filter::{FilterOutput, filter_scene};
+use crate::cloud::filter::{FilterOutput, Plane, filter_scene};
 use crate::geom::{Point3, Vector3};
 use crate::planner::grasp::{
     FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, ObjectFrameJson, PlaneJson,
 };
 use crate::planner::object_frame::ObjectFrame;
 use crate::planner::pca::{self, Pca};
+use crate::planner::select::Selection;
 use crate::planner::steps::{check_camera, check_points, check_up};
 use crate::planner::{PlanError, PlannerParams};
 use crate::report::{StageReport, millis_since};
@@ -121,12 +123,14 @@ pub fn plan_dual(
     }
     stages.push(fusion);
     let num_head = head_filter.object.len();
+    let support = plane.map(|fit| fit.plane);
     let mut out = plan_fused_checked(
         fused,
         num_head,
         &hand.camera_in_world(),
         &head.camera_in_world(),
         &up_in_world,
+        support.as_ref(),
         params,
         views,
     );
@@ -145,16 +149,19 @@ pub fn plan_dual(
 /// Paper Sec. V from the fused object cloud on (steps 3–7 of [`plan_dual`] without the
 /// filtering): `fused_in_world` is the "big" partial cloud, world frame, metres, its first
 /// `num_head_points` from the head camera; the two camera positions and "up" as in
-/// [`plan_dual`].
+/// [`plan_dual`]; `support_in_world` is the removed table, if known (the robust selection
+/// keeps the fingers and palm off it).
 ///
 /// # Errors
 /// Non-finite points, cameras or up, or bad parameters.
+#[allow(clippy::too_many_arguments)]
 pub fn plan_fused(
     fused_in_world: &[Point3],
     num_head_points: usize,
     hand_camera_in_world: &Point3,
     head_camera_in_world: &Point3,
     up_in_world: &Vector3,
+    support_in_world: Option<&Plane>,
     params: &PlannerParams,
     views: &VirtualViewParams,
 ) -> Result<DualPlanOutcome, PlanError> {
@@ -171,6 +178,7 @@ pub fn plan_fused(
         hand_camera_in_world,
         head_camera_in_world,
         up_in_world,
+        support_in_world,
         params,
         views,
     );
@@ -192,12 +200,14 @@ fn failure_rank(f: FailureReason) -> u8 {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn plan_fused_checked(
     fused: Vec<Point3>,
     num_head_points: usize,
     hand_camera_in_world: &Point3,
     head_camera_in_world: &Point3,
     up_in_world: &Vector3,
+    support_in_world: Option<&Plane>,
     params: &PlannerParams,
     view_params: &VirtualViewParams,
 ) -> DualPlanOutcome {
@@ -307,11 +317,41 @@ fn plan_fused_checked(
             view_params.step_rad.to_degrees()
         ),
     ));
-    // Steps 4–6 at every viewpoint (eq. 8, Figs. 21–24), in parallel, in order.
+    // Steps 4–6 at every viewpoint (eq. 8, Figs. 21–24), in parallel, in order. The paper's
+    // selection moves the whole fused cloud into every frame; the robust one its 3-D
+    // thinning (`VirtualViewParams::robust_cell_m`, README).
     let t = Instant::now();
+    let robust = params.selection == Selection::Robust;
+    let thinned;
+    let view_points: &[Point3] = if robust && view_params.robust_cell_m > 0.0 {
+        thinned = voxel_thin(
+            &fused,
+            &pca.centroid,
+            &pca.eigenvectors,
+            view_params.robust_cell_m,
+        );
+        &thinned
+    } else {
+        &fused
+    };
+    let up = up_in_world.normalize();
+    let mut height_range_m = [f64::INFINITY, f64::NEG_INFINITY];
+    for p in &fused {
+        let h = up.dot(&(p - pca.centroid));
+        height_range_m = [height_range_m[0].min(h), height_range_m[1].max(h)];
+    }
+    let input = SharedViewInput {
+        points_in_world: view_points,
+        pca: &pca,
+        axis_in_world: &axis,
+        up_in_world,
+        support_in_world,
+        height_range_m,
+        params,
+    };
     let views: Vec<VirtualView> = viewpoints
         .par_iter()
-        .map(|vp| plan_view(&fused, &pca, &axis, up_in_world, vp, params))
+        .map(|vp| plan_view(&input, vp))
         .collect();
     let in_g = views
         .iter()
@@ -326,27 +366,36 @@ fn plan_fused_checked(
         t,
         in_g,
         format!(
-            "{in_g} of {} views have a best XOY candidate within {:.3} rad (the vector G)",
+            "{in_g} of {} views have a best XOY candidate within {:.3} rad (the vector G); \
+             each view on {} points",
             views.len(),
-            params.max_xoy_angle_rad
+            params.max_xoy_angle_rad,
+            view_points.len()
         ),
     ));
-    // Step 7 over G (eq. 9–10, Fig. 27): the smallest ΔZ.
+    // Step 7 over G (eq. 9–10, Fig. 27): the smallest ΔZ. The robust selection takes the
+    // views whose robust choice passed (limits, table, `plan_view`), fewest missed
+    // preferences first, then the smallest ΔZ.
     let t = Instant::now();
     let chosen = views
         .iter()
         .enumerate()
         .filter_map(|(i, v)| {
             let c = v.candidate.as_ref()?;
-            (c.xoy_angle <= params.max_xoy_angle_rad).then_some((i, c))
+            let in_g = if robust {
+                v.failure.is_none()
+            } else {
+                c.xoy_angle <= params.max_xoy_angle_rad
+            };
+            in_g.then_some((i, c, v.missed_preferences))
         })
-        .min_by(|(i, a), (j, b)| {
-            a.xoz_dz
-                .total_cmp(&b.xoz_dz)
+        .min_by(|(i, a, ma), (j, b, mb)| {
+            ma.cmp(mb)
+                .then(a.xoz_dz.total_cmp(&b.xoz_dz))
                 .then(a.xoy_angle.total_cmp(&b.xoy_angle))
                 .then(i.cmp(j))
         })
-        .map(|(i, c)| (i, c.xoz_dz));
+        .map(|(i, c, _)| (i, c.xoz_dz));
     let num_points = fused.len();
     out.grasp.views = views.iter().map(|v| v.report(num_points)).collect();
     let failure = match chosen {

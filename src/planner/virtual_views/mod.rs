@@ -48,10 +48,12 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod dual;
+mod thin;
 mod view;
 mod viewpoints;
 
 pub use dual::{DualPlanOutcome, plan_dual, plan_fused};
+pub use thin::voxel_thin;
 pub use view::VirtualView;
 pub use viewpoints::{
     DEFAULT_STEP_DEG, ViewpointFailure, VirtualViewParams, VirtualViewpoint, virtual_viewpoints,

@@ -14,19 +14,37 @@ pub struct VirtualViewParams {
     /// Search step Δθ between consecutive virtual viewpoints about the principal axis,
     /// radians (default 5° = [`DEFAULT_STEP_DEG`]); at least 0.1° and at most 180°.
     pub step_rad: f64,
+    /// Under the robust selection only: the edge of the cubic grid (axes: the fused cloud's
+    /// eigenvectors) on which the fused cloud is thinned once before the views
+    /// ([`voxel_thin`](super::voxel_thin)), metres (default [`DEFAULT_ROBUST_CELL_M`]; 0 =
+    /// every view gets the whole fused cloud, as the paper's selection always does). At
+    /// most 0.05.
+    pub robust_cell_m: f64,
 }
+
+/// Default [`VirtualViewParams::robust_cell_m`], metres: the default `hull_grid_m`, the
+/// resolution each view's 2-D thinning keeps anyway.
+pub const DEFAULT_ROBUST_CELL_M: f64 = 0.005;
 
 impl Default for VirtualViewParams {
     fn default() -> Self {
         VirtualViewParams {
             step_rad: DEFAULT_STEP_DEG.to_radians(),
+            robust_cell_m: DEFAULT_ROBUST_CELL_M,
         }
     }
 }
 
 impl VirtualViewParams {
-    /// [`PlanError::InvalidParams`] (field `step_rad`) unless 0.1° ≤ Δθ ≤ 180°.
+    /// [`PlanError::InvalidParams`] (field `step_rad`) unless 0.1° ≤ Δθ ≤ 180°, (field
+    /// `robust_cell_m`) unless 0 ≤ `robust_cell_m` ≤ 0.05 m.
     pub fn validate(&self) -> Result<(), PlanError> {
+        if !(self.robust_cell_m >= 0.0 && self.robust_cell_m <= 0.05) {
+            return Err(PlanError::InvalidParams {
+                field: "robust_cell_m",
+                message: format!("{} m is outside [0, 0.05]", self.robust_cell_m),
+            });
+        }
         let lo = 0.1f64.to_radians();
         let hi = std::f64::consts::PI;
         if self.step_rad.is_finite() && self.step_rad >= lo && self.step_rad <= hi {
@@ -180,7 +198,10 @@ mod tests {
     #[test]
     fn step_is_validated() {
         for bad in [0.0, -1.0, f64::NAN, 4.0, 1e-5] {
-            let p = VirtualViewParams { step_rad: bad };
+            let p = VirtualViewParams {
+                step_rad: bad,
+                ..VirtualViewParams::default()
+            };
             assert!(matches!(
                 p.validate(),
                 Err(PlanError::InvalidParams {
