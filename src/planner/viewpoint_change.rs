@@ -34,7 +34,11 @@
 //! 5. **The new sensor point** (eq. 6): the old one rotated by β about the principal axis
 //!    through the centroid ([`rotation_matrix`], the paper's matrix, which is Rodrigues'
 //!    formula); the camera looks at the centroid. Its distance to the axis and its height
-//!    along the axis are kept.
+//!    along the axis are kept. *Choice (the paper has no table):* when that point would lie
+//!    less than [`ViewpointParams::min_height_above_support_m`] above the removed table, the
+//!    rotation goes the other way round to the same line, β − π·sign β (the view direction
+//!    then lies along the same normal or tangent, from the object's other side; −β itself
+//!    would turn the view away from it); when both are under the table there is no move.
 //!
 //! Triggered after the failures of steps 5, 6 and 7 (`too_wide`, `unbalanced_xoy`,
 //! `unbalanced_xoz`). *Deviation from paper:* the paper triggers it only after step 7; the
@@ -111,7 +115,8 @@ pub enum NoNextView {
     /// rule would put it.
     AlreadyThere,
     /// The rotated sensor point would lie below [`ViewpointParams::min_height_above_support_m`]
-    /// over the support plane (a lying object's axis is horizontal).
+    /// over the support plane both ways round (β and β − π·sign β; a lying object's axis is
+    /// horizontal).
     BelowSupport,
 }
 
@@ -172,6 +177,9 @@ pub struct ViewpointChange {
     pub old_camera_in_world: Point3,
     /// The sensor point after the move, eq. (6).
     pub new_camera_in_world: Point3,
+    /// True when the rotation by the rule's β would have put the sensor under the table and
+    /// `beta_rad` is the other way round to the same line, β − π·sign β (module docs, step 5).
+    pub other_way_round: bool,
 }
 
 impl ViewpointChange {
@@ -409,19 +417,33 @@ pub fn next_viewpoint(
     let old_camera_in_world = Point3::from(grasp.camera);
     let centroid_in_world = frame.origin_in_world;
     let axis_in_world = frame.y_in_world;
-    let new_camera_in_world = rotate_about_axis(
-        &old_camera_in_world,
-        &centroid_in_world,
-        &axis_in_world,
-        beta_rad,
-    ); // eq. (6)
-    if let Some(support) = &grasp.support_plane {
-        let height =
-            Vector3::from(support.normal).dot(&new_camera_in_world.coords) + support.offset;
-        if !(height >= params.min_height_above_support_m) {
-            return Err(NoNextView::BelowSupport);
-        }
-    }
+    let rotated = |beta: f64| {
+        rotate_about_axis(
+            &old_camera_in_world,
+            &centroid_in_world,
+            &axis_in_world,
+            beta,
+        )
+    }; // eq. (6)
+    let above_support = |camera: &Point3| {
+        grasp.support_plane.as_ref().is_none_or(|support| {
+            let height = Vector3::from(support.normal).dot(&camera.coords) + support.offset;
+            height >= params.min_height_above_support_m
+        })
+    };
+    // β first; when that camera would be under the table, the other way round to the same
+    // line (β − π·sign β): the view direction then lies along the same target line (the
+    // plane's normal or tangent), seen from the object's other side.
+    let other_way = beta_rad - std::f64::consts::PI.copysign(beta_rad);
+    let (beta_rad, new_camera_in_world, other_way_round) =
+        match [(beta_rad, false), (other_way, true)]
+            .into_iter()
+            .map(|(beta, other)| (beta, rotated(beta), other))
+            .find(|(_, camera, _)| above_support(camera))
+        {
+            Some(found) => found,
+            None => return Err(NoNextView::BelowSupport),
+        };
     Ok(ViewpointChange {
         area,
         main_plane: plane,
@@ -432,6 +454,7 @@ pub fn next_viewpoint(
         centroid_in_world,
         old_camera_in_world,
         new_camera_in_world,
+        other_way_round,
     })
 }
 

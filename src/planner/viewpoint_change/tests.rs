@@ -1,6 +1,7 @@
 //! Unit tests of [`super`] (`viewpoint_change`).
 
 use super::*;
+use crate::planner::grasp::PlaneJson;
 use crate::planner::plan_object;
 use std::f64::consts::FRAC_PI_2;
 
@@ -222,5 +223,53 @@ fn no_move_without_a_frame_or_after_a_grasp() {
     assert_eq!(
         next_viewpoint(&empty, &params, &ViewpointParams::default()),
         Err(NoNextView::NoObjectFrame)
+    );
+}
+
+/// When the rule's rotation β would put the sensor under the support plane, the move goes
+/// the other way round to the same line (β − π·sign β); when both are under it, no move.
+/// The box view of [`narrow_dominant_face_gives_the_normal_move`], with a support plane
+/// through the centroid whose normal points at the camera the β rotation would avoid.
+#[test]
+fn under_the_table_turns_the_other_way_round() {
+    let size = [0.08, 0.07, 0.19];
+    let off = 40f64.to_radians();
+    let eye = Point3::new(0.6 * off.sin(), 0.6 * off.cos(), 0.15);
+    let params = PlannerParams::default();
+    let mut first = plan_object(
+        &box_view(size, 0.0, &eye, 0.004),
+        &eye,
+        &Vector3::z(),
+        &params,
+    )
+    .expect("valid input");
+    let vp = ViewpointParams::default();
+    let rule = next_viewpoint(&first, &params, &vp).expect("a move");
+    assert!(!rule.other_way_round);
+    let c = rule.centroid_in_world;
+    // A plane through the centroid with the rule's new camera on its lower side.
+    let away = c - rule.new_camera_in_world;
+    let normal = Vector3::new(away.x, away.y, 0.0).normalize();
+    first.grasp.support_plane = Some(PlaneJson {
+        normal: normal.into(),
+        offset: -normal.dot(&c.coords),
+    });
+    let turned = next_viewpoint(&first, &params, &vp).expect("the other way round");
+    assert!(turned.other_way_round);
+    let want = rule.beta_rad - std::f64::consts::PI.copysign(rule.beta_rad);
+    assert!((turned.beta_rad - want).abs() < 1e-12);
+    // The same line through the axis, from the other side.
+    let (a, b) = (rule.new_camera_in_world - c, turned.new_camera_in_world - c);
+    let (a, b) = (Vector3::new(a.x, a.y, 0.0), Vector3::new(b.x, b.y, 0.0));
+    assert!((a.normalize() + b.normalize()).norm() < 1e-9);
+    assert!((turned.new_camera_in_world.z - rule.new_camera_in_world.z).abs() < 1e-3);
+    // A plane both cameras lie under (its normal along the axis, above the cameras).
+    first.grasp.support_plane = Some(PlaneJson {
+        normal: [0.0, 0.0, 1.0],
+        offset: -1.0,
+    });
+    assert_eq!(
+        next_viewpoint(&first, &params, &vp),
+        Err(NoNextView::BelowSupport)
     );
 }
