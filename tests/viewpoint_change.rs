@@ -9,7 +9,9 @@ use std::f64::consts::FRAC_PI_2;
 
 use pcagrasp::cloud::synthetic::box_view;
 use pcagrasp::experiment::ScanRequest;
-use pcagrasp::experiment::closed_loop::{ClosedLoopParams, plan_with_viewpoint_changes};
+use pcagrasp::experiment::closed_loop::{
+    ClosedLoopParams, plan_with_viewpoint_changes, plan_with_viewpoint_changes_from,
+};
 use pcagrasp::geom::{Isometry3, Point3, Vector3};
 use pcagrasp::planner::viewpoint_change::ViewMove;
 use pcagrasp::planner::{
@@ -132,7 +134,31 @@ fn oatmeal_box_too_wide_at_the_first_view_grasped_at_the_second() {
         g.stages.clear();
         g
     };
-    assert_eq!(strip(again.grasp), strip(run.grasp));
+    assert_eq!(strip(again.grasp), strip(run.grasp.clone()));
+    // Given a first scan (another noise seed), the loop plans on it instead of scanning
+    // view 0 again.
+    let given = pcagrasp::sensor::scan_object_in(
+        &scene,
+        &object,
+        &pcagrasp::sensor::ScanParams {
+            camera_in_world: Some(request.camera_in_world),
+            noise: NoiseModel::kinect(),
+            seed: 99,
+            ..Default::default()
+        },
+    )
+    .expect("scans");
+    let from = plan_with_viewpoint_changes_from(&request, &ClosedLoopParams::default(), &given)
+        .expect("runs");
+    let own = pcagrasp::planner::plan(given.planning_cloud(), &planner).expect("plans");
+    assert_eq!(from.views[0].scanned_points, given.planning_cloud().len());
+    assert_eq!(from.views[0].scan_ms, 0.0);
+    assert_eq!(
+        strip(from.views[0].grasp.clone()).xoy_angle,
+        own.grasp.xoy_angle
+    );
+    assert_eq!(from.views[0].grasp.points, own.grasp.points);
+    assert_ne!(from.views[0].grasp.points, run.views[0].grasp.points);
 }
 
 /// `pcagrasp grasp --max-views K`: K = 1 is the single view (no grasp, with the suggested

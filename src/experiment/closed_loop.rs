@@ -20,7 +20,7 @@ use crate::planner::{
     plan,
 };
 use crate::report::millis_since;
-use crate::sensor::{ScanParams, scan_object_in, splitmix64_finalize};
+use crate::sensor::{ObjectScan, ScanParams, scan_object_in, splitmix64_finalize};
 
 use super::error::ExperimentError;
 use super::runner::{ScanPlan, ScanRequest, noise_seed};
@@ -180,6 +180,29 @@ pub fn plan_with_viewpoint_changes(
     req: &ScanRequest<'_>,
     params: &ClosedLoopParams,
 ) -> Result<ClosedLoopPlan, ExperimentError> {
+    run_loop(req, params, None)
+}
+
+/// [`plan_with_viewpoint_changes`] whose view 0 is `first`, a scan the caller already made
+/// from `req`'s camera (the reproduction's own scan, with its own noise seed), instead of
+/// scanning it again; views 1 and later are scanned as there. `first` must be a single
+/// camera's scan (the closed loop moves one camera); its `scan_ms` counts as 0 here.
+///
+/// # Errors
+/// As [`plan_with_viewpoint_changes`].
+pub fn plan_with_viewpoint_changes_from(
+    req: &ScanRequest<'_>,
+    params: &ClosedLoopParams,
+    first: &ObjectScan,
+) -> Result<ClosedLoopPlan, ExperimentError> {
+    run_loop(req, params, Some(first))
+}
+
+fn run_loop(
+    req: &ScanRequest<'_>,
+    params: &ClosedLoopParams,
+    first: Option<&ObjectScan>,
+) -> Result<ClosedLoopPlan, ExperimentError> {
     let name = || req.object.name.clone();
     let mut views: Vec<ViewScan> = Vec::new();
     let mut camera_in_world = req.camera_in_world;
@@ -195,15 +218,27 @@ pub fn plan_with_viewpoint_changes(
             ..ScanParams::default()
         };
         let (_, target) = crate::sensor::scan_view(req.object, &scan_params);
-        let scan = scan_object_in(req.scene, req.object, &scan_params).map_err(|source| {
-            ExperimentError::Sensor {
-                object: name(),
-                viewpoint: req.viewpoint,
-                source,
+        let scanned;
+        let scan = match (k, first) {
+            (0, Some(given)) => given,
+            _ => {
+                scanned =
+                    scan_object_in(req.scene, req.object, &scan_params).map_err(|source| {
+                        ExperimentError::Sensor {
+                            object: name(),
+                            viewpoint: req.viewpoint,
+                            source,
+                        }
+                    })?;
+                &scanned
             }
-        })?;
+        };
         let cloud = scan.planning_cloud();
-        let scan_ms = millis_since(t);
+        let scan_ms = if k == 0 && first.is_some() {
+            0.0
+        } else {
+            millis_since(t)
+        };
         let t = Instant::now();
         let outcome = plan(cloud, req.planner).map_err(|source| ExperimentError::Plan {
             object: name(),

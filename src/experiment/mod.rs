@@ -40,7 +40,10 @@ pub mod summary;
 pub mod tables;
 pub mod write;
 
-pub use closed_loop::{ClosedLoopParams, ClosedLoopPlan, ViewScan, plan_with_viewpoint_changes};
+pub use closed_loop::{
+    ClosedLoopParams, ClosedLoopPlan, ViewScan, plan_with_viewpoint_changes,
+    plan_with_viewpoint_changes_from,
+};
 pub use config::{Experiment, RawExperiment};
 pub use error::ExperimentError;
 pub use runner::{

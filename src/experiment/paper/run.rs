@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::experiment::closed_loop::{ClosedLoopParams, plan_with_viewpoint_changes};
+use crate::experiment::closed_loop::{ClosedLoopParams, plan_with_viewpoint_changes_from};
 use crate::experiment::{ExperimentError, ScanRequest, trial_seed, viewpoint_for};
 use crate::geom::{Isometry3, Point3};
 use crate::objects::ObjectModel;
@@ -109,8 +109,9 @@ fn noise_seed(seed: u64) -> u64 {
 /// grasp, the single-view trace when there is one (Fig. 6 reads its candidates) and the
 /// planning time, milliseconds:
 /// - `single_view`: [`crate::planner::plan`] on the camera's cloud (Sec. II.B, steps 1–7);
-/// - `viewpoint_change`: the closed loop of Sec. II.C ([`plan_with_viewpoint_changes`]):
-///   on a `no_grasp` the simulated camera moves by eq. (6), scans and plans again, up to
+/// - `viewpoint_change`: the closed loop of Sec. II.C ([`plan_with_viewpoint_changes_from`]:
+///   view 0 is this job's scan): on a `no_grasp` the simulated camera moves by eq. (6),
+///   scans and plans again, up to
 ///   [`ClosedLoopParams::default`]'s views; the grasp's `views` lists the real views;
 /// - `virtual_views`: [`plan_dual`] on the head and hand clouds (Sec. V): both filtered,
 ///   fused, searched from virtual viewpoints, the smallest ΔZ; `views` feeds Fig. 27.
@@ -131,7 +132,7 @@ fn plan_route(
             Ok((out.grasp, None))
         }
         (Strategy::ViewpointChange, ObjectScan::Single(_)) => {
-            let run = plan_with_viewpoint_changes(req, &ClosedLoopParams::default())?;
+            let run = plan_with_viewpoint_changes_from(req, &ClosedLoopParams::default(), scan)?;
             Ok((run.grasp, None))
         }
         _ => {
@@ -217,7 +218,7 @@ impl Context<'_> {
         let t = Instant::now();
         let (grasp, trace) = plan_route(&req, &scan, spec.strategy)?;
         // Timing: the median of repeated plans of the same clouds (wall time: timing.csv
-        // only). The closed loop re-scans, so it is timed once, scans included.
+        // only). The closed loop scans its later views, so it is timed once, those included.
         let repeats = if spec.strategy == Strategy::ViewpointChange {
             1
         } else {
