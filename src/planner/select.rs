@@ -48,9 +48,14 @@ impl std::str::FromStr for Selection {
     }
 }
 
-/// Tuning of [`Selection::Robust`]. The gripper envelope defaults are the
-/// simulated parallel jaw's (`objects/grippers/parallel_jaw.urdf`) and the trial
-/// protocol's pre-grasp (README "Physics trial protocol"). Not in the paper.
+/// Tuning of [`Selection::Robust`]. Not in the paper.
+///
+/// The gripper envelope (`finger_*`, `palm_*`) comes from the gripper actually used
+/// (`sim::Gripper::planner_params`, which the experiments and `pcagrasp grasp` take); its
+/// defaults, used by `pcagrasp plan` (no gripper file), are what that function reads from
+/// the simulated parallel jaw (`objects/grippers/parallel_jaw.urdf`). `open_margin_m` and
+/// `pre_grasp_distance_m` are the trial protocol's pre-grasp (README "Physics trial
+/// protocol").
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobustParams {
@@ -75,7 +80,8 @@ pub struct RobustParams {
     /// Distance the palm travels along `approach` from the pre-grasp, metres
     /// (default 0.05).
     pub pre_grasp_distance_m: f64,
-    /// Finger thickness along `closing`, metres (default 0.008).
+    /// Finger thickness along `closing`, from its inner face, metres (default 0.016: the
+    /// parallel jaw's 8 mm pad and the 8 mm stem beside it).
     pub finger_thickness_m: f64,
     /// Finger tip ahead of the grasp centre (the pad centre) along `approach`,
     /// metres (default 0.01).
@@ -114,7 +120,7 @@ impl Default for RobustParams {
             min_width_m: 0.015,
             open_margin_m: 0.02,
             pre_grasp_distance_m: 0.05,
-            finger_thickness_m: 0.008,
+            finger_thickness_m: 0.016,
             finger_tip_m: 0.01,
             finger_base_m: 0.045,
             palm_depth_m: 0.04,

@@ -51,6 +51,7 @@ use rapier3d_urdf::urdf_rs;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfRobot};
 
 use crate::planner::PlannerParams;
+use crate::planner::select::RobustParams;
 use crate::sim::error::GripperLoadError;
 
 /// One finger joint, as read from the URDF.
@@ -338,15 +339,55 @@ impl Gripper {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("objects/grippers/parallel_jaw.urdf")
     }
 
-    /// The planner's gripper figures from this URDF: G_r (step 5) = `max_opening_m`, and the
-    /// window height (step 6) = `finger_pad_height_m`; everything else at its default.
+    /// The planner's gripper figures from this URDF: G_r (step 5) = `max_opening_m`, the
+    /// window height (step 6) = `finger_pad_height_m`, and the robust selection's finger and
+    /// palm envelope ([`Gripper::robust_envelope`]); everything else at its default.
     // The planner's other fields (added by the planner work) keep their defaults.
     #[allow(clippy::needless_update)]
     pub fn planner_params(&self) -> PlannerParams {
         PlannerParams {
             gripper_range_m: self.max_opening_m,
             finger_pad_height_m: self.finger_pad_height_m,
+            robust: self.robust_envelope(),
             ..Default::default()
+        }
+    }
+
+    /// The robust selection's gripper envelope ([`RobustParams`]' `finger_*` and `palm_*`)
+    /// from the colliders at q = 0, in the grasp frame (origin at the TCP; `approach`,
+    /// `closing`, pad axis): the leader finger's box (all its colliders: thickness along
+    /// `closing` from its inner face, tip ahead of and base behind the TCP along `approach`)
+    /// and the palm's (its depth from its back to the finger base, its half-extents along
+    /// `closing` and the pad axis). The other fields keep their defaults.
+    pub fn robust_envelope(&self) -> RobustParams {
+        let v = |a: [f64; 3]| Vector::new(a[0] as f32, a[1] as f32, a[2] as f32);
+        let (closing, approach) = (v(self.closing_in_palm), v(self.approach_in_palm));
+        let height_axis = closing.cross(approach);
+        // Grasp frame (x = pad axis, y = closing, z = approach), origin at the TCP.
+        let rotation =
+            Rotation::from_mat3(&Mat3::from_cols(height_axis, closing, approach)).inverse();
+        let grasp_from_palm = Pose::from_parts(-(rotation * v(self.tcp_in_palm)), rotation);
+        let palm_from_world = self.robot.links[self.palm_index].body.position().inverse();
+        let aabb_of = |link: usize| {
+            let link = &self.robot.links[link];
+            let colliders: Vec<&Collider> = link.colliders.iter().map(|c| &c.collider).collect();
+            aabb_in(
+                &(palm_from_world * *link.body.position()),
+                &colliders,
+                &grasp_from_palm,
+            )
+        };
+        let finger = aabb_of(self.fingers[0].link_index);
+        let palm = aabb_of(self.palm_index);
+        let finger_base_m = -finger.mins.z as f64;
+        RobustParams {
+            finger_thickness_m: (finger.maxs.y - finger.mins.y) as f64,
+            finger_tip_m: finger.maxs.z as f64,
+            finger_base_m,
+            palm_depth_m: (-finger_base_m - palm.mins.z as f64).max(0.0),
+            palm_half_width_m: palm.mins.y.abs().max(palm.maxs.y.abs()) as f64,
+            palm_half_height_m: palm.mins.x.abs().max(palm.maxs.x.abs()) as f64,
+            ..RobustParams::default()
         }
     }
 }
@@ -397,6 +438,28 @@ mod tests {
         }
         assert_abs_diff_eq!(g.fingers[0].mass_kg, 0.1);
         assert_abs_diff_eq!(g.fingers[1].mass_kg, 0.1);
+        // The robust selection's envelope: the URDF's finger (8 mm pad and 8 mm stem beside
+        // it, 55 mm from the joint to the tip) and palm block (40 × 120 × 40 mm), which are
+        // RobustParams' defaults.
+        let e = g.robust_envelope();
+        let d = RobustParams::default();
+        assert_abs_diff_eq!(e.finger_thickness_m, 0.016, epsilon = 1e-6);
+        assert_abs_diff_eq!(e.finger_tip_m, 0.01, epsilon = 1e-6);
+        assert_abs_diff_eq!(e.finger_base_m, 0.045, epsilon = 1e-6);
+        assert_abs_diff_eq!(e.palm_depth_m, 0.04, epsilon = 1e-6);
+        assert_abs_diff_eq!(e.palm_half_width_m, 0.06, epsilon = 1e-6);
+        assert_abs_diff_eq!(e.palm_half_height_m, 0.02, epsilon = 1e-6);
+        for (got, want) in [
+            (e.finger_thickness_m, d.finger_thickness_m),
+            (e.finger_tip_m, d.finger_tip_m),
+            (e.finger_base_m, d.finger_base_m),
+            (e.palm_depth_m, d.palm_depth_m),
+            (e.palm_half_width_m, d.palm_half_width_m),
+            (e.palm_half_height_m, d.palm_half_height_m),
+        ] {
+            assert_abs_diff_eq!(got, want, epsilon = 1e-6);
+        }
+        assert_eq!(p.robust, e);
     }
 
     #[test]
