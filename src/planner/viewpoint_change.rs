@@ -51,6 +51,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::error::PlanError;
 use super::force_balance::ContactSums;
 use super::grasp::{FailureReason, GraspStatus, NextView};
 use super::params::PlannerParams;
@@ -86,6 +87,68 @@ impl Default for ViewpointParams {
             min_rotation_rad: 5f64.to_radians(),
             min_height_above_support_m: 0.05,
         }
+    }
+}
+
+impl ViewpointParams {
+    /// The keys [`ViewpointParams::set`] knows (`pcagrasp grasp --viewpoint-param KEY=VALUE`).
+    pub const KEYS: [&'static str; 5] = [
+        "plane_tolerance_m",
+        "max_hypothesis_points",
+        "min_rotation_rad",
+        "min_rotation_deg",
+        "min_height_above_support_m",
+    ];
+
+    /// Sets one field from text (`min_rotation_deg` sets `min_rotation_rad` in degrees),
+    /// then checks the whole: [`PlanError::InvalidParams`] naming the field when the key is
+    /// unknown, the value is not a number, or it is out of range (the tolerance and the
+    /// rotation finite and ≥ 0, the rotation at most π/2, at least 2 hypothesis points, the
+    /// height finite). Unchanged on error.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), PlanError> {
+        let field = Self::KEYS
+            .iter()
+            .copied()
+            .find(|k| *k == key)
+            .ok_or_else(|| PlanError::InvalidParams {
+                field: "viewpoint",
+                message: format!("unknown key {key:?} (one of {})", Self::KEYS.join(", ")),
+            })?;
+        let bad = |message: String| PlanError::InvalidParams { field, message };
+        let num = || {
+            value
+                .trim()
+                .parse::<f64>()
+                .map_err(|_| bad(format!("{value:?} is not a number")))
+        };
+        let mut next = self.clone();
+        match field {
+            "plane_tolerance_m" => next.plane_tolerance_m = num()?,
+            "max_hypothesis_points" => {
+                next.max_hypothesis_points = value
+                    .trim()
+                    .parse()
+                    .map_err(|_| bad(format!("{value:?} is not a count")))?
+            }
+            "min_rotation_rad" => next.min_rotation_rad = num()?,
+            "min_rotation_deg" => next.min_rotation_rad = num()?.to_radians(),
+            _ => next.min_height_above_support_m = num()?,
+        }
+        let ok = match field {
+            "plane_tolerance_m" => {
+                next.plane_tolerance_m.is_finite() && next.plane_tolerance_m >= 0.0
+            }
+            "max_hypothesis_points" => next.max_hypothesis_points >= 2,
+            "min_rotation_rad" | "min_rotation_deg" => {
+                next.min_rotation_rad >= 0.0 && next.min_rotation_rad <= std::f64::consts::FRAC_PI_2
+            }
+            _ => next.min_height_above_support_m.is_finite(),
+        };
+        if !ok {
+            return Err(bad(format!("{value} is out of range")));
+        }
+        *self = next;
+        Ok(())
     }
 }
 

@@ -213,6 +213,11 @@ pub struct GraspArgs {
     /// Override a planner parameter, as for `plan` (e.g. `--param selection=paper`).
     #[arg(long = "param", value_name = "KEY=VALUE")]
     pub params: Vec<String>,
+    /// Override a viewpoint-change parameter (paper Sec. II.C; README "Viewpoint change"):
+    /// plane_tolerance_m, max_hypothesis_points, min_rotation_deg (or min_rotation_rad),
+    /// min_height_above_support_m; e.g. `--viewpoint-param min_rotation_deg=10`.
+    #[arg(long = "viewpoint-param", value_name = "KEY=VALUE")]
+    pub viewpoint_params: Vec<String>,
 }
 
 #[derive(clap::Args, Debug)]

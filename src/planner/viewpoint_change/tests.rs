@@ -273,3 +273,33 @@ fn under_the_table_turns_the_other_way_round() {
         Err(NoNextView::BelowSupport)
     );
 }
+
+#[test]
+fn params_are_set_by_key_and_checked() {
+    let mut p = ViewpointParams::default();
+    p.set("min_rotation_deg", "10").expect("valid");
+    assert!((p.min_rotation_rad - 10f64.to_radians()).abs() < 1e-15);
+    p.set("max_hypothesis_points", "12").expect("valid");
+    assert_eq!(p.max_hypothesis_points, 12);
+    p.set("min_height_above_support_m", "0.1").expect("valid");
+    assert_eq!(p.min_height_above_support_m, 0.1);
+    let before = p.clone();
+    for (key, value, field) in [
+        ("plane_tolerance_m", "-1", "plane_tolerance_m"),
+        ("plane_tolerance_m", "abc", "plane_tolerance_m"),
+        ("max_hypothesis_points", "1", "max_hypothesis_points"),
+        ("min_rotation_deg", "100", "min_rotation_deg"),
+        (
+            "min_height_above_support_m",
+            "NaN",
+            "min_height_above_support_m",
+        ),
+        ("min_rotation", "5", "viewpoint"),
+    ] {
+        match p.set(key, value) {
+            Err(PlanError::InvalidParams { field: f, .. }) => assert_eq!(f, field, "{key}={value}"),
+            other => panic!("{key}={value}: {other:?}"),
+        }
+        assert_eq!(p, before, "unchanged on error");
+    }
+}
