@@ -543,3 +543,56 @@ fn cli_plans_the_dual_scan_files_and_draws_fig24_and_fig27() {
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("--step-deg"));
 }
+
+/// A squat can (7.6 cm across, 5 cm tall) seen by both cameras: the fused cloud is round
+/// (λ1/λ2 < 1.2), so Sec. V has no principal axis and the paper's selection gives no grasp;
+/// the robust selection then plans the hand camera's own object points as the single-view
+/// planner does (its axis fallback), the same grasp as `plan` on the hand cloud.
+#[test]
+fn robust_falls_back_to_the_hand_view_when_no_virtual_view_plans() {
+    let can = [(0.0, 0.038), (0.05, 0.038)];
+    let hand = camera_at(0.6, -0.8, 0.6);
+    let head = Point3::new(-0.7, 0.0, 1.35);
+    let scene = |camera: &Point3, seed: u64| {
+        let mut pts = revolved_view(&can, camera, 0.002, 0.0005, seed);
+        pts.extend(
+            table_patch(0.8, 0.005, 0.0005, seed + 10)
+                .into_iter()
+                .filter(|p| p.x * p.x + p.y * p.y > 0.04 * 0.04),
+        );
+        let target = Point3::new(0.0, 0.0, 0.025);
+        Cloud::in_world(
+            pts,
+            Isometry3::face_towards(camera, &target, &-Vector3::z()),
+        )
+    };
+    let (head_cloud, hand_cloud) = (scene(&head, 1), scene(&hand, 2));
+    let views = VirtualViewParams::default();
+    let paper_out = plan_dual(&head_cloud, &hand_cloud, &paper(), &views).expect("plans");
+    assert_eq!(
+        paper_out.grasp.failure,
+        Some(FailureReason::NoPrincipalAxis),
+        "{:?}",
+        paper_out.grasp.detail
+    );
+    assert!(!paper_out.from_hand_view);
+    let robust = PlannerParams::default();
+    let out = plan_dual(&head_cloud, &hand_cloud, &robust, &views).expect("plans");
+    let g = &out.grasp;
+    assert_eq!(g.status, GraspStatus::Ok, "{:?} {:?}", g.failure, g.detail);
+    assert!(out.from_hand_view && out.chosen_view.is_none());
+    assert!(
+        g.stages
+            .iter()
+            .any(|s| s.name == "hand_view" && s.count == 1)
+    );
+    g.validate().expect("contract grasp");
+    let single = pcagrasp::planner::plan(&hand_cloud, &robust)
+        .expect("plans")
+        .grasp;
+    assert_eq!(single.status, GraspStatus::Ok);
+    assert_eq!(g.position, single.position);
+    assert_eq!(g.approach, single.approach);
+    assert_eq!(g.width, single.width);
+    assert_eq!(g.camera, single.camera);
+}

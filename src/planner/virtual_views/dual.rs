@@ -9,8 +9,8 @@ use rayon::prelude::*;
 use super::thin::voxel_thin;
 use super::view::{SharedViewInput, VirtualView, plan_view};
 use super::viewpoints::{VirtualViewParams, virtual_viewpoints};
-use crate::cloud::Cloud;
 use crate::cloud::filter::{FilterOutput, Plane, filter_scene};
+use crate::cloud::{Cloud, UpSource};
 use crate::geom::{Point3, Vector3};
 use crate::planner::grasp::{
     FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, ObjectFrameJson, PlaneJson,
@@ -18,7 +18,7 @@ use crate::planner::grasp::{
 use crate::planner::object_frame::ObjectFrame;
 use crate::planner::pca::{self, Pca};
 use crate::planner::select::Selection;
-use crate::planner::steps::{check_camera, check_points, check_up};
+use crate::planner::steps::{check_camera, check_points, check_up, plan_checked};
 use crate::planner::{PlanError, PlannerParams};
 use crate::report::{StageReport, millis_since};
 
@@ -48,6 +48,9 @@ pub struct DualPlanOutcome {
     pub head_filter: Option<FilterOutput>,
     /// Step 1 on the hand camera's cloud ([`plan_dual`] only).
     pub hand_filter: Option<FilterOutput>,
+    /// True when no virtual viewpoint gave a grasp and the grasp is the robust single-view
+    /// plan of the hand camera's own object points ([`plan_dual`], robust selection only).
+    pub from_hand_view: bool,
 }
 
 /// Paper Sec. V on the head and hand clouds: filter each, fuse, PCA once, the virtual
@@ -57,6 +60,13 @@ pub struct DualPlanOutcome {
 /// `VIEWPOINT`, as `pcagrasp scan --rig dual` writes them. "Up" (the principal axis's sign)
 /// is the normal of the table removed from the hand cloud, else from the head cloud, else
 /// world +Z. `millis` covers all of it, both filters included.
+///
+/// Deviation from paper (robust selection only): when no virtual viewpoint gives a grasp,
+/// the hand camera's own object points are planned as the single-view planner does (steps
+/// 3–7 with its axis fallback and turned views; [`crate::planner::plan`] on the hand cloud
+/// gives the same grasp), so the two cameras plan at least where the hand camera alone
+/// does; `from_hand_view` and the stage `hand_view` say so, `views` still lists the virtual
+/// viewpoints (README "Two cameras and virtual viewpoints").
 ///
 /// # Errors
 /// [`PlanError::UnknownCameraPose`] when a cloud has no pose, and the checks of
@@ -135,6 +145,51 @@ pub fn plan_dual(
         views,
     );
     stages.append(&mut out.grasp.stages);
+    if params.selection == Selection::Robust && out.grasp.status != GraspStatus::Ok {
+        let t = Instant::now();
+        let hand_up = hand_filter
+            .plane
+            .map(|fit| fit.plane.normal)
+            .unwrap_or(hand.up_in_world);
+        let up_known = hand_filter.plane.is_some() || hand.up_source != UpSource::CameraMinusY;
+        let single = plan_checked(
+            &hand_filter.object,
+            &hand.camera_in_world(),
+            &hand_up,
+            up_known,
+            hand_filter.plane.as_ref().map(|fit| &fit.plane),
+            params,
+            t,
+        )
+        .grasp;
+        let detail = format!(
+            "no virtual viewpoint gave a grasp ({:?}); the hand camera's own view: {:?} {:?}",
+            out.grasp.failure, single.status, single.failure
+        );
+        stages.push(StageReport::since(
+            "hand_view",
+            t,
+            usize::from(single.status == GraspStatus::Ok),
+            detail.clone(),
+        ));
+        if single.status == GraspStatus::Ok {
+            let g = &mut out.grasp;
+            g.status = single.status;
+            g.failure = None;
+            g.position = single.position;
+            g.approach = single.approach;
+            g.closing = single.closing;
+            g.width = single.width;
+            g.xoy_angle = single.xoy_angle;
+            g.xoz_dz = single.xoz_dz;
+            g.object_frame = single.object_frame;
+            g.camera = single.camera;
+            g.up = single.up;
+            g.detail = Some(detail);
+            out.chosen_view = None;
+            out.from_hand_view = true;
+        }
+    }
     out.grasp.stages = stages;
     out.grasp.support_plane = plane.map(|fit| PlaneJson {
         normal: fit.plane.normal.into(),
@@ -224,6 +279,7 @@ fn plan_fused_checked(
         head_camera_in_world: *head_camera_in_world,
         head_filter: None,
         hand_filter: None,
+        from_hand_view: false,
     };
     let fail = |mut out: DualPlanOutcome, stages: Vec<StageReport>, f: FailureReason| {
         out.grasp.failure = Some(f);

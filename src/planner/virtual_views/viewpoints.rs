@@ -22,9 +22,11 @@ pub struct VirtualViewParams {
     pub robust_cell_m: f64,
 }
 
-/// Default [`VirtualViewParams::robust_cell_m`], metres: the default `hull_grid_m`, the
-/// resolution each view's 2-D thinning keeps anyway.
-pub const DEFAULT_ROBUST_CELL_M: f64 = 0.005;
+/// Default [`VirtualViewParams::robust_cell_m`], metres: 0, off. A 5 mm cell (the default
+/// `hull_grid_m`) cut the plan's instructions by 20 % on the `plan_dual` bench scene but
+/// lost 6 physics successes of 140 (9 trials held only without it, 3 only with it;
+/// README "Two cameras and virtual viewpoints"), so every view gets the whole fused cloud.
+pub const DEFAULT_ROBUST_CELL_M: f64 = 0.0;
 
 impl Default for VirtualViewParams {
     fn default() -> Self {
