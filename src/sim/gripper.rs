@@ -358,7 +358,8 @@ impl Gripper {
     /// `closing`, pad axis): the leader finger's box (all its colliders: thickness along
     /// `closing` from its inner face, tip ahead of and base behind the TCP along `approach`)
     /// and the palm's (its depth from its back to the finger base, its half-extents along
-    /// `closing` and the pad axis). The other fields keep their defaults.
+    /// `closing` and the pad axis), each rounded to a whole micrometre (the colliders are
+    /// single precision). The other fields keep their defaults.
     pub fn robust_envelope(&self) -> RobustParams {
         let v = |a: [f64; 3]| Vector::new(a[0] as f32, a[1] as f32, a[2] as f32);
         let (closing, approach) = (v(self.closing_in_palm), v(self.approach_in_palm));
@@ -379,14 +380,14 @@ impl Gripper {
         };
         let finger = aabb_of(self.fingers[0].link_index);
         let palm = aabb_of(self.palm_index);
-        let finger_base_m = -finger.mins.z as f64;
+        let um = |m: f32| (m as f64 * 1e6).round() / 1e6;
         RobustParams {
-            finger_thickness_m: (finger.maxs.y - finger.mins.y) as f64,
-            finger_tip_m: finger.maxs.z as f64,
-            finger_base_m,
-            palm_depth_m: (-finger_base_m - palm.mins.z as f64).max(0.0),
-            palm_half_width_m: palm.mins.y.abs().max(palm.maxs.y.abs()) as f64,
-            palm_half_height_m: palm.mins.x.abs().max(palm.maxs.x.abs()) as f64,
+            finger_thickness_m: um(finger.maxs.y - finger.mins.y),
+            finger_tip_m: um(finger.maxs.z),
+            finger_base_m: um(-finger.mins.z),
+            palm_depth_m: um((finger.mins.z - palm.mins.z).max(0.0)),
+            palm_half_width_m: um(palm.mins.y.abs().max(palm.maxs.y.abs())),
+            palm_half_height_m: um(palm.mins.x.abs().max(palm.maxs.x.abs())),
             ..RobustParams::default()
         }
     }
@@ -449,16 +450,8 @@ mod tests {
         assert_abs_diff_eq!(e.palm_depth_m, 0.04, epsilon = 1e-6);
         assert_abs_diff_eq!(e.palm_half_width_m, 0.06, epsilon = 1e-6);
         assert_abs_diff_eq!(e.palm_half_height_m, 0.02, epsilon = 1e-6);
-        for (got, want) in [
-            (e.finger_thickness_m, d.finger_thickness_m),
-            (e.finger_tip_m, d.finger_tip_m),
-            (e.finger_base_m, d.finger_base_m),
-            (e.palm_depth_m, d.palm_depth_m),
-            (e.palm_half_width_m, d.palm_half_width_m),
-            (e.palm_half_height_m, d.palm_half_height_m),
-        ] {
-            assert_abs_diff_eq!(got, want, epsilon = 1e-6);
-        }
+        // Rounded to micrometres, they are the defaults exactly.
+        assert_eq!(e, d);
         assert_eq!(p.robust, e);
     }
 
