@@ -6,17 +6,19 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::view::{VirtualView, plan_view};
+use super::thin::voxel_thin;
+use super::view::{SharedViewInput, VirtualView, plan_view};
 use super::viewpoints::{VirtualViewParams, virtual_viewpoints};
-use crate::cloud::Cloud;
-use crate::cloud::filter::{FilterOutput, filter_scene};
+use crate::cloud::filter::{FilterOutput, Plane, filter_scene};
+use crate::cloud::{Cloud, UpSource};
 use crate::geom::{Point3, Vector3};
 use crate::planner::grasp::{
     FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, ObjectFrameJson, PlaneJson,
 };
 use crate::planner::object_frame::ObjectFrame;
 use crate::planner::pca::{self, Pca};
-use crate::planner::steps::{check_camera, check_points, check_up};
+use crate::planner::select::Selection;
+use crate::planner::steps::{check_camera, check_points, check_up, plan_checked};
 use crate::planner::{PlanError, PlannerParams};
 use crate::report::{StageReport, millis_since};
 
@@ -46,6 +48,9 @@ pub struct DualPlanOutcome {
     pub head_filter: Option<FilterOutput>,
     /// Step 1 on the hand camera's cloud ([`plan_dual`] only).
     pub hand_filter: Option<FilterOutput>,
+    /// True when no virtual viewpoint gave a grasp and the grasp is the robust single-view
+    /// plan of the hand camera's own object points ([`plan_dual`], robust selection only).
+    pub from_hand_view: bool,
 }
 
 /// Paper Sec. V on the head and hand clouds: filter each, fuse, PCA once, the virtual
@@ -55,6 +60,13 @@ pub struct DualPlanOutcome {
 /// `VIEWPOINT`, as `pcagrasp scan --rig dual` writes them. "Up" (the principal axis's sign)
 /// is the normal of the table removed from the hand cloud, else from the head cloud, else
 /// world +Z. `millis` covers all of it, both filters included.
+///
+/// Deviation from paper (robust selection only): when no virtual viewpoint gives a grasp,
+/// the hand camera's own object points are planned as the single-view planner does (steps
+/// 3–7 with its axis fallback and turned views; [`crate::planner::plan`] on the hand cloud
+/// gives the same grasp), so the two cameras plan at least where the hand camera alone
+/// does; `from_hand_view` and the stage `hand_view` say so, `views` still lists the virtual
+/// viewpoints (README "Two cameras and virtual viewpoints").
 ///
 /// # Errors
 /// [`PlanError::UnknownCameraPose`] when a cloud has no pose, and the checks of
@@ -121,16 +133,63 @@ pub fn plan_dual(
     }
     stages.push(fusion);
     let num_head = head_filter.object.len();
+    let support = plane.map(|fit| fit.plane);
     let mut out = plan_fused_checked(
         fused,
         num_head,
         &hand.camera_in_world(),
         &head.camera_in_world(),
         &up_in_world,
+        support.as_ref(),
         params,
         views,
     );
     stages.append(&mut out.grasp.stages);
+    if params.selection == Selection::Robust && out.grasp.status != GraspStatus::Ok {
+        let t = Instant::now();
+        let hand_up = hand_filter
+            .plane
+            .map(|fit| fit.plane.normal)
+            .unwrap_or(hand.up_in_world);
+        let up_known = hand_filter.plane.is_some() || hand.up_source != UpSource::CameraMinusY;
+        let single = plan_checked(
+            &hand_filter.object,
+            &hand.camera_in_world(),
+            &hand_up,
+            up_known,
+            hand_filter.plane.as_ref().map(|fit| &fit.plane),
+            params,
+            t,
+        )
+        .grasp;
+        let detail = format!(
+            "no virtual viewpoint gave a grasp ({:?}); the hand camera's own view: {:?} {:?}",
+            out.grasp.failure, single.status, single.failure
+        );
+        stages.push(StageReport::since(
+            "hand_view",
+            t,
+            usize::from(single.status == GraspStatus::Ok),
+            detail.clone(),
+        ));
+        if single.status == GraspStatus::Ok {
+            let g = &mut out.grasp;
+            g.status = single.status;
+            g.failure = None;
+            g.position = single.position;
+            g.approach = single.approach;
+            g.closing = single.closing;
+            g.width = single.width;
+            g.xoy_angle = single.xoy_angle;
+            g.xoz_dz = single.xoz_dz;
+            g.object_frame = single.object_frame;
+            g.camera = single.camera;
+            g.up = single.up;
+            g.detail = Some(detail);
+            out.chosen_view = None;
+            out.from_hand_view = true;
+        }
+    }
     out.grasp.stages = stages;
     out.grasp.support_plane = plane.map(|fit| PlaneJson {
         normal: fit.plane.normal.into(),
@@ -145,16 +204,19 @@ pub fn plan_dual(
 /// Paper Sec. V from the fused object cloud on (steps 3–7 of [`plan_dual`] without the
 /// filtering): `fused_in_world` is the "big" partial cloud, world frame, metres, its first
 /// `num_head_points` from the head camera; the two camera positions and "up" as in
-/// [`plan_dual`].
+/// [`plan_dual`]; `support_in_world` is the removed table, if known (the robust selection
+/// keeps the fingers and palm off it).
 ///
 /// # Errors
 /// Non-finite points, cameras or up, or bad parameters.
+#[allow(clippy::too_many_arguments)]
 pub fn plan_fused(
     fused_in_world: &[Point3],
     num_head_points: usize,
     hand_camera_in_world: &Point3,
     head_camera_in_world: &Point3,
     up_in_world: &Vector3,
+    support_in_world: Option<&Plane>,
     params: &PlannerParams,
     views: &VirtualViewParams,
 ) -> Result<DualPlanOutcome, PlanError> {
@@ -171,6 +233,7 @@ pub fn plan_fused(
         hand_camera_in_world,
         head_camera_in_world,
         up_in_world,
+        support_in_world,
         params,
         views,
     );
@@ -192,12 +255,14 @@ fn failure_rank(f: FailureReason) -> u8 {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn plan_fused_checked(
     fused: Vec<Point3>,
     num_head_points: usize,
     hand_camera_in_world: &Point3,
     head_camera_in_world: &Point3,
     up_in_world: &Vector3,
+    support_in_world: Option<&Plane>,
     params: &PlannerParams,
     view_params: &VirtualViewParams,
 ) -> DualPlanOutcome {
@@ -214,6 +279,7 @@ fn plan_fused_checked(
         head_camera_in_world: *head_camera_in_world,
         head_filter: None,
         hand_filter: None,
+        from_hand_view: false,
     };
     let fail = |mut out: DualPlanOutcome, stages: Vec<StageReport>, f: FailureReason| {
         out.grasp.failure = Some(f);
@@ -307,11 +373,41 @@ fn plan_fused_checked(
             view_params.step_rad.to_degrees()
         ),
     ));
-    // Steps 4–6 at every viewpoint (eq. 8, Figs. 21–24), in parallel, in order.
+    // Steps 4–6 at every viewpoint (eq. 8, Figs. 21–24), in parallel, in order. The paper's
+    // selection moves the whole fused cloud into every frame; the robust one its 3-D
+    // thinning (`VirtualViewParams::robust_cell_m`, README).
     let t = Instant::now();
+    let robust = params.selection == Selection::Robust;
+    let thinned;
+    let view_points: &[Point3] = if robust && view_params.robust_cell_m > 0.0 {
+        thinned = voxel_thin(
+            &fused,
+            &pca.centroid,
+            &pca.eigenvectors,
+            view_params.robust_cell_m,
+        );
+        &thinned
+    } else {
+        &fused
+    };
+    let up = up_in_world.normalize();
+    let mut height_range_m = [f64::INFINITY, f64::NEG_INFINITY];
+    for p in &fused {
+        let h = up.dot(&(p - pca.centroid));
+        height_range_m = [height_range_m[0].min(h), height_range_m[1].max(h)];
+    }
+    let input = SharedViewInput {
+        points_in_world: view_points,
+        pca: &pca,
+        axis_in_world: &axis,
+        up_in_world,
+        support_in_world,
+        height_range_m,
+        params,
+    };
     let views: Vec<VirtualView> = viewpoints
         .par_iter()
-        .map(|vp| plan_view(&fused, &pca, &axis, up_in_world, vp, params))
+        .map(|vp| plan_view(&input, vp))
         .collect();
     let in_g = views
         .iter()
@@ -326,27 +422,36 @@ fn plan_fused_checked(
         t,
         in_g,
         format!(
-            "{in_g} of {} views have a best XOY candidate within {:.3} rad (the vector G)",
+            "{in_g} of {} views have a best XOY candidate within {:.3} rad (the vector G); \
+             each view on {} points",
             views.len(),
-            params.max_xoy_angle_rad
+            params.max_xoy_angle_rad,
+            view_points.len()
         ),
     ));
-    // Step 7 over G (eq. 9–10, Fig. 27): the smallest ΔZ.
+    // Step 7 over G (eq. 9–10, Fig. 27): the smallest ΔZ. The robust selection takes the
+    // views whose robust choice passed (limits, table, `plan_view`), fewest missed
+    // preferences first, then the smallest ΔZ.
     let t = Instant::now();
     let chosen = views
         .iter()
         .enumerate()
         .filter_map(|(i, v)| {
             let c = v.candidate.as_ref()?;
-            (c.xoy_angle <= params.max_xoy_angle_rad).then_some((i, c))
+            let in_g = if robust {
+                v.failure.is_none()
+            } else {
+                c.xoy_angle <= params.max_xoy_angle_rad
+            };
+            in_g.then_some((i, c, v.missed_preferences))
         })
-        .min_by(|(i, a), (j, b)| {
-            a.xoz_dz
-                .total_cmp(&b.xoz_dz)
+        .min_by(|(i, a, ma), (j, b, mb)| {
+            ma.cmp(mb)
+                .then(a.xoz_dz.total_cmp(&b.xoz_dz))
                 .then(a.xoy_angle.total_cmp(&b.xoy_angle))
                 .then(i.cmp(j))
         })
-        .map(|(i, c)| (i, c.xoz_dz));
+        .map(|(i, c, _)| (i, c.xoz_dz));
     let num_points = fused.len();
     out.grasp.views = views.iter().map(|v| v.report(num_points)).collect();
     let failure = match chosen {
