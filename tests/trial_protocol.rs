@@ -269,3 +269,33 @@ mod shift {
         }
     }
 }
+
+/// A top-down grasp scripted 4 cm too deep: the palm lands on the top of the 12 cm box after
+/// 1 cm of the approach and the path goes on pushing down. The arm servo caps that push
+/// (`TrialParams::arm_max_force_n`, README "Physics trial protocol"), so the box is pressed
+/// into the table and the fingers by less than the validity limit and the trial stays a
+/// measurement. (With the caps at 10⁶ N and N·m, the old weld, the same trial reaches
+/// 15.6 mm and is `invalid`.)
+#[test]
+fn a_path_into_the_object_pushes_with_the_bounded_arm_force() {
+    let g = grasp([0.0, 0.0, 0.035], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], 0.06);
+    let params = TrialParams {
+        hold_time_s: 0.2,
+        shake_time_s: 0.0,
+        ..Default::default()
+    };
+    let out = run(&our_gripper(), &g, &params);
+    assert_ne!(out.status, TrialStatus::Unreachable, "{}", out.reason);
+    let pen = out.max_penetration_m.expect("simulated");
+    assert!(
+        pen < params.max_valid_penetration_m,
+        "penetration {pen} m: {}",
+        out.reason
+    );
+    assert!(
+        !out.reason.contains("interpenetration"),
+        "{:?}: {}",
+        out.status,
+        out.reason
+    );
+}

@@ -1,7 +1,8 @@
 //! The gripper in the trial's world: its URDF links placed at a palm pose with the fingers
-//! open, the palm welded to a kinematic "mocap" body the trial drives (shared/notes/rapier-0.36.md,
-//! pitfall 3), the finger motors that emulate the URDF `<mimic>` ([`Grip`]), and what the trial
-//! reads off the hand (finger coordinates, gap, object pose relative to the palm).
+//! open, the palm carried by a force-limited arm servo toward a kinematic "mocap" body the
+//! trial drives (shared/notes/rapier-0.36.md, pitfall 3), the finger motors that emulate the
+//! URDF `<mimic>` ([`Grip`]), and what the trial reads off the hand (finger coordinates and
+//! closing directions, gap, object pose relative to the palm).
 
 use rapier3d::parry::query::intersection_test;
 use rapier3d::prelude::*;
@@ -14,7 +15,7 @@ use crate::sim::world::{Sim, from_pose, to_pose, to_vec};
 
 /// The gripper's handles in one world.
 pub(super) struct Hand {
-    /// The collider-less kinematic body the palm is welded to; the trial drives it.
+    /// The collider-less kinematic body the arm servo pulls the palm to; the trial drives it.
     mocap: RigidBodyHandle,
     palm: RigidBodyHandle,
     /// `[leader, follower]` finger bodies.
@@ -82,12 +83,55 @@ pub(super) const GRIP_STIFFNESS_N_M: f64 = 5.0e3;
 /// Damping of the finger motors, N·s/m (about critical for 0.1 kg fingers).
 pub(super) const GRIP_DAMPING_N_S_M: f64 = 40.0;
 
+/// Stiffness of the arm's translation servo, N/m: 0.3 mm lag for a 6 N load (the 0.6 kg
+/// vase accelerated at 1 g).
+pub(super) const ARM_STIFFNESS_N_M: f64 = 2.0e4;
+/// Damping of the arm's translation servo, N·s/m (about critical for the 0.7 kg gripper
+/// with a 0.6 kg object).
+pub(super) const ARM_DAMPING_N_S_M: f64 = 300.0;
+/// Stiffness of the arm's rotation servo, N·m/rad: 0.02° lag for the shake's 0.2 N·m.
+pub(super) const ARM_STIFFNESS_N_M_RAD: f64 = 500.0;
+/// Damping of the arm's rotation servo, N·m·s/rad (about critical for 3e-3 kg·m²).
+pub(super) const ARM_DAMPING_N_M_S_RAD: f64 = 3.0;
+
+/// The arm between the mocap and the palm: no locked axis, a force-based position servo on
+/// each of the six axes of the mocap frame toward the mocap pose, each capped at
+/// `arm_max_force_n` (translations) or `arm_max_torque_n_m` (rotations). A real arm has a
+/// bounded wrench: whatever the scripted path runs into, the palm pushes with at most that,
+/// instead of the unbounded force of a weld to a kinematic body (README, "Physics verdicts").
+fn arm_joint(p: &TrialParams) -> GenericJoint {
+    let mut b = GenericJointBuilder::new(JointAxesMask::empty()).contacts_enabled(false);
+    for (axis, linear) in [
+        (JointAxis::LinX, true),
+        (JointAxis::LinY, true),
+        (JointAxis::LinZ, true),
+        (JointAxis::AngX, false),
+        (JointAxis::AngY, false),
+        (JointAxis::AngZ, false),
+    ] {
+        let (k, c, cap) = if linear {
+            (ARM_STIFFNESS_N_M, ARM_DAMPING_N_S_M, p.arm_max_force_n)
+        } else {
+            (
+                ARM_STIFFNESS_N_M_RAD,
+                ARM_DAMPING_N_M_S_RAD,
+                p.arm_max_torque_n_m,
+            )
+        };
+        b = b
+            .motor_model(axis, MotorModel::ForceBased)
+            .motor_position(axis, 0.0, k as f32, c as f32)
+            .motor_max_force(axis, cap as f32);
+    }
+    b.build()
+}
+
 // Per-finger loops index several parallel arrays (fingers, axes, origins) at once.
 #[allow(clippy::needless_range_loop)]
 impl Sim {
     /// Adds `gripper` with its palm at `world_from_palm` and the fingers held by `open`
     /// (each at `open.target_q`): links without gravity (an arm carries them), finger masses
-    /// from `p.finger_mass_kg`, pad friction from `p`, the palm welded to the mocap.
+    /// from `p.finger_mass_kg`, pad friction from `p`, the palm on the arm servo to the mocap.
     pub(super) fn insert_gripper(
         &mut self,
         gripper: &Gripper,
@@ -170,11 +214,7 @@ impl Sim {
                 .pose(to_pose(world_from_palm))
                 .build(),
         );
-        self.world.insert_impulse_joint(
-            mocap,
-            palm,
-            FixedJointBuilder::new().contacts_enabled(false),
-        );
+        self.world.insert_impulse_joint(mocap, palm, arm_joint(p));
         self.extra_bodies.push((palm, "palm"));
         self.extra_bodies.push((fingers[0], "leader finger"));
         self.extra_bodies.push((fingers[1], "follower finger"));
@@ -252,7 +292,8 @@ impl Sim {
         self.drive_fingers(hand, grip);
     }
 
-    /// Sends the mocap (and with it the welded palm) toward `world_from_palm` this step.
+    /// Sends the mocap (and with it, through the arm servo, the palm) toward
+    /// `world_from_palm` this step.
     pub(super) fn drive_mocap(&mut self, hand: &Hand, world_from_palm: &Isometry3) {
         self.world.bodies[hand.mocap].set_next_kinematic_position(to_pose(world_from_palm));
     }
@@ -272,6 +313,12 @@ impl Sim {
                 (p.translation.vector - hand.finger_origin_in_palm[k]).dot(&hand.axes_in_palm[k]);
         }
         q
+    }
+
+    /// The closing direction of each finger (toward the other), world frame.
+    pub(super) fn closing_directions(&self, hand: &Hand) -> [Vector3; 2] {
+        let r = self.world_from_palm(hand).rotation;
+        hand.axes_in_palm.map(|a| -(r * a))
     }
 
     /// Gap between the pads, metres.

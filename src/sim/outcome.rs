@@ -76,10 +76,12 @@ pub struct TrialOutcome {
     pub max_contact_depth_m: Option<f64>,
     /// The phase in which `max_penetration_m` was reached (`None`: no contact was seen).
     pub max_penetration_phase: Option<Phase>,
-    /// Largest normal force of one finger on the object, as a mean over the settle window
-    /// (0.05 s), from the approach to the end of the shake, newtons. The validity bound.
+    /// Largest grip force of one finger on the object (its net normal contact force along
+    /// its closing direction, `sim::world`, `Sim::observe`), as a mean over the settle
+    /// window (0.05 s), from the approach to the end of the shake, newtons. The validity
+    /// bound.
     pub max_grip_force_n: Option<f64>,
-    /// Largest normal force of one finger on the object in a single step, newtons (an
+    /// Largest grip force of one finger on the object in a single step, newtons (an
     /// impulse over one step: knocks and contact changes make it large; reported only).
     pub peak_finger_force_n: Option<f64>,
     /// Guarded approach: how far short of the grasp pose the gripper stopped at its first
@@ -106,10 +108,10 @@ pub struct TrialOutcome {
     pub final_gap_m: Option<f64>,
     /// Whether each finger touches the object at the end of the shake.
     pub fingers_touching: [bool; 2],
-    /// Normal force of each finger on the object, mean over the last 0.05 s of closing,
+    /// Grip force of each finger on the object, mean over the last 0.05 s of closing,
     /// newtons.
     pub grip_force_n: Option<[f64; 2]>,
-    /// Normal force of each finger on the object, mean over the hold, newtons.
+    /// Grip force of each finger on the object, mean over the hold, newtons.
     pub hold_grip_force_n: Option<[f64; 2]>,
     /// RMS speed of the object relative to the palm during the hold, m/s (contact jitter).
     pub hold_jitter_m_s: Option<f64>,
@@ -250,7 +252,7 @@ impl TrialOutcome {
 pub(super) struct Validity {
     /// Deepest interpenetration of the object with anything, metres.
     pub(super) max_penetration_m: f64,
-    /// Largest mean normal force of one finger on the object over the settle window,
+    /// Largest mean grip force of one finger on the object over the settle window,
     /// newtons.
     pub(super) max_finger_force_n: f64,
     /// The URDF effort of the weaker finger, newtons (infinite when unspecified).

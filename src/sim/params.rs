@@ -78,6 +78,12 @@ pub struct TrialParams {
     /// Friction sweep: when set, fingers and object both get exactly this coefficient (rule
     /// `Min`), so the finger–object contact has exactly this friction (default `None`).
     pub friction_override: Option<f64>,
+    /// Arm: largest force of the servo that carries the palm to its scripted pose, per
+    /// translation axis of the palm's target frame, newtons (default 50: 4 × the 12 N the
+    /// heaviest object of `objects/`, 0.6 kg, and the gripper need in the lift and shake).
+    pub arm_max_force_n: f64,
+    /// Arm: largest torque of that servo per rotation axis, newton metres (default 5).
+    pub arm_max_torque_n_m: f64,
     /// Mass given to each finger body, kilograms, replacing the URDF's (default `Some(0.1)`:
     /// the soft-contact pitfall; also evens out the Franka hand's 0.015/0.15 kg typo).
     /// `None` keeps the URDF inertials.
@@ -122,6 +128,8 @@ impl Default for TrialParams {
             finger_friction: 1.0,
             table_friction: 1.0,
             friction_override: None,
+            arm_max_force_n: 50.0,
+            arm_max_torque_n_m: 5.0,
             finger_mass_kg: Some(0.1),
             max_valid_penetration_m: 0.002,
             max_force_overshoot: 0.10,
@@ -148,6 +156,8 @@ impl TrialParams {
             ("grip_force_n", self.grip_force_n),
             ("lift_speed_m_s", self.lift_speed_m_s),
             ("shake_frequency_hz", self.shake_frequency_hz),
+            ("arm_max_force_n", self.arm_max_force_n),
+            ("arm_max_torque_n_m", self.arm_max_torque_n_m),
         ];
         for (field, v) in positive {
             if !(v.is_finite() && v > 0.0) {

@@ -18,9 +18,12 @@ use crate::planner::Grasp;
 use crate::sim::error::SimError;
 use crate::sim::grasp_pose::GraspPose;
 use crate::sim::gripper::Gripper;
-use crate::sim::hand::{GRIP_DAMPING_N_S_M, GRIP_STIFFNESS_N_M};
+use crate::sim::hand::{
+    ARM_DAMPING_N_M_S_RAD, ARM_DAMPING_N_S_M, ARM_STIFFNESS_N_M, ARM_STIFFNESS_N_M_RAD,
+    GRIP_DAMPING_N_S_M, GRIP_STIFFNESS_N_M,
+};
 use crate::sim::params::TrialParams;
-use crate::sim::trial::{shake_target, smoothstep, steps_for};
+use crate::sim::trial::{motor_cap_n, shake_target, smoothstep, steps_for};
 use crate::sim::world::to_vec;
 
 /// A pose as `[x, y, z, qx, qy, qz, qw]` (metres; unit quaternion, PyBullet's order).
@@ -167,9 +170,24 @@ pub struct GripperExport {
     pub motor_stiffness_n_m: f64,
     /// Damping of the finger position motors, N·s/m.
     pub motor_damping_n_s_m: f64,
-    /// Force cap of each finger motor (the gear's strength: 10 × the squeeze), newtons.
+    /// Force cap of each finger motor, newtons: the URDF effort (10 × the squeeze when the
+    /// URDF leaves it unspecified), as in the trial.
     pub motor_max_force_n: f64,
-    /// The palm is welded to a kinematic mocap body; the links feel no gravity.
+    /// The palm follows the scripted (mocap) pose through the arm servo (`sim::hand`): on
+    /// each translation axis of the mocap frame a force-based position servo of this
+    /// stiffness, N/m ...
+    pub arm_stiffness_n_m: f64,
+    /// ... and damping, N·s/m ...
+    pub arm_damping_n_s_m: f64,
+    /// ... capped at this force per axis, newtons (`TrialParams::arm_max_force_n`).
+    pub arm_max_force_n: f64,
+    /// On each rotation axis of the mocap frame: stiffness, N·m/rad ...
+    pub arm_stiffness_n_m_rad: f64,
+    /// ... damping, N·m·s/rad ...
+    pub arm_damping_n_m_s_rad: f64,
+    /// ... and torque cap per axis, N·m (`TrialParams::arm_max_torque_n_m`).
+    pub arm_max_torque_n_m: f64,
+    /// The gripper links feel no gravity (the arm carries them).
     pub gravity_on_gripper: bool,
 }
 
@@ -233,7 +251,13 @@ pub fn gripper_export(gripper: &Gripper, p: &TrialParams) -> GripperExport {
             .min(f[0].velocity_m_s.min(f[1].velocity_m_s)),
         motor_stiffness_n_m: GRIP_STIFFNESS_N_M,
         motor_damping_n_s_m: GRIP_DAMPING_N_S_M,
-        motor_max_force_n: 10.0 * force,
+        motor_max_force_n: motor_cap_n(gripper, p),
+        arm_stiffness_n_m: ARM_STIFFNESS_N_M,
+        arm_damping_n_s_m: ARM_DAMPING_N_S_M,
+        arm_max_force_n: p.arm_max_force_n,
+        arm_stiffness_n_m_rad: ARM_STIFFNESS_N_M_RAD,
+        arm_damping_n_m_s_rad: ARM_DAMPING_N_M_S_RAD,
+        arm_max_torque_n_m: p.arm_max_torque_n_m,
         gravity_on_gripper: false,
     }
 }

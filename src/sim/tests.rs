@@ -172,11 +172,11 @@ fn a_finger_closing_on_a_3_mm_wall_does_not_tunnel() {
 
 #[test]
 fn the_grip_force_stays_within_the_urdf_effort() {
-    // 20 N asked with a 40 N URDF effort: the largest windowed finger force stays within the
+    // 20 N asked with a 40 N URDF effort: the largest windowed grip force stays within the
     // effort + 10 % and the mean squeeze is the asked force. 100 N asked: the squeeze is
-    // capped at the effort; the motors then have no headroom, and in the shake the
-    // windowed force reaches about 63 N (a known limit of the emulated gear), which the
-    // validity rule must call `invalid`, never a success.
+    // capped at the effort; the motors then have no headroom for the shake's sideways load.
+    // Whichever way the windowed grip force comes out, the verdict must follow it: within
+    // the bound a success, over it `invalid`, never a success.
     let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
     let effort = gripper.fingers[0].effort_n.min(gripper.fingers[1].effort_n);
     let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
@@ -232,8 +232,11 @@ fn every_object_settles_on_the_table() {
     files.sort();
     assert!(files.len() >= 14, "{files:?}");
     let p = TrialParams::default();
-    // Known failure, not hidden: the shampoo bottle still moves at about 5 cm/s after 1 s
-    // (cause not found yet); this test fails when that changes, so the list stays true.
+    // Known failure, not hidden: the shampoo bottle rocks at about 5 cm/s after 1 s. Cause:
+    // parry's `ConvexPolyhedron::local_support_feature` keeps the first 4 vertices of a
+    // face, so its 30-gon base stands on 4 neighbouring vertices (one quarter of the rim)
+    // and the tall, narrow bottle rocks over them (README, "Physics verdicts"). This test
+    // fails when that changes, so the list stays true.
     let known_unsettled = ["shampoo_bottle"];
     let mut unsettled = Vec::new();
     for f in &files {

@@ -12,9 +12,11 @@
 //!    `position`, its `closing` axis along the grasp's `closing`, fingers opened to
 //!    `width + opening_margin_m` (at most the stroke). If any gripper collider intersects the
 //!    table or the object there, the outcome is `unreachable` and nothing is stepped.
-//!    The palm is welded (fixed impulse joint) to a collider-less kinematic "mocap" body that
-//!    the trial drives (shared/notes/rapier-0.36.md, pitfall 3); the gripper links feel no
-//!    gravity (an arm carries them).
+//!    The trial drives a collider-less kinematic "mocap" body along the scripted path
+//!    (shared/notes/rapier-0.36.md, pitfall 3); the palm follows it through the arm servo, a
+//!    joint with a force-based position servo on each of its six axes capped at
+//!    `arm_max_force_n` / `arm_max_torque_n_m` (a real arm's bounded wrench, `sim::hand`);
+//!    the gripper links feel no gravity (the arm carries them).
 //! 3. **Approach**: the mocap moves 5 cm along `approach` (smooth-step profile) while
 //!    position motors hold the fingers open.
 //! 4. **Close**: both fingers track one common joint target with stiff force-based
@@ -167,14 +169,7 @@ impl<'a> Setup<'a> {
             approach: g.approach,
             opening_m: (g.width + p.opening_margin_m).min(gripper.max_opening_m),
             force_n: p.grip_force_n.min(min_effort(gripper)),
-            motor_cap_n: {
-                let e = min_effort(gripper);
-                if e.is_finite() {
-                    e
-                } else {
-                    10.0 * p.grip_force_n
-                }
-            },
+            motor_cap_n: motor_cap_n(gripper, p),
             window: steps_for(p.settle_window_s, p.dt_s).max(1),
         }
     }
@@ -273,8 +268,8 @@ struct ApproachStop {
 /// the motors hold the fingers open. Guarded (`guarded_approach`): at the
 /// first step after which any gripper collider touches the object or the table, the
 /// mocap stays where it is and the approach ends there, as a force-guarded arm motion
-/// does (off by default, see `TrialParams::guarded_approach`); the palm is driven kinematically, so without the guard it pushes through
-/// whatever it meets with unbounded force.
+/// does (off by default, see `TrialParams::guarded_approach`); without the guard the palm
+/// pushes on whatever it meets with at most the arm servo's force and torque caps.
 fn approach(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<Option<ApproachStop>, SimError> {
     let p = s.p;
     let n = steps_for(p.pregrasp_distance_m / p.approach_speed_m_s, p.dt_s).max(1);
@@ -304,7 +299,7 @@ struct Closed {
     gap_m: f64,
     /// Time spent closing, seconds.
     time_s: f64,
-    /// Mean normal force of each finger over the last window of closing, newtons.
+    /// Mean grip force of each finger over the last window of closing, newtons.
     grip_force_n: [f64; 2],
     /// Whether any finger touches the object.
     touched: bool,
@@ -327,7 +322,7 @@ fn close(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<(Grip, Closed), SimErr
     let mut recent: VecDeque<[f64; 2]> = Default::default();
     for i in 0..cap {
         sim.tick(hand, Phase::Close, None, Some(&mut grip))?;
-        recent.push_back(sim.finger_forces(hand));
+        recent.push_back(sim.finger_forces());
         if recent.len() as u64 > window {
             recent.pop_front();
         }
@@ -403,7 +398,7 @@ fn lift(sim: &mut Sim, hand: &Hand, carry: &mut Carry, s: &Setup) -> Result<(), 
 struct Held {
     /// Slip of the centre of mass relative to the palm since the end of closing, metres.
     slip_m: f64,
-    /// Mean normal force of each finger over the hold, newtons (`None` for no hold).
+    /// Mean grip force of each finger over the hold, newtons (`None` for no hold).
     grip_force_n: Option<[f64; 2]>,
     /// RMS speed of the object relative to the palm, m/s (`None` for no hold).
     jitter_m_s: Option<f64>,
@@ -424,7 +419,7 @@ fn hold(
     for _ in 0..n {
         carry.step(sim, hand, Phase::Hold, &lifted)?;
         jitter_sq += sim.relative_speed(hand).powi(2);
-        forces.push(sim.finger_forces(hand));
+        forces.push(sim.finger_forces());
     }
     let some_steps = n > 0;
     Ok(Held {
@@ -595,6 +590,17 @@ pub(super) fn steps_for(time_s: f64, dt_s: f64) -> u64 {
 pub(super) fn smoothstep(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
     s * s * (3.0 - 2.0 * s)
+}
+
+/// The force cap of each finger motor, newtons: the URDF effort, or ten times the squeeze
+/// when the URDF leaves it unspecified. Shared with the replay export.
+pub(super) fn motor_cap_n(g: &Gripper, p: &TrialParams) -> f64 {
+    let e = min_effort(g);
+    if e.is_finite() {
+        e
+    } else {
+        10.0 * p.grip_force_n
+    }
 }
 
 /// The smaller URDF `effort` of the two fingers, newtons: the cap of the squeeze.

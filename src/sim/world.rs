@@ -66,13 +66,15 @@ pub(super) struct Sim {
     pub(super) max_contact_depth_m: f64,
     /// The phase of the step that saw `max_penetration_m` (`None` before any contact).
     pub(super) max_penetration_phase: Option<Phase>,
-    /// Largest normal force of one finger on the object in one step so far, newtons.
+    /// Largest grip force of one finger on the object in one step so far, newtons.
     pub(super) peak_finger_force_n: f64,
-    /// Largest mean normal force of one finger on the object over `force_window` steps,
+    /// Largest mean grip force of one finger on the object over `force_window` steps,
     /// newtons.
     pub(super) max_finger_force_n: f64,
     /// Steps of the force mean (the settle window).
     pub(super) force_window: usize,
+    /// The grip force of each finger in the last step, newtons.
+    finger_force_now: [f64; 2],
     /// The last `force_window` per-step finger forces, newtons.
     recent_forces: std::collections::VecDeque<[f64; 2]>,
     /// Bodies besides the object and the table, with the name a NaN error gives them.
@@ -182,6 +184,7 @@ impl Sim {
             peak_finger_force_n: 0.0,
             max_finger_force_n: 0.0,
             force_window: (p.settle_window_s / p.dt_s).round().max(1.0) as usize,
+            finger_force_now: [0.0; 2],
             recent_forces: Default::default(),
             extra_bodies: Vec::new(),
             max_body_distance_m: 0.0,
@@ -327,22 +330,24 @@ impl Sim {
         t
     }
 
-    /// Normal force of each finger on the object over the last step, newtons.
-    pub(super) fn finger_forces(&self, hand: &Hand) -> [f64; 2] {
-        let mut f = [0.0; 2];
-        for (pair, other) in self.object_contacts() {
-            for k in 0..2 {
-                if hand.finger_colliders[k].contains(&other) {
-                    f[k] += pair.total_impulse_magnitude() as f64 / hand.dt_s;
-                }
-            }
-        }
-        f
+    /// Grip force of each finger on the object over the last step, newtons (see
+    /// [`Sim::observe`]).
+    pub(super) fn finger_forces(&self) -> [f64; 2] {
+        self.finger_force_now
     }
 
     /// Records the deepest penetrations of this step (and its phase), the deepest contact
-    /// point the solver saw, and the largest finger forces: per step (an impulse over one
-    /// step, which a knock makes large) and as a mean over the settle window (the grip).
+    /// point the solver saw, and the finger forces: per step (an impulse over one step, which
+    /// a knock makes large) and the largest mean over the settle window (the grip).
+    ///
+    /// A finger's grip force is what its actuator pushes against: the net normal contact
+    /// force of the finger on the object (the vector sum over the pairs in contact this
+    /// step, each pair's normal impulse over the step) along the finger's closing direction.
+    /// Summing magnitudes instead counts a pad that touches several convex pieces with
+    /// opposed normals (a thin wall seen from both faces, or a pad between two wedges) as a
+    /// squeeze several times the real one, and pairs no longer in contact keep their last
+    /// impulse in rapier's manifolds, so only pairs with an active contact count (README,
+    /// "Physics verdicts").
     ///
     /// The penetration of a pair is its exact depth (parry's `contact` query, the least
     /// translation that separates the two shapes) at the poses after the step. The contact
@@ -357,14 +362,23 @@ impl Sim {
         let mut deepest = self.max_penetration_m;
         let mut deepest_finger = self.max_finger_penetration_m;
         let mut deepest_contact = self.max_contact_depth_m;
+        let closing = self.closing_directions(hand);
         let mut finger_force = [0.0f64; 2];
         for (pair, other) in self.object_contacts() {
             let finger = hand
                 .finger_colliders
                 .iter()
                 .position(|f| f.contains(&other));
-            if let Some(k) = finger {
-                finger_force[k] += pair.total_impulse_magnitude() as f64 / hand.dt_s;
+            if let Some(k) = finger
+                && pair.has_any_active_contact()
+            {
+                // `total_impulse` acts on collider2 along the normal from collider1.
+                let on_object = if self.object_colliders.contains(&pair.collider2) {
+                    pair.total_impulse()
+                } else {
+                    -pair.total_impulse()
+                };
+                finger_force[k] += to_vec(on_object).dot(&closing[k]) / hand.dt_s;
             }
             let manifold_depth = pair
                 .manifolds()
@@ -389,6 +403,8 @@ impl Sim {
         self.max_penetration_m = deepest;
         self.max_finger_penetration_m = deepest_finger;
         self.max_contact_depth_m = deepest_contact;
+        let finger_force = finger_force.map(|f| f.max(0.0));
+        self.finger_force_now = finger_force;
         self.peak_finger_force_n = self
             .peak_finger_force_n
             .max(finger_force[0])
