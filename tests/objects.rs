@@ -660,3 +660,56 @@ fn cli_lists_objects_and_exports() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("x.toml"));
 }
+
+/// The collider carries the real object's mass distribution: the physics body splits
+/// `mass_kg` over the convex pieces by volume, so the pieces' centre of mass and inertia
+/// must be the enclosed surface's (README "Objects": the wall pieces' flat inner faces
+/// add a little wall; V-HACD pieces overlap and approximate the scan).
+#[test]
+fn colliders_keep_the_mass_distribution_of_the_surface() {
+    for (_, m) in all() {
+        let real = m.surface_mass_properties();
+        let coll = m.collider_mass_properties();
+        let dcom = (coll.com_m - real.com_m).norm();
+        let di: Vec<f64> = (0..3)
+            .map(|i| coll.inertia_per_kg_m2[(i, i)] / real.inertia_per_kg_m2[(i, i)] - 1.0)
+            .collect();
+        println!(
+            "{:<20} pieces {:>3}  volume {:>7.1} / {:>7.1} cm³  com shift {:>5.2} mm (z {:+.2})  inertia {:+.1} {:+.1} {:+.1} %",
+            m.name,
+            m.convex_parts.len(),
+            coll.volume_m3 * 1e6,
+            real.volume_m3 * 1e6,
+            dcom * 1e3,
+            (coll.com_m.z - real.com_m.z) * 1e3,
+            di[0] * 100.0,
+            di[1] * 100.0,
+            di[2] * 100.0
+        );
+        // Revolutions, boxes and composites: exact pieces, or wall pieces with the
+        // wall's volume (README "Objects"). The scans' hulls approximate (V-HACD; the
+        // convex hull of the cracker box and the soup can): looser, as measured.
+        let (com_mm, inertia) = match m.name.as_str() {
+            "mug" | "mustard_bottle" | "cracker_box" | "tomato_soup_can" => (4.0, 0.2),
+            _ => (1.5, 0.03),
+        };
+        assert!(
+            (coll.volume_m3 / real.volume_m3 - 1.0).abs() < if com_mm > 2.0 { 0.5 } else { 2e-3 },
+            "{}: collider volume {} vs {} m³",
+            m.name,
+            coll.volume_m3,
+            real.volume_m3
+        );
+        assert!(
+            dcom * 1e3 < com_mm,
+            "{}: centre of mass {:.2} mm off",
+            m.name,
+            dcom * 1e3
+        );
+        assert!(
+            di.iter().all(|d| d.abs() < inertia),
+            "{}: inertia off by {di:?}",
+            m.name
+        );
+    }
+}

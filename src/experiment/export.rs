@@ -7,7 +7,7 @@
 //! DIR/gripper.urdf                 the gripper URDF (mesh paths made absolute)
 //! DIR/objects/NAME/surface.obj     the ray-casting surface, body frame, metres
 //! DIR/objects/NAME/convex_NN.obj   each convex collider piece as its closed hull
-//! DIR/trials/NAME_vVV_fF/trial.json  schema `pcagrasp.trial_export/1` ([`TrialExport`])
+//! DIR/trials/NAME_vVV_fF_RIG_SELECTION/trial.json  schema `pcagrasp.trial_export/1` ([`TrialExport`])
 //! ```
 //!
 //! `trial.json` holds the object's files, mass, centre of mass and principal inertia, the
@@ -388,19 +388,28 @@ pub fn export_trials(
         }
         objects.push((model, surface, convex));
     }
-    let mut manifest =
-        String::from("trial_dir,object,viewpoint,friction_index,friction,seed,rapier_status\n");
+    let mut manifest = String::from(
+        "trial_dir,object,viewpoint,rig,selection,friction_index,friction,seed,rapier_status\n",
+    );
     for r in &results.records {
         let (model, surface, convex) = &objects[r.object_index];
         let params = TrialParams {
             friction_override: exp.frictions[r.friction_index],
             ..exp.trial.clone()
         };
+        // One folder per trial: an experiment with several arms runs each viewpoint once
+        // per rig and selection.
+        let rig = serde_json::to_value(r.rig)
+            .ok()
+            .and_then(|v| v.as_str().map(str::to_owned))
+            .unwrap_or_default();
         let rel = PathBuf::from("trials").join(format!(
-            "{}_v{:02}_f{}",
+            "{}_v{:02}_f{}_{}_{}",
             slug(&r.object),
             r.viewpoint,
-            r.friction_index
+            r.friction_index,
+            rig,
+            r.selection.as_str()
         ));
         let export = trial_export(
             TrialId {
@@ -421,10 +430,12 @@ pub fn export_trials(
             .map_err(|e| ExperimentError::Csv(e.to_string()))?;
         write(&dir.join(&rel).join("trial.json"), json.as_bytes())?;
         manifest.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{}\n",
             rel.display(),
             r.object,
             r.viewpoint,
+            rig,
+            r.selection.as_str(),
             r.friction_index,
             r.friction,
             r.seed,

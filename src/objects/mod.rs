@@ -9,11 +9,13 @@
 //!   tessellated so that the mesh is within 0.5 mm of the analytic surface
 //!   ([`segment_count`], [`area_preserving_scale`]); boxes and cylinders are
 //!   exact [`SurfacePart::Cuboid`] / [`SurfacePart::Cylinder`] parts.
-//! - Physics ([`ObjectModel::convex_parts`]): an exact convex decomposition.
-//!   Revolutions: one frustum per run of profile segments whose slope
-//!   dr/dz does not increase (a convex revolution is one piece), and for
-//!   hollow walls one 8-point wedge per profile segment and angular step, plus
-//!   the solid base below the cavity floor. Boxes and cylinders: themselves.
+//! - Physics ([`ObjectModel::convex_parts`]): a convex decomposition whose
+//!   outer surface is the ray-casting surface. Revolutions: one frustum per
+//!   run of profile segments whose slope dr/dz does not increase (a convex
+//!   revolution is one piece); a hollow wall in a few thick pieces (several
+//!   angular steps and profile segments each, a flat inner face, each with
+//!   the real wall's volume), plus the solid base below the cavity floor.
+//!   Boxes and cylinders: themselves.
 //!   Meshes: with `collision_path`, the convex hulls of the V-HACD STL shipped
 //!   with the YCB scan, split by file order ([`mesh::split_closed_runs`]:
 //!   V-HACD writes each hull's triangles one after the other; connected
@@ -37,7 +39,7 @@ mod spec;
 mod validate;
 
 pub use error::ObjectError;
-pub use model::write_obj;
+pub use model::{MassProperties, write_obj};
 pub use revolution::{MAX_TESSELLATION_ERROR_M, area_preserving_scale, segment_count};
 pub use spec::{MAX_FRICTION, ObjectKind, ObjectSpec, PartShape, PartSpec};
 

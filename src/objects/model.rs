@@ -8,6 +8,61 @@ use super::revolution::{MAX_TESSELLATION_ERROR_M, Revolution, segment_count, sig
 use super::{ObjectModel, SurfacePart};
 use crate::geom::{Point3, Vector3};
 
+/// Volume, centre of mass and inertia of a uniform solid, in the body frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MassProperties {
+    /// Volume, m³.
+    pub volume_m3: f64,
+    /// Centre of mass (the volume's centroid), metres.
+    pub com_m: Point3,
+    /// Inertia tensor about the centre of mass per kilogram of mass, m²
+    /// (multiply by the mass for kg·m²).
+    pub inertia_per_kg_m2: nalgebra::Matrix3<f64>,
+}
+
+impl MassProperties {
+    /// Of a closed, outward triangle mesh: the signed tetrahedra from the
+    /// origin to each triangle, summed (exact for a polyhedron).
+    pub fn of_mesh(vertices: &[Point3], triangles: &[[u32; 3]]) -> MassProperties {
+        Self::of_meshes(std::iter::once((vertices, triangles)))
+    }
+
+    /// Of the union of several closed meshes taken as disjoint (overlaps count twice:
+    /// as the physics body adds up its convex pieces).
+    pub fn of_meshes<'a>(
+        meshes: impl Iterator<Item = (&'a [Point3], &'a [[u32; 3]])>,
+    ) -> MassProperties {
+        let mut volume = 0.0;
+        let mut first = Vector3::zeros();
+        // Second moments ∫ x xᵀ dV.
+        let mut second = nalgebra::Matrix3::<f64>::zeros();
+        for (vertices, triangles) in meshes {
+            for t in triangles {
+                let [a, b, c] = t.map(|i| vertices[i as usize].coords);
+                let v = a.dot(&b.cross(&c)) / 6.0;
+                volume += v;
+                first += v * (a + b + c) / 4.0;
+                // ∫ over the tetrahedron (0, a, b, c) of x xᵀ:
+                // v/20 (a aᵀ + b bᵀ + c cᵀ + (a + b + c)(a + b + c)ᵀ).
+                let s = a + b + c;
+                second += v / 20.0
+                    * (a * a.transpose()
+                        + b * b.transpose()
+                        + c * c.transpose()
+                        + s * s.transpose());
+            }
+        }
+        let com = first / volume;
+        let about_com = second / volume - com * com.transpose();
+        let inertia = nalgebra::Matrix3::identity() * about_com.trace() - about_com;
+        MassProperties {
+            volume_m3: volume,
+            com_m: Point3::from(com),
+            inertia_per_kg_m2: inertia,
+        }
+    }
+}
+
 /// The 8 corners of a box of half extents `half`, centred on the origin.
 pub(crate) fn cuboid_corners(half: &Vector3) -> [Point3; 8] {
     let mut corners = [Point3::origin(); 8];
@@ -164,6 +219,37 @@ impl ObjectModel {
     /// a composite are meant not to overlap; an overlap would count twice).
     pub fn volume_m3(&self) -> f64 {
         self.surface.iter().map(SurfacePart::volume_m3).sum()
+    }
+
+    /// Mass properties of the solid the surface encloses, at uniform density:
+    /// what the real object's are.
+    pub fn surface_mass_properties(&self) -> MassProperties {
+        let (v, t) = self.triangle_mesh();
+        MassProperties::of_mesh(&v, &t)
+    }
+
+    /// Mass properties of the physics collider at uniform density: the convex
+    /// hull of each piece (parry3d, single precision, as the simulator builds
+    /// them), summed (the physics body splits its mass over the pieces by volume).
+    pub fn collider_mass_properties(&self) -> MassProperties {
+        let hulls: Vec<(Vec<Point3>, Vec<[u32; 3]>)> = self
+            .convex_parts
+            .iter()
+            .map(|piece| {
+                let pts: Vec<parry3d::math::Vector> = piece
+                    .iter()
+                    .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+                    .collect();
+                // A degenerate piece (the simulator refuses it) adds nothing here.
+                let (v, t) = parry3d::transformation::try_convex_hull(&pts).unwrap_or_default();
+                let v = v
+                    .iter()
+                    .map(|p| Point3::new(p.x as f64, p.y as f64, p.z as f64))
+                    .collect();
+                (v, t)
+            })
+            .collect();
+        MassProperties::of_meshes(hulls.iter().map(|(v, t)| (v.as_slice(), t.as_slice())))
     }
 
     /// Number of triangles of the whole surface as [`ObjectModel::triangle_mesh`] exports it.

@@ -63,6 +63,11 @@ pub struct Cavity {
     pub wall_thickness_m: f64,
     /// Height of the cavity floor, metres (profile z).
     pub floor_z_m: f64,
+    /// Collider only: the thinnest a convex piece of the wall may be at its
+    /// corners, metres (at most `wall_thickness_m`; the object file's
+    /// `collision_min_wall_m`, default half the wall). Smaller: fewer, wider
+    /// pieces, each with the real wall's volume ([`Revolution::convex_parts`]).
+    pub collision_min_wall_m: f64,
 }
 
 impl Revolution {
@@ -172,22 +177,23 @@ impl Revolution {
         (vertices, triangles)
     }
 
-    /// Exact convex decomposition with `n` segments around Z (the same
-    /// polygons as [`Revolution::mesh`]), each piece a point set whose hull is
-    /// the piece.
+    /// Convex decomposition with `n` segments around Z (the same polygons
+    /// as [`Revolution::mesh`]), each piece a point set whose hull is the
+    /// piece. The outer surface, what the fingers and the table touch, is the
+    /// ray-casting mesh exactly.
     ///
     /// Solid part: consecutive frustums are merged while the profile stays
     /// concave (dr/dz non-increasing), so a convex solid is one piece and each
-    /// piece is exactly its hull. Hollow wall: one wedge per profile segment
-    /// and angular step (8 points, the intersection of 6 half-spaces, so
-    /// convex and exact); the base below the cavity floor is solid.
+    /// piece is exactly its hull. Hollow wall ([`Revolution::wall_pieces`]):
+    /// a few thick pieces, each spanning several angular steps and profile
+    /// segments, whose inner face is a flat chord instead of the curved
+    /// cavity wall; the base below the cavity floor is solid.
     pub fn convex_parts(&self, n: usize) -> Vec<Vec<Point3>> {
         let k = area_preserving_scale(n);
         let mut parts = Vec::new();
         // The solid profile below the cavity floor, and the wall profile
-        // above it with the wall thickness.
-        type Split = (Vec<[f64; 2]>, Option<(Vec<[f64; 2]>, f64)>);
-        let (solid, wall): Split = match self.cavity {
+        // above it.
+        let (solid, wall) = match self.cavity {
             None => (self.profile.clone(), None),
             Some(c) => {
                 let floor = [c.floor_z_m, self.radius_at(c.floor_z_m)];
@@ -205,7 +211,7 @@ impl Revolution {
                         .copied()
                         .filter(|p| p[0] > c.floor_z_m + 1e-12),
                 );
-                (below, Some((above, c.wall_thickness_m)))
+                (below, Some((above, c)))
             }
         };
         for run in concave_runs(&solid) {
@@ -215,23 +221,121 @@ impl Revolution {
             }
             parts.push(pts);
         }
-        if let Some((above, t)) = wall {
-            for seg in above.windows(2) {
-                for j in 0..n {
-                    let mut pts = Vec::with_capacity(8);
-                    for p in seg {
-                        for r in [p[1], p[1] - t] {
-                            for jj in [j, (j + 1) % n] {
-                                let a = 2.0 * PI * jj as f64 / n as f64;
-                                pts.push(Point3::new(k * r * a.cos(), k * r * a.sin(), p[0]));
-                            }
-                        }
-                    }
-                    parts.push(pts);
-                }
-            }
+        if let Some((above, c)) = wall {
+            parts.extend(wall_pieces(&above, &c, n));
         }
         parts
+    }
+}
+
+/// The hollow wall above the cavity floor (`above`: outer profile from the
+/// floor to the rim) as few thick convex pieces, `n` segments around Z.
+///
+/// Inside each concave run of the outer profile (so the outer face stays
+/// convex), z ranges of consecutive segments, each cut into angular sectors
+/// of whole steps. A piece is the hull of the outer polygon points of its
+/// sector at every profile height of its range (so its outer face is the
+/// ray-casting polygon exactly) and of 4 inner points at its corners (sector
+/// edges × range ends), `u` in from the outer surface: its inner face is the
+/// flat trapezoid between them, so the piece is `u` thick at its corners and
+/// thicker between them, where its flat face cuts across the curved cavity.
+/// `u` is chosen (bisection) so that the piece has the volume of the real
+/// wall it stands for: the body's mass is split over the pieces by volume,
+/// so the mass stays where the real wall has it. A range grows, and then
+/// its sectors widen, while that `u` stays at least
+/// `collision_min_wall_m`: the wider the piece, the thinner its corners.
+/// At least 3 sectors (each under 180°, so convex).
+fn wall_pieces(above: &[[f64; 2]], c: &Cavity, n: usize) -> Vec<Vec<Point3>> {
+    let k = area_preserving_scale(n);
+    let t = c.wall_thickness_m;
+    let u_min = c.collision_min_wall_m.min(t);
+    let angle = |j: usize| 2.0 * PI * j as f64 / n as f64;
+    let at =
+        |r: f64, j: usize, z: f64| Point3::new(k * r * angle(j).cos(), k * r * angle(j).sin(), z);
+    // The piece over profile points a..=b and steps j0..=j1, corners `u` thick.
+    let piece = |a: usize, b: usize, j0: usize, j1: usize, u: f64| {
+        let mut pts = Vec::new();
+        for p in &above[a..=b] {
+            for j in j0..=j1 {
+                pts.push(at(p[1], j, p[0]));
+            }
+        }
+        for p in [above[a], above[b]] {
+            for j in [j0, j1] {
+                pts.push(at(p[1] - u, j, p[0]));
+            }
+        }
+        pts
+    };
+    // The real wall over the same points and steps: one exact wedge per
+    // segment and step (their volumes add up).
+    let real = |a: usize, b: usize, j0: usize, j1: usize| -> f64 {
+        (a..b)
+            .flat_map(|i| (j0..j1).map(move |j| (i, j)))
+            .map(|(i, j)| hull_volume(&piece(i, i + 1, j, j + 1, t)))
+            .sum()
+    };
+    // Corner thickness giving the piece the real wall's volume, if at least `u_min`.
+    let matched = |a: usize, b: usize, j0: usize, j1: usize| -> Option<f64> {
+        let target = real(a, b, j0, j1);
+        if hull_volume(&piece(a, b, j0, j1, u_min)) > target {
+            return None;
+        }
+        let (mut lo, mut hi) = (u_min, t);
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if hull_volume(&piece(a, b, j0, j1, mid)) > target {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Some(lo)
+    };
+    let sector_edges =
+        |sectors: usize| -> Vec<usize> { (0..=sectors).map(|i| i * n / sectors).collect() };
+    let mut pieces = Vec::new();
+    for run in concave_runs(above) {
+        let mut a = run.0;
+        while a < run.1 {
+            let mut b = a + 1;
+            while b < run.1 && matched(a, b + 1, 0, 1).is_some() {
+                b += 1;
+            }
+            // The fewest sectors (at least 3) whose every piece keeps `u_min`.
+            let cut = (3..=n)
+                .find_map(|s| {
+                    let edges = sector_edges(s);
+                    edges
+                        .windows(2)
+                        .map(|e| matched(a, b, e[0], e[1]).map(|u| (e[0], e[1], u)))
+                        .collect::<Option<Vec<_>>>()
+                })
+                .unwrap_or_else(|| (0..n).map(|j| (j, j + 1, t)).collect());
+            for (j0, j1, u) in cut {
+                pieces.push(piece(a, b, j0, j1, u));
+            }
+            a = b;
+        }
+    }
+    pieces
+}
+
+/// Volume of the convex hull of `points`, m³ (0 for a degenerate set).
+fn hull_volume(points: &[Point3]) -> f64 {
+    let pts: Vec<parry3d::math::Vector> = points
+        .iter()
+        .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+        .collect();
+    match parry3d::transformation::try_convex_hull(&pts) {
+        Ok((v, t)) => {
+            let v: Vec<Point3> = v
+                .iter()
+                .map(|p| Point3::new(p.x as f64, p.y as f64, p.z as f64))
+                .collect();
+            signed_volume(&v, &t)
+        }
+        Err(_) => 0.0,
     }
 }
 
@@ -385,6 +489,7 @@ mod tests {
             cavity: Some(Cavity {
                 wall_thickness_m: 0.003,
                 floor_z_m: 0.005,
+                collision_min_wall_m: 0.001,
             }),
         }
     }
@@ -515,22 +620,60 @@ mod tests {
     }
 
     #[test]
-    fn convex_parts_of_cup_are_base_plus_wedges() {
-        // Piece count, and every wall wedge has 8 points on the outer or inner wall.
+    fn cup_wall_pieces_are_few_keep_the_outer_surface_and_the_wall_volume() {
         let c = cup();
         let n = segment_count(c.max_radius_m(), MAX_TESSELLATION_ERROR_M);
+        let k = area_preserving_scale(n);
         let parts = c.convex_parts(n);
-        // Base (one frustum below the floor) + 2 segments × n wedges.
-        assert_eq!(parts.len(), 1 + 2 * n);
-        for wedge in &parts[1..] {
-            assert_eq!(wedge.len(), 8);
-            let k = area_preserving_scale(n);
-            for p in wedge {
-                let r_out = c.radius_at(p.z) * k;
-                let rho = p.x.hypot(p.y);
-                assert!((rho - r_out).abs() < 1e-12 || (rho - (r_out - 0.003 * k)).abs() < 1e-12);
-            }
+        // Base (one frustum below the floor) + the wall in fewer sectors than steps.
+        let wall = &parts[1..];
+        assert!(
+            wall.len() >= 3 && wall.len() < n,
+            "{} wall pieces, {n} steps",
+            wall.len()
+        );
+        let t = 0.003;
+        for piece in wall {
+            // 4 inner corner points between 1 mm (the minimum) and 3 mm in; all the
+            // other points on the outer polygon.
+            let depth: Vec<f64> = piece
+                .iter()
+                .map(|p| k * c.radius_at(p.z) - p.x.hypot(p.y))
+                .collect();
+            let inner = depth.iter().filter(|&&d| d > 1e-9).count();
+            assert_eq!(inner, 4, "{depth:?}");
+            assert!(
+                depth
+                    .iter()
+                    .all(|&d| d < 1e-12 || (d > k * 0.001 - 1e-9 && d <= k * t + 1e-9))
+            );
         }
+        // Together the pieces have the hollow cup's volume (the mass is split by volume).
+        let total: f64 = parts.iter().map(|p| hull_volume(p)).sum();
+        assert!(
+            (total - c.volume_m3()).abs() / c.volume_m3() < 2e-3,
+            "{total} vs {}",
+            c.volume_m3()
+        );
+        // The cavity's axis is free.
+        for z in [0.02, 0.06, 0.099] {
+            let centre = Point3::new(0.0, 0.0, z);
+            let covered = parts.iter().any(|p| {
+                let mut q = p.clone();
+                q.push(centre);
+                (hull_volume(&q) - hull_volume(p)).abs() < 1e-12
+            });
+            assert!(!covered, "cavity axis at z = {z} inside a piece");
+        }
+        // A thinner minimum wall gives fewer, wider pieces.
+        let thin = Revolution {
+            cavity: Some(Cavity {
+                collision_min_wall_m: 0.0005,
+                ..c.cavity.expect("hollow")
+            }),
+            ..c.clone()
+        };
+        assert!(thin.convex_parts(n).len() < parts.len());
     }
 
     proptest::proptest! {
@@ -549,7 +692,7 @@ mod tests {
             let t = 0.002;
             let floor = profile[0][0] + t;
             let shape = Revolution {
-                cavity: (hollow && floor < profile[profile.len() - 1][0]).then_some(Cavity { wall_thickness_m: t, floor_z_m: floor }),
+                cavity: (hollow && floor < profile[profile.len() - 1][0]).then_some(Cavity { wall_thickness_m: t, floor_z_m: floor, collision_min_wall_m: t }),
                 profile,
             };
             // Hollow shapes whose wall is thicker than the radius are rejected by validation.

@@ -133,6 +133,11 @@ pub struct ObjectSpec {
     /// metres (default: the profile's lowest z plus `wall_thickness_m`).
     #[serde(default)]
     pub cavity_floor_z_m: Option<f64>,
+    /// `revolution` (hollow), collider only: the thinnest a convex piece of
+    /// the wall may be at its corners, metres, in (0, `wall_thickness_m`]
+    /// (default half the wall; [`super::revolution::Cavity::collision_min_wall_m`]).
+    #[serde(default)]
+    pub collision_min_wall_m: Option<f64>,
     /// `box`: full extents x, y, z, metres.
     #[serde(default)]
     pub size_m: Option<[f64; 3]>,
@@ -197,6 +202,7 @@ impl ObjectSpec {
             ("wall_thickness_m", self.wall_thickness_m.is_some()),
             ("open_top", self.open_top.is_some()),
             ("cavity_floor_z_m", self.cavity_floor_z_m.is_some()),
+            ("collision_min_wall_m", self.collision_min_wall_m.is_some()),
             ("size_m", self.size_m.is_some()),
             ("parts", self.parts.is_some()),
             ("path", self.path.is_some()),
@@ -210,6 +216,7 @@ impl ObjectSpec {
                 "wall_thickness_m",
                 "open_top",
                 "cavity_floor_z_m",
+                "collision_min_wall_m",
             ],
             ObjectKind::Box => &["size_m"],
             ObjectKind::Composite => &["parts"],
@@ -229,6 +236,7 @@ impl ObjectSpec {
                     self.wall_thickness_m,
                     self.open_top,
                     self.cavity_floor_z_m,
+                    self.collision_min_wall_m,
                 )?;
                 revolution_parts(&shape, &Isometry3::identity())
             }

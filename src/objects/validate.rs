@@ -79,6 +79,7 @@ impl Validator<'_> {
         wall_thickness_m: Option<f64>,
         open_top: Option<bool>,
         cavity_floor_z_m: Option<f64>,
+        collision_min_wall_m: Option<f64>,
     ) -> Result<Revolution, ObjectError> {
         let field = format!("{prefix}profile_m");
         if profile.len() < 2 {
@@ -114,12 +115,17 @@ impl Validator<'_> {
         let z_top = profile[profile.len() - 1][0];
         let cavity = match (wall_thickness_m, open_top) {
             (None, None) | (None, Some(false)) => {
-                if let Some(floor) = cavity_floor_z_m {
-                    return Err(self.invalid(
-                        &format!("{prefix}cavity_floor_z_m"),
-                        floor,
-                        "needs wall_thickness_m and open_top = true",
-                    ));
+                for (name, value) in [
+                    ("cavity_floor_z_m", cavity_floor_z_m),
+                    ("collision_min_wall_m", collision_min_wall_m),
+                ] {
+                    if let Some(value) = value {
+                        return Err(self.invalid(
+                            &format!("{prefix}{name}"),
+                            value,
+                            "needs wall_thickness_m and open_top = true",
+                        ));
+                    }
                 }
                 None
             }
@@ -149,12 +155,23 @@ impl Validator<'_> {
                         "the cavity floor must lie strictly inside the profile's z range",
                     ));
                 }
+                let min_wall = collision_min_wall_m.unwrap_or(0.5 * t);
+                let min_wall_field = format!("{prefix}collision_min_wall_m");
+                if !(min_wall.is_finite() && min_wall > 0.0 && min_wall <= t) {
+                    return Err(self.invalid(
+                        &min_wall_field,
+                        min_wall,
+                        "must be positive and at most wall_thickness_m",
+                    ));
+                }
+                let cavity = Cavity {
+                    wall_thickness_m: t,
+                    floor_z_m: floor,
+                    collision_min_wall_m: min_wall,
+                };
                 let shape = Revolution {
                     profile: profile.to_vec(),
-                    cavity: Some(Cavity {
-                        wall_thickness_m: t,
-                        floor_z_m: floor,
-                    }),
+                    cavity: Some(cavity),
                 };
                 for p in shape.inner_profile().expect("hollow") {
                     if p[1] <= 0.0 {
@@ -165,10 +182,7 @@ impl Validator<'_> {
                         ));
                     }
                 }
-                Some(Cavity {
-                    wall_thickness_m: t,
-                    floor_z_m: floor,
-                })
+                Some(cavity)
             }
         };
         Ok(Revolution {
@@ -228,7 +242,7 @@ impl Validator<'_> {
             }
             PartShape::Revolution => {
                 let profile = self.required(&need("profile_m"), &kind, part.profile_m.as_ref())?;
-                let shape = self.revolution(&prefix, profile, None, None, None)?;
+                let shape = self.revolution(&prefix, profile, None, None, None, None)?;
                 revolution_parts(&shape, &body_from_part)
             }
         })
