@@ -445,6 +445,29 @@ fn bad_object_files_give_errors_naming_file_and_field() {
     assert!(m.contains("profile_m[1][1]") && m.contains("-0.03"), "{m}");
     let m = err(
         d,
+        "thin_collider_wall.toml",
+        &format!(
+            "{HEAD}kind = \"revolution\"\nprofile_m = [[0.0, 0.03], [0.1, 0.03]]\nwall_thickness_m = 0.002\nopen_top = true\ncollision_min_wall_m = 0.003\n"
+        ),
+    );
+    assert!(
+        m.contains("collision_min_wall_m") && m.contains("0.003"),
+        "{m}"
+    );
+    let m = err(
+        d,
+        "merge_without_pieces.toml",
+        &format!(
+            "{HEAD}kind = \"mesh\"\npath = \"{}\"\ncollision_merge_max_added_m3 = 1e-6\n",
+            objects_dir().join("meshes/025_mug/textured.obj").display()
+        ),
+    );
+    assert!(
+        m.contains("collision_merge_max_added_m3") && m.contains("needs collision_path"),
+        "{m}"
+    );
+    let m = err(
+        d,
         "misspelt.toml",
         &format!("{HEAD}kind = \"box\"\nsize_mm = [0.1, 0.1, 0.1]\n"),
     );
@@ -689,12 +712,16 @@ fn colliders_keep_the_mass_distribution_of_the_surface() {
         // Revolutions, boxes and composites: exact pieces, or wall pieces with the
         // wall's volume (README "Objects"). The scans' hulls approximate (V-HACD; the
         // convex hull of the cracker box and the soup can): looser, as measured.
-        let (com_mm, inertia) = match m.name.as_str() {
-            "mug" | "mustard_bottle" | "cracker_box" | "tomato_soup_can" => (4.0, 0.2),
-            _ => (1.5, 0.03),
+        // Bounds (volume fraction, centre of mass mm, inertia fraction): the measured
+        // figures with a margin. The mug's V-HACD pieces as shipped already have 49 %
+        // more volume than its scan, 3.9 mm and 17 %.
+        let (volume, com_mm, inertia) = match m.name.as_str() {
+            "mug" => (0.7, 5.0, 0.2),
+            "mustard_bottle" | "cracker_box" | "tomato_soup_can" => (0.15, 2.0, 0.15),
+            _ => (2e-3, 1.5, 0.03),
         };
         assert!(
-            (coll.volume_m3 / real.volume_m3 - 1.0).abs() < if com_mm > 2.0 { 0.5 } else { 2e-3 },
+            (coll.volume_m3 / real.volume_m3 - 1.0).abs() < volume,
             "{}: collider volume {} vs {} m³",
             m.name,
             coll.volume_m3,

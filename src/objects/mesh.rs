@@ -164,6 +164,102 @@ pub fn split_closed_runs(mesh: &RawMesh) -> Option<Vec<Vec<Point3>>> {
     }
 }
 
+/// Merges convex pieces pairwise, cheapest first, while the hull of a pair
+/// adds at most `max_added_m3` to the pair's volume (the hull's volume minus
+/// both pieces'): neighbouring V-HACD hulls whose union is nearly convex
+/// become one piece, a concavity (a mug's cavity, the gap at a handle) keeps
+/// them apart. The added volume is also what the collider gains in mass
+/// share (the body splits its mass by volume). Only pairs whose bounding boxes are at
+/// most 1 mm apart are tried. Deterministic: ties go to the lower indices.
+/// Each piece comes back as its hull's vertices.
+pub fn merge_hulls(pieces: Vec<Vec<Point3>>, max_added_m3: f64) -> Vec<Vec<Point3>> {
+    use super::revolution::hull_volume;
+    let hull_points = |pts: &[Point3]| -> Vec<Point3> {
+        let v: Vec<parry3d::math::Vector> = pts
+            .iter()
+            .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+            .collect();
+        match parry3d::transformation::try_convex_hull(&v) {
+            Ok((h, _)) => h
+                .iter()
+                .map(|p| Point3::new(p.x as f64, p.y as f64, p.z as f64))
+                .collect(),
+            Err(_) => pts.to_vec(),
+        }
+    };
+    let bounds = |pts: &[Point3]| {
+        pts.iter().fold(
+            (
+                Point3::from(Vector3::repeat(f64::INFINITY)),
+                Point3::from(Vector3::repeat(f64::NEG_INFINITY)),
+            ),
+            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+        )
+    };
+    let near = |a: &(Point3, Point3), b: &(Point3, Point3)| {
+        (0..3).all(|i| a.0[i] <= b.1[i] + 1e-3 && b.0[i] <= a.1[i] + 1e-3)
+    };
+    let mut alive: Vec<Option<(Vec<Point3>, f64, (Point3, Point3))>> = pieces
+        .into_iter()
+        .map(|p| {
+            let h = hull_points(&p);
+            let v = hull_volume(&h);
+            let b = bounds(&h);
+            Some((h, v, b))
+        })
+        .collect();
+    // Cost of merging i and j, and the merged hull.
+    let cost = |a: &(Vec<Point3>, f64, (Point3, Point3)),
+                b: &(Vec<Point3>, f64, (Point3, Point3))| {
+        if !near(&a.2, &b.2) {
+            return None;
+        }
+        let mut pts = a.0.clone();
+        pts.extend_from_slice(&b.0);
+        let h = hull_points(&pts);
+        let added = hull_volume(&h) - a.1 - b.1;
+        Some((added, h))
+    };
+    let mut costs: HashMap<(usize, usize), f64> = HashMap::new();
+    for i in 0..alive.len() {
+        for j in i + 1..alive.len() {
+            if let (Some(a), Some(b)) = (&alive[i], &alive[j]) {
+                if let Some((c, _)) = cost(a, b) {
+                    costs.insert((i, j), c);
+                }
+            }
+        }
+    }
+    loop {
+        let best = costs
+            .iter()
+            .filter(|&(_, &c)| c <= max_added_m3)
+            .min_by(|a, b| a.1.total_cmp(b.1).then(a.0.cmp(b.0)))
+            .map(|(&k, _)| k);
+        let Some((i, j)) = best else { break };
+        let (a, b) = (
+            alive[i].take().expect("alive"),
+            alive[j].take().expect("alive"),
+        );
+        let (_, h) = cost(&a, &b).expect("near");
+        let v = hull_volume(&h);
+        let bb = bounds(&h);
+        alive[i] = Some((h, v, bb));
+        costs.retain(|&(x, y), _| x != i && y != i && x != j && y != j);
+        for other in 0..alive.len() {
+            if other == i {
+                continue;
+            }
+            if let (Some(a), Some(b)) = (&alive[i], &alive[other]) {
+                if let Some((c, _)) = cost(a, b) {
+                    costs.insert((i.min(other), i.max(other)), c);
+                }
+            }
+        }
+    }
+    alive.into_iter().flatten().map(|(h, _, _)| h).collect()
+}
+
 /// The rotation that turns the file's `up` axis ("x", "y", "z", "-x", "-y",
 /// "-z") into body +Z (a right-handed quarter or half turn), or `None` for
 /// any other string.

@@ -322,7 +322,7 @@ fn wall_pieces(above: &[[f64; 2]], c: &Cavity, n: usize) -> Vec<Vec<Point3>> {
 }
 
 /// Volume of the convex hull of `points`, m³ (0 for a degenerate set).
-fn hull_volume(points: &[Point3]) -> f64 {
+pub(crate) fn hull_volume(points: &[Point3]) -> f64 {
     let pts: Vec<parry3d::math::Vector> = points
         .iter()
         .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))

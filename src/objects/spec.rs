@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::error::ObjectError;
-use super::mesh::{split_closed_runs, up_rotation};
+use super::mesh::{merge_hulls, split_closed_runs, up_rotation};
 use super::revolution::{
     MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges, segment_count,
     signed_volume,
@@ -158,6 +158,11 @@ pub struct ObjectSpec {
     /// convex hull of the surface mesh.
     #[serde(default)]
     pub collision_path: Option<String>,
+    /// `mesh` with `collision_path`: neighbouring pieces are merged while
+    /// the hull of a pair adds at most this volume to the pair's, m³
+    /// ([`super::mesh::merge_hulls`]; default: the file's pieces as they are).
+    #[serde(default)]
+    pub collision_merge_max_added_m3: Option<f64>,
     /// The file this spec was read from (error messages); empty when parsed
     /// from a string without a name.
     #[serde(skip)]
@@ -209,6 +214,10 @@ impl ObjectSpec {
             ("scale", self.scale.is_some()),
             ("up", self.up.is_some()),
             ("collision_path", self.collision_path.is_some()),
+            (
+                "collision_merge_max_added_m3",
+                self.collision_merge_max_added_m3.is_some(),
+            ),
         ];
         let allowed: &[&str] = match self.kind {
             ObjectKind::Revolution => &[
@@ -220,7 +229,13 @@ impl ObjectSpec {
             ],
             ObjectKind::Box => &["size_m"],
             ObjectKind::Composite => &["parts"],
-            ObjectKind::Mesh => &["path", "scale", "up", "collision_path"],
+            ObjectKind::Mesh => &[
+                "path",
+                "scale",
+                "up",
+                "collision_path",
+                "collision_merge_max_added_m3",
+            ],
         };
         for (field, is_present) in present {
             if is_present && !allowed.contains(&field) {
@@ -309,7 +324,6 @@ impl ObjectSpec {
             });
         }
         let convex = match &self.collision_path {
-            None => vec![vertices.clone()],
             Some(collision) => {
                 let collision_file = base_dir.join(collision);
                 let raw = v.mesh_file("collision_path", &collision_file)?;
@@ -319,11 +333,32 @@ impl ObjectSpec {
                     mesh: collision_file.clone(),
                     message: "its triangles do not form consecutive closed hulls".into(),
                 })?;
-                pieces
+                let pieces = pieces
                     .iter()
                     .map(|piece| piece.iter().map(transform).collect())
-                    .collect()
+                    .collect();
+                match self.collision_merge_max_added_m3 {
+                    None => pieces,
+                    Some(f) => {
+                        if !(f.is_finite() && f >= 0.0) {
+                            return Err(v.invalid(
+                                "collision_merge_max_added_m3",
+                                f,
+                                "must be finite and ≥ 0",
+                            ));
+                        }
+                        merge_hulls(pieces, f)
+                    }
+                }
             }
+            None if self.collision_merge_max_added_m3.is_some() => {
+                return Err(v.invalid(
+                    "collision_merge_max_added_m3",
+                    self.collision_merge_max_added_m3.unwrap_or_default(),
+                    "needs collision_path",
+                ));
+            }
+            None => vec![vertices.clone()],
         };
         Ok((
             vec![SurfacePart::Mesh {
