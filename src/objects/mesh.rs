@@ -164,6 +164,9 @@ pub fn split_closed_runs(mesh: &RawMesh) -> Option<Vec<Vec<Point3>>> {
     }
 }
 
+/// A convex piece while merging: its hull's vertices, volume and bounding box.
+type Hull = (Vec<Point3>, f64, (Point3, Point3));
+
 /// Merges convex pieces pairwise, cheapest first, while the hull of a pair
 /// adds at most `max_added_m3` to the pair's volume (the hull's volume minus
 /// both pieces'): neighbouring V-HACD hulls whose union is nearly convex
@@ -199,7 +202,7 @@ pub fn merge_hulls(pieces: Vec<Vec<Point3>>, max_added_m3: f64) -> Vec<Vec<Point
     let near = |a: &(Point3, Point3), b: &(Point3, Point3)| {
         (0..3).all(|i| a.0[i] <= b.1[i] + 1e-3 && b.0[i] <= a.1[i] + 1e-3)
     };
-    let mut alive: Vec<Option<(Vec<Point3>, f64, (Point3, Point3))>> = pieces
+    let mut alive: Vec<Option<Hull>> = pieces
         .into_iter()
         .map(|p| {
             let h = hull_points(&p);
@@ -223,10 +226,10 @@ pub fn merge_hulls(pieces: Vec<Vec<Point3>>, max_added_m3: f64) -> Vec<Vec<Point
     let mut costs: HashMap<(usize, usize), f64> = HashMap::new();
     for i in 0..alive.len() {
         for j in i + 1..alive.len() {
-            if let (Some(a), Some(b)) = (&alive[i], &alive[j]) {
-                if let Some((c, _)) = cost(a, b) {
-                    costs.insert((i, j), c);
-                }
+            if let (Some(a), Some(b)) = (&alive[i], &alive[j])
+                && let Some((c, _)) = cost(a, b)
+            {
+                costs.insert((i, j), c);
             }
         }
     }
@@ -250,10 +253,10 @@ pub fn merge_hulls(pieces: Vec<Vec<Point3>>, max_added_m3: f64) -> Vec<Vec<Point
             if other == i {
                 continue;
             }
-            if let (Some(a), Some(b)) = (&alive[i], &alive[other]) {
-                if let Some((c, _)) = cost(a, b) {
-                    costs.insert((i.min(other), i.max(other)), c);
-                }
+            if let (Some(a), Some(b)) = (&alive[i], &alive[other])
+                && let Some((c, _)) = cost(a, b)
+            {
+                costs.insert((i.min(other), i.max(other)), c);
             }
         }
     }
