@@ -312,6 +312,12 @@ def replay(root, t, gui=False, pad_torsion=False):
     if s is None:
         out["status"] = "refused"
         return out
+    if t["trial_params"].get("guarded_approach"):
+        # The guarded approach stops the palm at the first contact and lifts from there;
+        # this replay drives the exported poses only, so it would judge another trial.
+        out["status"] = "not_replayed"
+        out["reason"] = "trial_params.guarded_approach is true: not replayed"
+        return out
     sc = Scene(root, t, gui, pad_torsion)
     try:
         return run(sc, root, t, s, out)
@@ -480,6 +486,20 @@ def likely_reason(t, res):
 
 
 VERDICTS = ("success", "dropped", "slipped", "unreachable", "refused")
+# Every field of trial.json the replay reads (a missing one stops it, naming the field).
+REQUIRED = {
+    "world": ("gravity_m_s2", "dt_s", "table_half_extents_m", "table_centre_m"),
+    "friction": ("table_object", "finger_object"),
+    "gripper": ("finger_joints", "finger_mass_kg", "finger_pad_height_m", "max_opening_m",
+                "squeeze_force_n", "closing_speed_m_s", "motor_stiffness_n_m",
+                "motor_damping_n_s_m", "motor_max_force_n"),
+    "schedule": ("world_from_palm_pregrasp", "pregrasp_opening_m", "settle_speed_m_s",
+                 "settle_radius_m", "settle_window_steps", "max_settle_steps", "approach",
+                 "max_close_steps", "stall_gap_change_m", "shut_gap_m", "lift", "hold_steps",
+                 "shake"),
+    "success_rule": ("min_gap_fraction", "min_rise_m", "max_slip_m", "max_slip_angle_rad"),
+    "trial_params": ("guarded_approach",),
+}
 
 
 def main():
@@ -511,6 +531,11 @@ def main():
             sys.exit(f"replay.py: {path}: {e}")
         if t.get("schema") != SCHEMA:
             sys.exit(f"replay.py: {path}: field `schema`: expected {SCHEMA!r}, got {t.get('schema')!r}")
+        missing = [f"{k}.{f}" for k, fields in REQUIRED.items() for f in fields
+                   if not isinstance(t.get(k), dict) or f not in t[k]]
+        if missing and t.get("schedule") is not None:
+            sys.exit(f"replay.py: {path}: missing field(s) {', '.join(missing)}: "
+                     "the export's schema changed; update the replay")
         res = replay(root, t, a.gui, a.pad_torsion)
         name = "pybullet_torsion_outcome.json" if a.pad_torsion else "pybullet_outcome.json"
         tmp = os.path.join(root, row["trial_dir"], "." + name + ".tmp")
