@@ -25,6 +25,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use pcagrasp::cloud::io::{PcdEncoding, Scalar, write_pcd_with};
+use pcagrasp::planner::repeat::median;
 
 /// The cold and warm figures of one process, milliseconds.
 struct Run {
@@ -61,16 +62,6 @@ fn run_once(bin: &Path, file: &Path) -> Run {
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 fn main() {
     let runs: usize = std::env::var("PLAN_COLD_RUNS")
         .ok()
@@ -102,8 +93,8 @@ fn main() {
                 old.push(run_once(b, &file));
             }
         }
-        let cold = |v: &[Run]| median(v.iter().map(|r| r.cold).collect());
-        let warm = |v: &[Run]| median(v.iter().map(|r| r.warm).collect());
+        let cold = |v: &[Run]| median(&mut v.iter().map(|r| r.cold).collect::<Vec<_>>());
+        let warm = |v: &[Run]| median(&mut v.iter().map(|r| r.warm).collect::<Vec<_>>());
         let mut line = format!(
             "{:<24} cold median {:>7.3} ms, warm median {:>7.3} ms",
             s.name,

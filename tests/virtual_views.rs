@@ -28,6 +28,28 @@ fn camera_at(distance: f64, azimuth: f64, elevation: f64) -> Point3 {
     )
 }
 
+/// A world-frame scene seen from `camera`: the revolved `profile` (sampled every `step_m`)
+/// on a table patch with a hole under the object, the camera looking at (0, 0, `target_z`).
+fn table_scene(
+    profile: &[(f64, f64)],
+    step_m: f64,
+    target_z: f64,
+    camera: &Point3,
+    seed: u64,
+) -> Cloud {
+    let mut pts = revolved_view(profile, camera, step_m, 0.0005, seed);
+    pts.extend(
+        table_patch(0.8, 0.005, 0.0005, seed + 10)
+            .into_iter()
+            .filter(|p| p.x * p.x + p.y * p.y > 0.04 * 0.04),
+    );
+    let target = Point3::new(0.0, 0.0, target_z);
+    Cloud::in_world(
+        pts,
+        Isometry3::face_towards(camera, &target, &-Vector3::z()),
+    )
+}
+
 /// The paper's selection: Sec. V as written (the smallest ΔZ over G).
 fn paper() -> PlannerParams {
     PlannerParams {
@@ -194,19 +216,8 @@ fn bad_input_is_a_typed_error() {
 fn plan_dual_filters_each_cloud_then_fuses() {
     let hand = camera_at(0.6, -0.8, 0.6);
     let head = Point3::new(-0.7, 0.0, 1.35);
-    let scene = |camera: &Point3, seed: u64| {
-        let mut pts = revolved_view(&bottle_profile(), camera, 0.003, 0.0005, seed);
-        pts.extend(
-            table_patch(0.8, 0.005, 0.0005, seed + 10)
-                .into_iter()
-                .filter(|p| p.x * p.x + p.y * p.y > 0.04 * 0.04),
-        );
-        let target = Point3::new(0.0, 0.0, 0.1);
-        Cloud::in_world(
-            pts,
-            Isometry3::face_towards(camera, &target, &-Vector3::z()),
-        )
-    };
+    let scene =
+        |camera: &Point3, seed: u64| table_scene(&bottle_profile(), 0.003, 0.1, camera, seed);
     let params = paper();
     let (head_cloud, hand_cloud) = (scene(&head, 1), scene(&hand, 2));
     let out = plan_dual(
@@ -553,19 +564,7 @@ fn robust_falls_back_to_the_hand_view_when_no_virtual_view_plans() {
     let can = [(0.0, 0.038), (0.05, 0.038)];
     let hand = camera_at(0.6, -0.8, 0.6);
     let head = Point3::new(-0.7, 0.0, 1.35);
-    let scene = |camera: &Point3, seed: u64| {
-        let mut pts = revolved_view(&can, camera, 0.002, 0.0005, seed);
-        pts.extend(
-            table_patch(0.8, 0.005, 0.0005, seed + 10)
-                .into_iter()
-                .filter(|p| p.x * p.x + p.y * p.y > 0.04 * 0.04),
-        );
-        let target = Point3::new(0.0, 0.0, 0.025);
-        Cloud::in_world(
-            pts,
-            Isometry3::face_towards(camera, &target, &-Vector3::z()),
-        )
-    };
+    let scene = |camera: &Point3, seed: u64| table_scene(&can, 0.002, 0.025, camera, seed);
     let (head_cloud, hand_cloud) = (scene(&head, 1), scene(&hand, 2));
     let views = VirtualViewParams::default();
     let paper_out = plan_dual(&head_cloud, &hand_cloud, &paper(), &views).expect("plans");
