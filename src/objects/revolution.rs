@@ -214,18 +214,66 @@ impl Revolution {
                 (below, Some((above, c)))
             }
         };
-        for run in concave_runs(&solid) {
+        // The standing base: the bottom `FOOT_HEIGHT_M` as two quadrilateral prisms (below)
+        // instead of the n-gon face of the first piece.
+        let z0 = solid[0][0];
+        let foot_top = z0 + FOOT_HEIGHT_M.min(0.5 * (solid[1][0] - z0));
+        for (i, run) in concave_runs(&solid).into_iter().enumerate() {
             let mut pts = Vec::new();
-            for p in &solid[run.0..=run.1] {
-                ring_points(&mut pts, p[0], k * p[1], n);
+            for (j, p) in solid[run.0..=run.1].iter().enumerate() {
+                if i == 0 && j == 0 {
+                    ring_points(&mut pts, foot_top, k * interpolate(&solid, foot_top), n);
+                } else {
+                    ring_points(&mut pts, p[0], k * p[1], n);
+                }
             }
             parts.push(pts);
         }
+        parts.extend(feet(&solid, z0, foot_top, n));
         if let Some((above, c)) = wall {
             parts.extend(wall_pieces(&above, &c, n));
         }
         parts
     }
+}
+
+/// Height of the standing base's feet, metres (1 mm; at most half the lowest profile
+/// segment).
+///
+/// parry (0.31) gives a convex polyhedron's support face toward a contact with at most
+/// its first 4 vertices (`ConvexPolyhedron::local_support_feature`), so an n-gon base
+/// standing on the table touched it only along one quarter of its rim, and a tall bottle
+/// on a narrow base rocked and fell over. The bottom millimetre is therefore cut into a
+/// quadrilateral prism on the base polygon's vertices nearest 0°, 90°, 180° and 270°,
+/// whose 4 contact points span the rim, and the 4 prisms between its sides and the rim
+/// (see [`feet`]). Together they tile the slice exactly (same volume, same mass), and
+/// the first piece above starts at their top, so its n-gon face never meets the table.
+pub const FOOT_HEIGHT_M: f64 = 0.001;
+
+/// The standing base from `z0` to `top` (see [`FOOT_HEIGHT_M`]): the quadrilateral
+/// prism on the polygon vertices `j_q = round(q n / 4)`, q = 0..3, and for each side the
+/// prism between it and the rim (vertices `j_q ..= j_{q+1}`).
+fn feet(solid: &[[f64; 2]], z0: f64, top: f64, n: usize) -> Vec<Vec<Point3>> {
+    let k = area_preserving_scale(n);
+    let vertex = |j: usize, z: f64| {
+        let a = 2.0 * PI * (j % n) as f64 / n as f64;
+        let r = k * interpolate(solid, z);
+        Point3::new(r * a.cos(), r * a.sin(), z)
+    };
+    let corner = |q: usize| (q * n + 2) / 4;
+    let prism = |js: &mut dyn Iterator<Item = usize>| {
+        let js: Vec<usize> = js.collect();
+        let mut pts = Vec::with_capacity(2 * js.len());
+        for z in [z0, top] {
+            pts.extend(js.iter().map(|&j| vertex(j, z)));
+        }
+        pts
+    };
+    let mut out = vec![prism(&mut (0..4).map(corner))];
+    for q in 0..4 {
+        out.push(prism(&mut (corner(q)..=corner(q + 1))));
+    }
+    out
 }
 
 /// The hollow wall above the cavity floor (`above`: outer profile from the
@@ -610,6 +658,47 @@ mod tests {
     }
 
     #[test]
+    fn the_base_stands_on_a_quadrilateral_spanning_the_rim() {
+        // parry keeps 4 vertices of a support face: the pieces that meet the table must
+        // put 4 of them around the rim, and no n-gon face may reach the table.
+        for shape in [bottle(), cup()] {
+            let n = 30;
+            let parts = shape.convex_parts(n);
+            let z0 = shape.profile[0][0];
+            let on_table = |p: &Vec<Point3>| -> Vec<Point3> {
+                p.iter()
+                    .copied()
+                    .filter(|q| (q.z - z0).abs() < 1e-12)
+                    .collect()
+            };
+            let footprints: Vec<Vec<Point3>> = parts
+                .iter()
+                .map(on_table)
+                .filter(|f| !f.is_empty())
+                .collect();
+            assert_eq!(
+                footprints.len(),
+                5,
+                "the 5 feet and nothing else meet the table"
+            );
+            let square = footprints
+                .iter()
+                .find(|f| f.len() == 4)
+                .expect("a quadrilateral foot");
+            let mut quadrants: Vec<usize> = square
+                .iter()
+                .map(|q| {
+                    ((q.y.atan2(q.x) + 2.0 * PI + 0.25 * PI) % (2.0 * PI) / (0.5 * PI)) as usize
+                })
+                .collect();
+            quadrants.sort();
+            assert_eq!(quadrants, vec![0, 1, 2, 3], "{square:?}");
+            let r0 = area_preserving_scale(n) * shape.profile[0][1];
+            assert!(square.iter().all(|q| (q.x.hypot(q.y) - r0).abs() < 1e-12));
+        }
+    }
+
+    #[test]
     fn convex_runs_split_at_concave_kinks() {
         // Bottle: flare out (slope +), straight (0), shoulder (−), neck (0):
         // the slope rises at the neck, so two pieces.
@@ -625,8 +714,9 @@ mod tests {
         let n = segment_count(c.max_radius_m(), MAX_TESSELLATION_ERROR_M);
         let k = area_preserving_scale(n);
         let parts = c.convex_parts(n);
-        // Base (one frustum below the floor) + the wall in fewer sectors than steps.
-        let wall = &parts[1..];
+        // Base (one frustum below the floor, then its 5 feet) + the wall in fewer sectors
+        // than steps.
+        let wall = &parts[6..];
         assert!(
             wall.len() >= 3 && wall.len() < n,
             "{} wall pieces, {n} steps",

@@ -232,19 +232,13 @@ fn every_object_settles_on_the_table() {
     files.sort();
     assert!(files.len() >= 14, "{files:?}");
     let p = TrialParams::default();
-    // Known failure, not hidden: the shampoo bottle rocks at about 5 cm/s after 1 s. Cause:
-    // parry's `ConvexPolyhedron::local_support_feature` keeps the first 4 vertices of a
-    // face, so its 30-gon base stands on 4 neighbouring vertices (one quarter of the rim)
-    // and the tall, narrow bottle rocks over them (README, "Physics verdicts"). This test
-    // fails when that changes, so the list stays true.
-    let known_unsettled = ["shampoo_bottle"];
     let mut unsettled = Vec::new();
     for f in &files {
         let object = crate::objects::load_object(f).expect("object loads");
         let mut sim = Sim::new(&object, &Isometry3::identity(), &p).expect("valid object");
         let rest = settle(&mut sim, &object, &p).expect("no NaN");
         let at_rest = rest.settled && rest.speed_m_s < p.settle_speed_m_s;
-        if at_rest == known_unsettled.contains(&object.name.as_str()) {
+        if !at_rest {
             unsettled.push(format!(
                 "{} (settled {}, {:.4} m/s)",
                 object.name, rest.settled, rest.speed_m_s
