@@ -299,3 +299,80 @@ fn a_path_into_the_object_pushes_with_the_bounded_arm_force() {
         out.reason
     );
 }
+
+/// A weak grip (2.5 N per finger on the 0.3 kg box, friction 0.8) near the top of the box:
+/// it holds through the lift and loses the box in the hold or the shake.
+fn weak_top_grip() -> (Grasp, TrialParams) {
+    let g = grasp([0.0, 0.0, 0.10], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+    let params = TrialParams {
+        grip_force_n: 2.5,
+        hold_time_s: 0.5,
+        shake_time_s: 0.5,
+        ..Default::default()
+    };
+    (g, params)
+}
+
+/// README "Physics trial protocol", step 5: once the object has fallen out of the grip the
+/// trial ends there as `dropped`, the reason naming the phase and time; the falling box's
+/// landing on the table is not simulated, so it cannot make the trial `invalid`.
+#[test]
+fn a_box_falling_out_of_a_weak_grip_is_dropped_at_the_fall_off() {
+    let (g, params) = weak_top_grip();
+    let out = run(&our_gripper(), &g, &params);
+    assert_eq!(out.status, TrialStatus::Dropped, "{}", out.reason);
+    assert_eq!(out.status_if_valid, None);
+    let t = out.fall_off_time_s.expect("it fell");
+    let phase = out.fall_off_phase.expect("it fell");
+    let phase_name = serde_json::to_string(&phase).expect("serialises");
+    assert!(
+        out.reason.contains(&format!(
+            "fell out of the grip in the {}",
+            phase_name.trim_matches('"')
+        )),
+        "{}",
+        out.reason
+    );
+    // The trial ended shortly after the fall-off (the box had to leave the slip tolerance),
+    // not at the end of the shake.
+    let lift_start = out.settle_time_s
+        + params.pregrasp_distance_m / params.approach_speed_m_s
+        + out.close_time_s.expect("closed");
+    let after_fall = out.simulated_time_s - (lift_start + t);
+    assert!(
+        (0.0..0.25).contains(&after_fall),
+        "{after_fall} s after the fall-off"
+    );
+    let full = lift_start
+        + params.lift_height_m / params.lift_speed_m_s
+        + params.hold_time_s
+        + params.shake_time_s;
+    assert!(
+        out.simulated_time_s < full - 0.1,
+        "{} s",
+        out.simulated_time_s
+    );
+    assert!(
+        out.max_penetration_m.expect("simulated") <= params.max_valid_penetration_m,
+        "{:?}",
+        out.max_penetration_m
+    );
+}
+
+/// Validity is still judged over the simulated part: the same weak grip with a validity
+/// limit below the fingers' contact depth while they still hold the box is `invalid`, its
+/// verdict-if-valid `dropped`.
+#[test]
+fn a_finger_sunk_into_the_object_before_the_drop_is_still_invalid() {
+    let (g, params) = weak_top_grip();
+    let strict = TrialParams {
+        max_valid_penetration_m: 1e-6,
+        ..params
+    };
+    let out = run(&our_gripper(), &g, &strict);
+    assert_eq!(out.status, TrialStatus::Invalid, "{}", out.reason);
+    assert_eq!(out.status_if_valid, Some(TrialStatus::Dropped));
+    assert!(out.fall_off_time_s.is_some());
+    assert!(out.reason.contains("interpenetration"), "{}", out.reason);
+    assert!(out.max_finger_penetration_m.expect("simulated") > 1e-6);
+}

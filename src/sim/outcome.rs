@@ -66,7 +66,8 @@ pub struct TrialOutcome {
     /// Signed rotation about the closing axis (the twist part of that rotation), radians.
     pub rotation_about_closing_rad: Option<f64>,
     /// Deepest interpenetration of the object with anything (fingers, palm, table) from the
-    /// approach to the end of the shake, metres: the exact depth of each touching pair after
+    /// approach to the end of the trial (the end of the shake, or the fall-off), metres: the
+    /// exact depth of each touching pair after
     /// each step (`sim::world`, `Sim::observe`).
     pub max_penetration_m: Option<f64>,
     /// Deepest interpenetration between a finger and the object, metres.
@@ -78,7 +79,7 @@ pub struct TrialOutcome {
     pub max_penetration_phase: Option<Phase>,
     /// Largest grip force of one finger on the object (its net normal contact force along
     /// its closing direction, `sim::world`, `Sim::observe`), as a mean over the settle
-    /// window (0.05 s), from the approach to the end of the shake, newtons. The validity
+    /// window (0.05 s), from the approach to the end of the trial, newtons. The validity
     /// bound.
     pub max_grip_force_n: Option<f64>,
     /// Largest grip force of one finger on the object in a single step, newtons (an
@@ -93,8 +94,9 @@ pub struct TrialOutcome {
     /// `invalid`).
     pub status_if_valid: Option<TrialStatus>,
     /// When the object fell: seconds from the start of the lift to the first step without
-    /// any finger contact that lasted to the end (`None` if it was never touched after
-    /// closing, or is still touched).
+    /// any finger contact that lasted to the end of the trial (`None` if it was never
+    /// touched after closing, or is still touched). When the object fell out of the grip
+    /// the trial ended shortly after it (`sim::trial`, step 5) and the reason says so.
     pub fall_off_time_s: Option<f64>,
     /// The phase in which it fell.
     pub fall_off_phase: Option<Phase>,
@@ -180,7 +182,7 @@ impl TrialOutcome {
     }
 }
 
-/// The figures at the end of the shake that decide a trial.
+/// The figures at the end of the shake (or at the fall-off) that decide a trial.
 pub(super) struct EndOfShake {
     /// Whether each finger touches the object.
     pub(super) touching: [bool; 2],
@@ -195,6 +197,9 @@ pub(super) struct EndOfShake {
     /// Seconds after the start of the lift, and phase, of the last loss of finger contact,
     /// if the object was touched after closing and is untouched now.
     pub(super) fall_off: Option<(f64, Phase)>,
+    /// Whether the trial ended early because the object fell out of the grip (the figures
+    /// above are then those of that step).
+    pub(super) fell: bool,
 }
 
 impl TrialOutcome {
@@ -243,6 +248,14 @@ impl TrialOutcome {
             if let Some((t, phase)) = end.fall_off {
                 self.fall_off_time_s = Some(t);
                 self.fall_off_phase = Some(phase);
+                if end.fell {
+                    self.reason = format!(
+                        "fell out of the grip in the {} at {t:.3} s after the start of the \
+                         lift: {}",
+                        phase_name(phase),
+                        self.reason
+                    );
+                }
             }
         }
     }

@@ -29,13 +29,18 @@
 //! 5. **Lift** 10 cm up (world +Z), then **hold** 2 s, then **shake** 2 s at 2 Hz: ±3 cm
 //!    along each world axis (phases 0, 120°, 240°) and ±20° about `approach` through the TCP,
 //!    the amplitude ramped in and out over a quarter period at each end (a real arm cannot
-//!    jump to full speed).
-//! 6. **Judge** at the end of the shake: success if both fingers touch the object, the
+//!    jump to full speed). The trial ends early, as `dropped`, once the object has fallen
+//!    out of the grip: after a step with no finger touching it and its centre of mass at
+//!    least `max_slip_m` from where it was held at the end of closing (palm frame). It can
+//!    no longer succeed then, and its fall (its landing on the table) is no part of the
+//!    grasp.
+//! 6. **Judge** at the end of the shake (or at the fall-off): success if both fingers touch the object, the
 //!    finger gap is over 10 % of the stroke, the object has risen ≥ 8 cm, and its slip
 //!    relative to the palm since the end of closing is < 2 cm and < 20°. Not held → `dropped`;
-//!    held but moved too much in the hand → `slipped`. Then validity: an interpenetration
-//!    deeper than 2 mm, or a finger force (0.05 s mean) over the URDF effort + 10 %, turns
-//!    any verdict into `invalid` (README, "Physics verdicts").
+//!    held but moved too much in the hand → `slipped`. Then validity, over the simulated
+//!    part (up to the fall-off, if it fell): an interpenetration deeper than 2 mm, or a
+//!    finger force (0.05 s mean) over the URDF effort + 10 %, turns any verdict into
+//!    `invalid` (README, "Physics verdicts").
 //!
 //! Deterministic: rapier without its `parallel` feature, fixed steps, no RNG; the same inputs
 //! give a bit-identical [`TrialOutcome`] except `wall_ms`.
@@ -123,21 +128,29 @@ pub fn run_trial(
     out.close_time_s = Some(closed.time_s);
     out.grip_force_n = Some(closed.grip_force_n);
 
-    // 5. Lift, hold, shake.
+    // 5. Lift, hold, shake; each ends the trial once the object has fallen out of the grip.
     let mut carry = Carry {
         grip,
         lift_start_s: sim.time_s,
+        com_in_palm_closed: closed.com_in_palm,
+        watch_fall: closed.touched,
+        max_slip_m: setup.p.max_slip_m,
         lost_at: None,
+        fell: false,
     };
     lift(&mut sim, &hand, &mut carry, &setup)?;
-    let held = hold(&mut sim, &hand, &mut carry, &setup, &closed)?;
-    out.slip_after_hold_m = Some(held.slip_m);
-    out.hold_grip_force_n = held.grip_force_n;
-    out.hold_jitter_m_s = held.jitter_m_s;
-    shake(&mut sim, &hand, &mut carry, &setup)?;
+    if !carry.fell {
+        let held = hold(&mut sim, &hand, &mut carry, &setup, &closed)?;
+        out.slip_after_hold_m = Some(held.slip_m);
+        out.hold_grip_force_n = held.grip_force_n;
+        out.hold_jitter_m_s = held.jitter_m_s;
+    }
+    if !carry.fell {
+        shake(&mut sim, &hand, &mut carry, &setup)?;
+    }
 
     // 6. Judge.
-    judge(&sim, &hand, &setup, &rest, &closed, carry.lost_at, &mut out);
+    judge(&sim, &hand, &setup, &rest, &closed, &carry, &mut out);
     Ok(finished(out, Some(&sim), start))
 }
 
@@ -352,20 +365,35 @@ fn close(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<(Grip, Closed), SimErr
     Ok((grip, closed))
 }
 
-/// The object in the hand from the lift on: the grip squeezing it, and when it lost its last
-/// finger contact.
+/// The object in the hand from the lift on: the grip squeezing it, when it lost its last
+/// finger contact, and whether it has fallen out of the grip.
 struct Carry {
     grip: Grip,
     /// Simulated time at the start of the lift, seconds.
     lift_start_s: f64,
+    /// Object centre of mass in the palm frame at the end of closing, metres.
+    com_in_palm_closed: Vector3,
+    /// Whether a fall can happen: the object was touched at the end of closing.
+    watch_fall: bool,
+    /// `TrialParams::max_slip_m`: how far from where it was held the object must be to
+    /// count as out of the grip, metres.
+    max_slip_m: f64,
     /// Seconds after `lift_start_s`, and phase, of the first step without finger contact
     /// since the last step with one.
     lost_at: Option<(f64, Phase)>,
+    /// The object has fallen out of the grip (README, "Physics trial protocol", step 5):
+    /// the trial ends at this step.
+    fell: bool,
 }
 
 impl Carry {
     /// One step of lift, hold or shake: the mocap toward `world_from_palm`, the grip
-    /// squeezing, the contact watched.
+    /// squeezing, the contact watched. The object has fallen out of the grip when, after a
+    /// step, no finger touches it and its centre of mass is at least `max_slip_m` from
+    /// where the fingers held it at the end of closing (palm frame): untouched and outside
+    /// the slip tolerance, it can no longer end as a success, and whatever it hits on its
+    /// way down is not part of the grasp. A contact flicker of a held object keeps it
+    /// within the tolerance and does not count.
     fn step(
         &mut self,
         sim: &mut Sim,
@@ -377,8 +405,12 @@ impl Carry {
         let t = sim.touching(hand);
         if t[0] || t[1] {
             self.lost_at = None;
-        } else if self.lost_at.is_none() {
-            self.lost_at = Some((sim.time_s - self.lift_start_s, phase));
+        } else {
+            if self.lost_at.is_none() {
+                self.lost_at = Some((sim.time_s - self.lift_start_s, phase));
+            }
+            let away = (sim.com_in_palm(hand) - self.com_in_palm_closed).norm();
+            self.fell = self.watch_fall && away >= self.max_slip_m;
         }
         Ok(())
     }
@@ -390,6 +422,9 @@ fn lift(sim: &mut Sim, hand: &Hand, carry: &mut Carry, s: &Setup) -> Result<(), 
     for i in 1..=n {
         let target = s.world_from_palm_lifted(smoothstep(i as f64 / n as f64));
         carry.step(sim, hand, Phase::Lift, &target)?;
+        if carry.fell {
+            break;
+        }
     }
     Ok(())
 }
@@ -420,12 +455,15 @@ fn hold(
         carry.step(sim, hand, Phase::Hold, &lifted)?;
         jitter_sq += sim.relative_speed(hand).powi(2);
         forces.push(sim.finger_forces());
+        if carry.fell {
+            break;
+        }
     }
-    let some_steps = n > 0;
+    let some_steps = !forces.is_empty();
     Ok(Held {
         slip_m: (sim.com_in_palm(hand) - closed.com_in_palm).norm(),
         grip_force_n: some_steps.then(|| mean_forces(forces.iter())),
-        jitter_m_s: some_steps.then(|| (jitter_sq / n as f64).sqrt()),
+        jitter_m_s: some_steps.then(|| (jitter_sq / forces.len() as f64).sqrt()),
     })
 }
 
@@ -439,6 +477,9 @@ fn shake(sim: &mut Sim, hand: &Hand, carry: &mut Carry, s: &Setup) -> Result<(),
     for i in 1..=steps_for(p.shake_time_s, p.dt_s) {
         let target = shake_target(p, &s.approach, &lifted, &tcp_lifted, i);
         carry.step(sim, hand, Phase::Shake, &target)?;
+        if carry.fell {
+            break;
+        }
     }
     Ok(())
 }
@@ -482,7 +523,7 @@ fn judge(
     s: &Setup,
     rest: &Rest,
     closed: &Closed,
-    lost_at: Option<(f64, Phase)>,
+    carry: &Carry,
     out: &mut TrialOutcome,
 ) {
     let gripper = s.gripper;
@@ -512,10 +553,11 @@ fn judge(
         slip_m: (sim.com_in_palm(hand) - closed.com_in_palm).norm(),
         slip_angle_rad: delta.angle(),
         fall_off: if closed.touched && !(touching[0] || touching[1]) {
-            lost_at
+            carry.lost_at
         } else {
             None
         },
+        fell: carry.fell,
     };
     out.judge(&end, s.p, gripper.max_opening_m);
     out.check_validity(
