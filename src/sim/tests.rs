@@ -145,8 +145,7 @@ fn a_finger_closing_on_a_3_mm_wall_does_not_tunnel() {
         wall,
     );
     // Approach, close, lift and a short hold: the closing on the wall is what is tested (in
-    // the default 2 s shake this rim grasp drops the cup, and the falling cup's contacts
-    // reach 3.4 mm, which the validity rule then calls `invalid`).
+    // the default 2 s shake this rim grasp drops the cup).
     let p = TrialParams {
         hold_time_s: 0.5,
         shake_time_s: 0.0,
