@@ -5,14 +5,17 @@ Input: a folder written by `pcagrasp experiment CONFIG --export-trials DIR` (lay
 src/experiment/export.rs; one `trials/*/trial.json` per trial, schema
 `pcagrasp.trial_export/1`). For each trial this script builds the same scene in PyBullet
 (table box with top z = 0, the object's convex pieces as one compound body with rapier's
-mass, centre of mass and principal inertia, the gripper URDF with its palm welded to a
-moving constraint and no gravity on its links, the same pair frictions) and runs the same
-protocol (README, "Physics trial protocol"):
+mass, centre of mass and principal inertia, the gripper URDF with its palm held by a moving
+fixed constraint whose force is capped at the export's `arm_max_force_n` (rapier's arm
+servo, crosscheck/README.md says what differs) and no gravity on its links, the same pair
+frictions) and runs the same protocol (README, "Physics trial protocol"):
 
   settle -> pre-grasp check -> approach (exported mocap poses) -> close (the emulated
   single actuator: both fingers track one target lowered at the closing speed but never
   below mean(q) - F/k) -> lift (exported poses) -> hold -> shake (exported poses) -> judge
-  (same success rule).
+  (same success rule). Like the trial, lift, hold and shake end as `dropped` once the object
+  has fallen out of the grip: no finger touching it and its centre of mass at least
+  `max_slip_m` from where it was held at the end of closing (palm frame).
 
 Output: `pybullet_outcome.json` in each trial folder, `DIR/verdicts.csv` (one row per trial,
 both verdicts), and the agreement on stdout.
@@ -33,8 +36,6 @@ SCHEMA = "pcagrasp.trial_export/1"
 # A finger "touches" the object when a contact point is at most this far apart, metres.
 # rapier counts a contact active from its (small) prediction distance; 1 mm is of that order.
 TOUCH_DISTANCE_M = 1e-3
-# The constraint welding the palm to its scripted pose: strong enough to carry any load.
-WELD_MAX_FORCE_N = 5000.0
 
 
 # ---------------------------------------------------------------- small pose algebra
@@ -233,7 +234,11 @@ class Scene:
             self.gripper, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], com[0],
             childFrameOrientation=com[1], physicsClientId=c,
         )
-        pb.changeConstraint(self.weld, maxForce=WELD_MAX_FORCE_N, physicsClientId=c)
+        # rapier's arm servo is a spring-damper on each axis capped at arm_max_force_n (and
+        # arm_max_torque_n_m about each axis); PyBullet's fixed constraint is rigid and takes
+        # one cap for all its rows: the force cap, which bounds the palm's push.
+        self.arm_max_force_n = g["arm_max_force_n"]
+        pb.changeConstraint(self.weld, maxForce=self.arm_max_force_n, physicsClientId=c)
 
     def _cancel_gripper_gravity(self):
         g = self.t["world"]["gravity_m_s2"]
@@ -251,7 +256,7 @@ class Scene:
         com = compose(world_from_palm, self.palm_from_com)
         pb.changeConstraint(
             self.weld, jointChildPivot=com[0], jointChildFrameOrientation=com[1],
-            maxForce=WELD_MAX_FORCE_N, physicsClientId=self.cid,
+            maxForce=self.arm_max_force_n, physicsClientId=self.cid,
         )
 
     def world_from_palm(self):
@@ -397,12 +402,15 @@ def run(sc, root, t, s, out):
     out["close_time_s"] = close_steps * dt
     out["grip_force_n"] = [sum(f[k] for f in recent) / max(len(recent), 1) for k in range(2)]
 
-    # 5. Lift, hold, shake.
+    # 5. Lift, hold, shake, each ending once the object has fallen out of the grip
+    # (sim::trial, Carry::step): no finger touches it and its centre of mass is at least
+    # max_slip_m from where it was held at the end of closing.
     lost_at = None
+    fell = False
     phase_steps = 0
 
     def carry(p, phase):
-        nonlocal lost_at, phase_steps
+        nonlocal lost_at, fell, phase_steps
         sc.drive_palm(pose7(p))
         squeeze()
         sc.step()
@@ -411,16 +419,25 @@ def run(sc, root, t, s, out):
         sc.max_finger_force_n = max(sc.max_finger_force_n, *f)
         if tch[0] or tch[1]:
             lost_at = None
-        elif lost_at is None:
-            lost_at = (phase_steps * dt, phase)
+        else:
+            if lost_at is None:
+                lost_at = (phase_steps * dt, phase)
+            away = norm(sub(sc.com_in_palm(), closed_com))
+            fell = closed_touched and away >= rule["max_slip_m"]
+        return fell
 
     for p in s["lift"]:
-        carry(p, "lift")
-    for _ in range(s["hold_steps"]):
-        carry(s["lift"][-1], "hold")
-    out["slip_after_hold_m"] = norm(sub(sc.com_in_palm(), closed_com))
-    for p in s["shake"]:
-        carry(p, "shake")
+        if carry(p, "lift"):
+            break
+    if not fell:
+        for _ in range(s["hold_steps"]):
+            if carry(s["lift"][-1], "hold"):
+                break
+        out["slip_after_hold_m"] = norm(sub(sc.com_in_palm(), closed_com))
+    if not fell:
+        for p in s["shake"]:
+            if carry(p, "shake"):
+                break
 
     # 6. Judge (TrialOutcome::judge).
     touching, _ = sc.finger_contacts()
@@ -447,6 +464,9 @@ def run(sc, root, t, s, out):
         out["reason"] = ", ".join(why)
         if closed_touched and not (touching[0] or touching[1]) and lost_at:
             out["fall_off_time_s"], out["fall_off_phase"] = lost_at
+            if fell:
+                out["reason"] = (f"fell out of the grip in the {lost_at[1]} at {lost_at[0]:.3f} s "
+                                 f"after the start of the lift: {out['reason']}")
     else:
         slips = []
         if slip >= rule["max_slip_m"]:
@@ -492,7 +512,7 @@ REQUIRED = {
     "friction": ("table_object", "finger_object"),
     "gripper": ("finger_joints", "finger_mass_kg", "finger_pad_height_m", "max_opening_m",
                 "squeeze_force_n", "closing_speed_m_s", "motor_stiffness_n_m",
-                "motor_damping_n_s_m", "motor_max_force_n"),
+                "motor_damping_n_s_m", "motor_max_force_n", "arm_max_force_n"),
     "schedule": ("world_from_palm_pregrasp", "pregrasp_opening_m", "settle_speed_m_s",
                  "settle_radius_m", "settle_window_steps", "max_settle_steps", "approach",
                  "max_close_steps", "stall_gap_change_m", "shut_gap_m", "lift", "hold_steps",
