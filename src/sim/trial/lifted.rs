@@ -1,0 +1,234 @@
+//! Phases 5–6 of the trial (module docs of [`super`]): the object in the hand from the
+//! lift on (lift, hold, shake, each ending the trial once the object has fallen out of the
+//! grip), and the verdict from the figures at the end.
+
+use super::*;
+
+/// The object in the hand from the lift on: the grip squeezing it, when it lost its last
+/// finger contact, and whether it has fallen out of the grip.
+pub(super) struct Carry {
+    pub(super) grip: Grip,
+    /// Simulated time at the start of the lift, seconds.
+    pub(super) lift_start_s: f64,
+    /// Object centre of mass in the palm frame at the end of closing, metres.
+    pub(super) com_in_palm_closed: Vector3,
+    /// Whether a fall can happen: the object was touched at the end of closing.
+    pub(super) watch_fall: bool,
+    /// `TrialParams::max_slip_m`: how far from where it was held the object must be to
+    /// count as out of the grip, metres.
+    pub(super) max_slip_m: f64,
+    /// Seconds after `lift_start_s`, and phase, of the first step without finger contact
+    /// since the last step with one.
+    pub(super) lost_at: Option<(f64, Phase)>,
+    /// The object has fallen out of the grip (README, "Physics trial protocol", step 5):
+    /// the trial ends at this step.
+    pub(super) fell: bool,
+}
+
+impl Carry {
+    /// One step of lift, hold or shake: the mocap toward `world_from_palm`, the grip
+    /// squeezing, the contact watched. The object has fallen out of the grip when, after a
+    /// step, no finger touches it and its centre of mass is at least `max_slip_m` from
+    /// where the fingers held it at the end of closing (palm frame): untouched and outside
+    /// the slip tolerance, it can no longer end as a success, and whatever it hits on its
+    /// way down is not part of the grasp. A contact flicker of a held object keeps it
+    /// within the tolerance and does not count.
+    fn step(
+        &mut self,
+        sim: &mut Sim,
+        hand: &Hand,
+        phase: Phase,
+        world_from_palm: &Isometry3,
+    ) -> Result<(), SimError> {
+        sim.tick(hand, phase, Some(world_from_palm), Some(&mut self.grip))?;
+        let t = sim.touching(hand);
+        if t[0] || t[1] {
+            self.lost_at = None;
+        } else {
+            if self.lost_at.is_none() {
+                self.lost_at = Some((sim.time_s - self.lift_start_s, phase));
+            }
+            let away = (sim.com_in_palm(hand) - self.com_in_palm_closed).norm();
+            self.fell = self.watch_fall && away >= self.max_slip_m;
+        }
+        Ok(())
+    }
+}
+
+/// Phase 5a: the palm rises `lift_height_m` along world +Z (smooth-step).
+pub(super) fn lift(
+    sim: &mut Sim,
+    hand: &Hand,
+    carry: &mut Carry,
+    s: &Setup,
+) -> Result<(), SimError> {
+    let n = steps_for(s.p.lift_height_m / s.p.lift_speed_m_s, s.p.dt_s).max(1);
+    for i in 1..=n {
+        let target = s.world_from_palm_lifted(smoothstep(i as f64 / n as f64));
+        carry.step(sim, hand, Phase::Lift, &target)?;
+        if carry.fell {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// What the hold measured.
+pub(super) struct Held {
+    /// Slip of the centre of mass relative to the palm since the end of closing, metres.
+    pub(super) slip_m: f64,
+    /// Mean grip force of each finger over the hold, newtons (`None` for no hold).
+    pub(super) grip_force_n: Option<[f64; 2]>,
+    /// RMS speed of the object relative to the palm, m/s (`None` for no hold).
+    pub(super) jitter_m_s: Option<f64>,
+}
+
+/// Phase 5b: the palm stays at the lifted pose for `hold_time_s`.
+pub(super) fn hold(
+    sim: &mut Sim,
+    hand: &Hand,
+    carry: &mut Carry,
+    s: &Setup,
+    closed: &Closed,
+) -> Result<Held, SimError> {
+    let lifted = s.world_from_palm_lifted(1.0);
+    let n = steps_for(s.p.hold_time_s, s.p.dt_s);
+    let mut jitter_sq = 0.0;
+    let mut forces = Vec::with_capacity(n as usize);
+    for _ in 0..n {
+        carry.step(sim, hand, Phase::Hold, &lifted)?;
+        jitter_sq += sim.relative_speed(hand).powi(2);
+        forces.push(sim.finger_forces());
+        if carry.fell {
+            break;
+        }
+    }
+    let some_steps = !forces.is_empty();
+    Ok(Held {
+        slip_m: (sim.com_in_palm(hand) - closed.com_in_palm).norm(),
+        grip_force_n: some_steps.then(|| mean_forces(forces.iter())),
+        jitter_m_s: some_steps.then(|| (jitter_sq / forces.len() as f64).sqrt()),
+    })
+}
+
+/// Phase 5c: for `shake_time_s` the lifted palm moves along each world axis (phases 0°,
+/// 120°, 240°) and turns about `approach` through the TCP, at `shake_frequency_hz`, the
+/// amplitude ramped in and out over a quarter period.
+pub(super) fn shake(
+    sim: &mut Sim,
+    hand: &Hand,
+    carry: &mut Carry,
+    s: &Setup,
+) -> Result<(), SimError> {
+    let p = s.p;
+    let lifted = s.world_from_palm_lifted(1.0);
+    let tcp_lifted = lifted * Point3::from(Vector3::from(s.gripper.tcp_in_palm));
+    for i in 1..=steps_for(p.shake_time_s, p.dt_s) {
+        let target = shake_target(p, &s.approach, &lifted, &tcp_lifted, i);
+        carry.step(sim, hand, Phase::Shake, &target)?;
+        if carry.fell {
+            break;
+        }
+    }
+    Ok(())
+}
+
+/// The palm's target at step `i` (1-based) of the shake: from `world_from_palm_lifted` (the
+/// pose at the top of the lift), ±`shake_amplitude_m` along each world axis (phases 0°,
+/// 120°, 240°) and ±`shake_angle_rad` about `approach` through the lifted TCP, at
+/// `shake_frequency_hz`, ramped in and out over a quarter period. Shared with the replay
+/// export ([`super::replay`]) so that both follow the same schedule.
+pub(in crate::sim) fn shake_target(
+    p: &TrialParams,
+    approach: &Vector3,
+    world_from_palm_lifted: &Isometry3,
+    tcp_lifted: &Point3,
+    i: u64,
+) -> Isometry3 {
+    let omega = 2.0 * PI * p.shake_frequency_hz;
+    let ramp_s = 0.25 / p.shake_frequency_hz;
+    let t = i as f64 * p.dt_s;
+    let env = smoothstep((t / ramp_s).min(1.0))
+        * smoothstep(((p.shake_time_s - t) / ramp_s).clamp(0.0, 1.0));
+    let a = p.shake_amplitude_m * env;
+    let offset = Vector3::new(
+        a * (omega * t).sin(),
+        a * (omega * t + 2.0 * PI / 3.0).sin(),
+        a * (omega * t + 4.0 * PI / 3.0).sin(),
+    );
+    let angle = p.shake_angle_rad * env * (omega * t).sin();
+    let turn = UnitQuaternion::from_scaled_axis(approach * angle);
+    // Turn about the approach axis through the lifted TCP, then translate.
+    let about_tcp = Isometry3::from_parts((tcp_lifted.coords + offset).into(), turn)
+        * Isometry3::from_parts((-tcp_lifted.coords).into(), Default::default());
+    about_tcp * world_from_palm_lifted
+}
+
+/// Phase 6: the figures at the end of the shake, relative to the hand at the end of
+/// closing, and the verdict ([`TrialOutcome::judge`]).
+pub(super) fn judge(
+    sim: &Sim,
+    hand: &Hand,
+    s: &Setup,
+    rest: &Rest,
+    closed: &Closed,
+    carry: &Carry,
+    out: &mut TrialOutcome,
+) {
+    let gripper = s.gripper;
+    let touching = sim.touching(hand);
+    let end_palm_from_body = sim.palm_from_body(hand);
+    // Rotation of the body relative to the palm, expressed in the palm frame.
+    let delta = end_palm_from_body.rotation * closed.palm_from_body.rotation.inverse();
+    let closing_in_palm = Vector3::from(gripper.closing_in_palm);
+    let a_p = Vector3::from(gripper.approach_in_palm);
+    let axis = delta.scaled_axis();
+    out.slip_rotation_in_gripper_rad = Some([
+        axis.dot(&closing_in_palm.cross(&a_p)),
+        axis.dot(&closing_in_palm),
+        axis.dot(&a_p),
+    ]);
+    out.rotation_about_closing_rad = Some(twist_about(&delta, &closing_in_palm));
+    out.max_penetration_m = Some(sim.max_penetration_m);
+    out.max_finger_penetration_m = Some(sim.max_finger_penetration_m);
+    out.max_penetration_phase = sim.max_penetration_phase;
+    out.max_contact_depth_m = Some(sim.max_contact_depth_m);
+    out.max_grip_force_n = Some(sim.max_finger_force_n);
+    out.peak_finger_force_n = Some(sim.peak_finger_force_n);
+    let end = EndOfShake {
+        touching,
+        gap_m: sim.gap(hand),
+        rise_m: sim.world.bodies[sim.object].center_of_mass().z as f64 - rest.com_z_m,
+        slip_m: (sim.com_in_palm(hand) - closed.com_in_palm).norm(),
+        slip_angle_rad: delta.angle(),
+        fall_off: if closed.touched && !(touching[0] || touching[1]) {
+            carry.lost_at
+        } else {
+            None
+        },
+        fell: carry.fell,
+    };
+    out.judge(&end, s.p, gripper.max_opening_m);
+    out.check_validity(
+        &Validity {
+            max_penetration_m: sim.max_penetration_m,
+            max_finger_force_n: sim.max_finger_force_n,
+            effort_n: min_effort(gripper),
+        },
+        s.p,
+    );
+}
+
+/// Signed angle of the twist of `delta` about the unit `axis` (swing-twist split), radians
+/// in [−π, π].
+fn twist_about(delta: &UnitQuaternion, axis: &Vector3) -> f64 {
+    let q = delta.quaternion();
+    let along = q.imag().dot(axis);
+    let mut a = 2.0 * along.atan2(q.w);
+    if a > PI {
+        a -= 2.0 * PI;
+    } else if a < -PI {
+        a += 2.0 * PI;
+    }
+    a
+}
