@@ -256,6 +256,35 @@ pub struct PlaneJson {
 }
 
 impl Grasp {
+    /// A world-frame `no_grasp` seen from `camera_in_world` on `num_points` points, with no
+    /// failure, pose, figures or extras yet: the planners fill in what they know.
+    pub fn no_grasp(camera_in_world: &crate::geom::Point3, num_points: usize) -> Grasp {
+        Grasp {
+            schema: GRASP_SCHEMA.to_string(),
+            status: GraspStatus::NoGrasp,
+            failure: None,
+            detail: None,
+            up: None,
+            up_source: None,
+            frame: GraspFrame::World,
+            position: None,
+            approach: None,
+            closing: None,
+            width: None,
+            xoy_angle: None,
+            xoz_dz: None,
+            object_frame: None,
+            camera: camera_in_world.coords.into(),
+            points: num_points,
+            millis: 0.0,
+            stages: Vec::new(),
+            cluster: None,
+            support_plane: None,
+            views: Vec::new(),
+            next_view: None,
+        }
+    }
+
     /// Checks the grasp against the contract: `schema` is [`GRASP_SCHEMA`], and for an `ok`
     /// grasp `position` is finite, `approach` and `closing` are unit vectors (within
     /// [`UNIT_TOLERANCE`]) and orthogonal (|approach · closing| ≤ [`UNIT_TOLERANCE`]), and

@@ -51,7 +51,8 @@ impl Frame {
     }
 }
 
-fn header(svg: &mut String, title: &str, w: f64, h: f64) {
+/// Opens an SVG of `w` × `h` px on white with `title` (escaped) centred on top.
+pub(super) fn header(svg: &mut String, title: &str, w: f64, h: f64) {
     let _ = write!(
         svg,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">

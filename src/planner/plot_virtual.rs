@@ -9,24 +9,12 @@
 
 use std::fmt::Write as _;
 
-use super::plot::Svg;
+use super::plot::{Svg, header};
 use super::virtual_views::DualPlanOutcome;
 use crate::geom::{Point3, Vector3};
 
 const PANEL: f64 = 420.0;
 const MARGIN: f64 = 40.0;
-
-fn header(svg: &mut String, title: &str, w: f64, h: f64) {
-    let _ = write!(
-        svg,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="12">
-<rect width="100%" height="100%" fill="white"/>
-<text x="{}" y="20" text-anchor="middle" font-size="13">{}</text>
-"#,
-        w / 2.0,
-        title.replace('&', "&amp;").replace('<', "&lt;")
-    );
-}
 
 /// Colour of view `i` of `n`: hue from blue (hand camera) to red (head camera).
 fn colour(i: usize, n: usize) -> String {

@@ -7,9 +7,7 @@
 use std::time::Instant;
 
 use super::error::PlanError;
-use super::grasp::{
-    FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, ObjectFrameJson, ViewReport,
-};
+use super::grasp::{FailureReason, Grasp, GraspStatus, ObjectFrameJson, ViewReport};
 use super::params::PlannerParams;
 use super::pca::Pca;
 use super::per_step::{
@@ -281,33 +279,16 @@ fn grasp_of(
     stages: Vec<StageReport>,
 ) -> Grasp {
     let mut grasp = Grasp {
-        schema: GRASP_SCHEMA.to_string(),
-        status: GraspStatus::NoGrasp,
         failure: trace.failure,
         detail: trace.failure_detail.clone(),
-        up: None,
-        up_source: None,
-        frame: GraspFrame::World,
-        position: None,
-        approach: None,
-        closing: None,
-        width: None,
-        xoy_angle: None,
-        xoz_dz: None,
         object_frame: trace.frame.map(|frame| ObjectFrameJson {
             origin: frame.origin_in_world.coords.into(),
             x: frame.x_in_world.into(),
             y: frame.y_in_world.into(),
             z: frame.z_in_world.into(),
         }),
-        camera: camera_in_world.coords.into(),
-        points: num_points,
-        millis: 0.0,
         stages,
-        cluster: None,
-        support_plane: None,
-        views: Vec::new(),
-        next_view: None,
+        ..Grasp::no_grasp(camera_in_world, num_points)
     };
     let chosen = trace.chosen.and_then(|i| trace.candidates.get(i));
     if let (None, Some(c), Some(frame)) = (trace.failure, chosen, trace.frame) {

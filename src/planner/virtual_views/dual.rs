@@ -12,9 +12,7 @@ use super::viewpoints::{VirtualViewParams, virtual_viewpoints};
 use crate::cloud::filter::{FilterOutput, Plane, filter_scene};
 use crate::cloud::{Cloud, UpSource};
 use crate::geom::{Point3, Vector3};
-use crate::planner::grasp::{
-    FailureReason, GRASP_SCHEMA, Grasp, GraspFrame, GraspStatus, ObjectFrameJson, PlaneJson,
-};
+use crate::planner::grasp::{FailureReason, Grasp, GraspStatus, ObjectFrameJson, PlaneJson};
 use crate::planner::object_frame::ObjectFrame;
 use crate::planner::pca::{self, Pca};
 use crate::planner::select::Selection;
@@ -268,7 +266,7 @@ fn plan_fused_checked(
 ) -> DualPlanOutcome {
     let mut stages = Vec::new();
     let mut out = DualPlanOutcome {
-        grasp: empty_grasp(hand_camera_in_world, fused.len()),
+        grasp: Grasp::no_grasp(hand_camera_in_world, fused.len()),
         fused_in_world: Vec::new(),
         num_head_points,
         pca: None,
@@ -535,33 +533,5 @@ fn dual_failure_detail(
             params.gripper_range_m * 1e3,
             params.max_xoy_angle_rad
         ),
-    }
-}
-
-/// A `no_grasp` grasp seen from the hand camera, to be filled in.
-fn empty_grasp(hand_camera_in_world: &Point3, num_points: usize) -> Grasp {
-    Grasp {
-        schema: GRASP_SCHEMA.to_string(),
-        status: GraspStatus::NoGrasp,
-        failure: None,
-        frame: GraspFrame::World,
-        position: None,
-        approach: None,
-        closing: None,
-        width: None,
-        xoy_angle: None,
-        xoz_dz: None,
-        object_frame: None,
-        camera: hand_camera_in_world.coords.into(),
-        points: num_points,
-        millis: 0.0,
-        stages: Vec::new(),
-        cluster: None,
-        support_plane: None,
-        views: Vec::new(),
-        next_view: None,
-        detail: None,
-        up: None,
-        up_source: None,
     }
 }
