@@ -179,24 +179,29 @@ mod tests {
         assert_eq!(fit_x_of_y(&[0.1, 0.1], &[0.0, 1.0]), None);
     }
 
-    #[test]
-    fn delta_z_on_a_constructed_case() {
-        // One scanline, left side at x = 0, right side at x = 0.05; left
-        // contact points at depths 0.010 and 0.012, right at 0.020; a point in
-        // the middle (x = 0.025) is in neither region.
-        let zone = GraspableZone {
+    /// A zone of one graspable scanline at y = 0 from x = 0 to x = `width`.
+    fn one_scanline(width: f64) -> GraspableZone {
+        GraspableZone {
             y_min: 0.0,
             y_max: 0.0,
             step: 0.005,
             scanlines: vec![Scanline {
                 n: 0,
                 y: 0.0,
-                crossings: vec![0.0, 0.05],
+                crossings: vec![0.0, width],
                 left: 0.0,
-                right: 0.05,
+                right: width,
                 graspable: true,
             }],
-        };
+        }
+    }
+
+    #[test]
+    fn delta_z_on_a_constructed_case() {
+        // One scanline, left side at x = 0, right side at x = 0.05; left
+        // contact points at depths 0.010 and 0.012, right at 0.020; a point in
+        // the middle (x = 0.025) is in neither region.
+        let zone = one_scanline(0.05);
         let pts = [
             Point3::new(0.001, 0.001, 0.010),
             Point3::new(-0.002, -0.002, 0.012),
@@ -217,19 +222,7 @@ mod tests {
     #[test]
     fn stem_narrower_than_two_bands_keeps_its_delta_z() {
         let width = 0.006;
-        let zone = GraspableZone {
-            y_min: 0.0,
-            y_max: 0.0,
-            step: 0.005,
-            scanlines: vec![Scanline {
-                n: 0,
-                y: 0.0,
-                crossings: vec![0.0, width],
-                left: 0.0,
-                right: width,
-                graspable: true,
-            }],
-        };
+        let zone = one_scanline(width);
         // 61 points across, 0.1 mm apart; the middle one (x = 3 mm) is in neither band.
         let pts: Vec<Point3> = (0..=60)
             .map(|i| {
