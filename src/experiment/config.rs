@@ -214,6 +214,19 @@ impl Experiment {
     }
 }
 
+/// Resolves paths written in the config `file` against the file's folder (absolute paths as
+/// they are), so a config runs from any working directory.
+pub(crate) fn relative_to(file: &Path) -> impl Fn(&Path) -> PathBuf + Copy + '_ {
+    let base = file.parent().unwrap_or_else(|| Path::new("."));
+    move |p: &Path| {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            base.join(p)
+        }
+    }
+}
+
 impl TryFrom<RawExperiment> for Experiment {
     type Error = ExperimentError;
 
@@ -224,18 +237,8 @@ impl TryFrom<RawExperiment> for Experiment {
             field: field.to_string(),
             reason,
         };
-        let base = file
-            .parent()
-            .map(Path::to_path_buf)
-            .unwrap_or_else(|| PathBuf::from("."));
         let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let resolve = |p: &Path| {
-            if p.is_absolute() {
-                p.to_path_buf()
-            } else {
-                base.join(p)
-            }
-        };
+        let resolve = relative_to(&file);
 
         let objects = match &raw.objects {
             RawObjects::Keyword(k) if k == "all" => {

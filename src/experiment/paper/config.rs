@@ -30,7 +30,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::experiment::config::RawViewpoints;
+use crate::experiment::ExperimentError;
+use crate::experiment::config::{RawViewpoints, relative_to};
 use crate::planner::PlannerParams;
 use crate::sensor::{RigKind, ViewpointSampler};
 use crate::sim::TrialParams;
@@ -263,10 +264,11 @@ impl PaperConfig {
     /// Reads, parses and validates a config file.
     ///
     /// # Errors
-    /// [`PaperError::Io`], [`PaperError::Parse`] or [`PaperError::Invalid`], naming the
+    /// [`PaperError::Run`] with [`ExperimentError::Io`], [`ExperimentError::Parse`] or
+    /// [`ExperimentError::Invalid`], naming the
     /// file (and the field).
     pub fn load(file: &Path) -> Result<Self, PaperError> {
-        let text = std::fs::read_to_string(file).map_err(|source| PaperError::Io {
+        let text = std::fs::read_to_string(file).map_err(|source| ExperimentError::Io {
             file: file.to_path_buf(),
             source,
         })?;
@@ -279,7 +281,7 @@ impl PaperConfig {
     /// # Errors
     /// As [`PaperConfig::load`], without the IO.
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, PaperError> {
-        let raw: RawPaperConfig = toml::from_str(text).map_err(|e| PaperError::Parse {
+        let raw: RawPaperConfig = toml::from_str(text).map_err(|e| ExperimentError::Parse {
             file: file.to_path_buf(),
             message: e.to_string(),
         })?;
@@ -315,22 +317,14 @@ fn flatten(prefix: &str, table: &toml::Table, out: &mut Vec<(String, toml::Value
 }
 
 fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig, PaperError> {
-    let invalid = |field: &str, reason: String| PaperError::Invalid {
-        file: file.to_path_buf(),
-        field: field.to_string(),
-        reason,
+    let invalid = |field: &str, reason: String| {
+        PaperError::from(ExperimentError::Invalid {
+            file: file.to_path_buf(),
+            field: field.to_string(),
+            reason,
+        })
     };
-    let base = file
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| PathBuf::from("."));
-    let resolve = |p: &Path| {
-        if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            base.join(p)
-        }
-    };
+    let resolve = relative_to(file);
     if raw.seeded_views == 0 {
         return Err(invalid("seeded_views", "must be at least 1".into()));
     }

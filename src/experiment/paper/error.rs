@@ -9,35 +9,9 @@ use crate::experiment::ExperimentError;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum PaperError {
-    /// A file could not be read or written.
-    #[error("{file}")]
-    Io {
-        /// The file.
-        file: PathBuf,
-        /// The OS error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// The config is not valid TOML for [`RawPaperConfig`](super::RawPaperConfig): toml's
-    /// message names the line and the key (a misspelt key is an unknown field).
-    #[error("{file}: {message}")]
-    Parse {
-        /// The config file.
-        file: PathBuf,
-        /// The parser's message.
-        message: String,
-    },
-    /// A field of the config has a value out of range.
-    #[error("{file}: field `{field}`: {reason}")]
-    Invalid {
-        /// The config file.
-        file: PathBuf,
-        /// The field, as a TOML path (`objects[1].views[0].elevation_deg`).
-        field: String,
-        /// What is wrong.
-        reason: String,
-    },
-    /// Scanning, planning or physics failed on bad input (never "no grasp").
+    /// The config or a file could not be read, parsed or written ([`ExperimentError::Io`],
+    /// [`ExperimentError::Parse`], [`ExperimentError::Invalid`], naming the file and the
+    /// field), or scanning, planning or physics failed on bad input (never "no grasp").
     #[error(transparent)]
     Run(#[from] ExperimentError),
     /// A shard folder does not fit the others (`pcagrasp merge`).

@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::experiment::ExperimentError;
 use crate::experiment::write::{crate_versions, git_revision};
 
 use super::config::{PaperConfig, PlotKind};
@@ -132,14 +133,14 @@ impl PaperFiles {
     /// Writes every file into `dir` (created if needed); returns their paths.
     ///
     /// # Errors
-    /// [`PaperError::Io`] naming the folder or file.
+    /// [`PaperError::Run`] with [`ExperimentError::Io`] naming the folder or file.
     pub fn write_into(&self, dir: &Path) -> Result<Vec<PathBuf>, PaperError> {
         write_all(dir, &self.files)
     }
 }
 
 fn write_all(dir: &Path, files: &[(String, String)]) -> Result<Vec<PathBuf>, PaperError> {
-    std::fs::create_dir_all(dir).map_err(|source| PaperError::Io {
+    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
         file: dir.to_path_buf(),
         source,
     })?;
@@ -148,7 +149,7 @@ fn write_all(dir: &Path, files: &[(String, String)]) -> Result<Vec<PathBuf>, Pap
         .map(|(name, text)| {
             let path = dir.join(name);
             crate::files::write_atomic(&path, text.as_bytes()).map_err(|source| {
-                PaperError::Io {
+                ExperimentError::Io {
                     file: path.clone(),
                     source,
                 }
@@ -182,7 +183,7 @@ const SHARD_SCHEMA: &str = "pcagrasp.reproduction_shard/1";
 /// `shard.json`.
 ///
 /// # Errors
-/// [`PaperError::Io`] or [`PaperError::Csv`].
+/// [`PaperError::Run`] with [`ExperimentError::Io`] or [`PaperError::Csv`].
 pub fn write_shard(
     dir: &Path,
     cfg: &PaperConfig,
@@ -219,9 +220,11 @@ pub fn write_shard(
 }
 
 fn read(path: &Path) -> Result<String, PaperError> {
-    std::fs::read_to_string(path).map_err(|source| PaperError::Io {
-        file: path.to_path_buf(),
-        source,
+    std::fs::read_to_string(path).map_err(|source| {
+        PaperError::from(ExperimentError::Io {
+            file: path.to_path_buf(),
+            source,
+        })
     })
 }
 
