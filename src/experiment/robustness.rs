@@ -376,10 +376,6 @@ pub fn write_robustness(
     res: &RobustnessResults,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, ExperimentError> {
-    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
-        file: dir.to_path_buf(),
-        source,
-    })?;
     let rows = rates(res);
     let files = [
         ("robustness_trials.csv", trials_csv(res)),
@@ -387,18 +383,7 @@ pub fn write_robustness(
         ("robustness_correlations.csv", correlations_csv(res)),
         ("robustness.svg", plot_svg(&rows)),
     ];
-    let mut out = Vec::new();
-    for (name, text) in files {
-        let path = dir.join(name);
-        crate::files::write_atomic(&path, text.as_bytes()).map_err(|source| {
-            ExperimentError::Io {
-                file: path.clone(),
-                source,
-            }
-        })?;
-        out.push(path);
-    }
-    Ok(out)
+    crate::experiment::write::write_files(dir, &files)
 }
 
 mod tables;

@@ -154,24 +154,37 @@ impl ResultFiles {
     /// # Errors
     /// [`ExperimentError::Io`] naming the folder or the file.
     pub fn write_into(&self, dir: &Path) -> Result<Vec<PathBuf>, ExperimentError> {
-        std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
-            file: dir.to_path_buf(),
-            source,
-        })?;
-        self.files
-            .iter()
-            .map(|(name, text)| {
-                let path = dir.join(name);
-                crate::files::write_atomic(&path, text.as_bytes()).map_err(|source| {
-                    ExperimentError::Io {
-                        file: path.clone(),
-                        source,
-                    }
-                })?;
-                Ok(path)
-            })
-            .collect()
+        write_files(dir, &self.files)
     }
+}
+
+/// Writes each `(name, text)` into `dir` (created if needed) through
+/// [`crate::files::write_atomic`]; returns their paths. The one writer of result folders
+/// (experiments, the robustness sweep, the paper's reproduction).
+///
+/// # Errors
+/// [`ExperimentError::Io`] naming the folder or the file.
+pub(crate) fn write_files<N: AsRef<str>, T: AsRef<str>>(
+    dir: &Path,
+    files: &[(N, T)],
+) -> Result<Vec<PathBuf>, ExperimentError> {
+    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
+        file: dir.to_path_buf(),
+        source,
+    })?;
+    files
+        .iter()
+        .map(|(name, text)| {
+            let path = dir.join(name.as_ref());
+            crate::files::write_atomic(&path, text.as_ref().as_bytes()).map_err(|source| {
+                ExperimentError::Io {
+                    file: path.clone(),
+                    source,
+                }
+            })?;
+            Ok(path)
+        })
+        .collect()
 }
 
 /// Writes every result file of `res` into `dir` (created if needed): [`ResultFiles::new`]

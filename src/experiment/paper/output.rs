@@ -140,23 +140,7 @@ impl PaperFiles {
 }
 
 fn write_all(dir: &Path, files: &[(String, String)]) -> Result<Vec<PathBuf>, PaperError> {
-    std::fs::create_dir_all(dir).map_err(|source| ExperimentError::Io {
-        file: dir.to_path_buf(),
-        source,
-    })?;
-    files
-        .iter()
-        .map(|(name, text)| {
-            let path = dir.join(name);
-            crate::files::write_atomic(&path, text.as_bytes()).map_err(|source| {
-                ExperimentError::Io {
-                    file: path.clone(),
-                    source,
-                }
-            })?;
-            Ok(path)
-        })
-        .collect()
+    Ok(crate::experiment::write::write_files(dir, files)?)
 }
 
 /// `shard.json`: which shard of which config a folder holds.
