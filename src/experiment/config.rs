@@ -227,6 +227,22 @@ pub(crate) fn relative_to(file: &Path) -> impl Fn(&Path) -> PathBuf + Copy + '_ 
     }
 }
 
+/// The config's `gripper_urdf` resolved by `resolve` (default: the project's parallel jaw),
+/// or why it is not a file.
+pub(crate) fn gripper_urdf(
+    given: Option<&Path>,
+    resolve: impl Fn(&Path) -> PathBuf,
+) -> Result<PathBuf, String> {
+    let path = given
+        .map(resolve)
+        .unwrap_or_else(crate::sim::Gripper::default_urdf_path);
+    if path.is_file() {
+        Ok(path)
+    } else {
+        Err(format!("{} is not a file", path.display()))
+    }
+}
+
 impl TryFrom<RawExperiment> for Experiment {
     type Error = ExperimentError;
 
@@ -296,17 +312,8 @@ impl TryFrom<RawExperiment> for Experiment {
                 "must be at least 1".into(),
             ));
         }
-        let gripper_urdf = raw
-            .gripper_urdf
-            .as_deref()
-            .map(resolve)
-            .unwrap_or_else(crate::sim::Gripper::default_urdf_path);
-        if !gripper_urdf.is_file() {
-            return Err(invalid(
-                "gripper_urdf",
-                format!("{} is not a file", gripper_urdf.display()),
-            ));
-        }
+        let gripper_urdf = gripper_urdf(raw.gripper_urdf.as_deref(), resolve)
+            .map_err(|reason| invalid("gripper_urdf", reason))?;
 
         let v = &raw.viewpoints;
         if !(v.min_distance_m.is_finite() && v.min_distance_m > 0.0) {

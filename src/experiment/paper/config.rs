@@ -31,7 +31,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::experiment::ExperimentError;
-use crate::experiment::config::{RawViewpoints, relative_to};
+use crate::experiment::config::{RawViewpoints, gripper_urdf, relative_to};
 use crate::planner::PlannerParams;
 use crate::sensor::{RigKind, ViewpointSampler};
 use crate::sim::TrialParams;
@@ -343,17 +343,8 @@ fn validate(raw: RawPaperConfig, text: &str, file: &Path) -> Result<PaperConfig,
             format!("at most 1000, got {}", raw.timing_repeats),
         ));
     }
-    let gripper_urdf = raw
-        .gripper_urdf
-        .as_deref()
-        .map(resolve)
-        .unwrap_or_else(crate::sim::Gripper::default_urdf_path);
-    if !gripper_urdf.is_file() {
-        return Err(invalid(
-            "gripper_urdf",
-            format!("{} is not a file", gripper_urdf.display()),
-        ));
-    }
+    let gripper_urdf = gripper_urdf(raw.gripper_urdf.as_deref(), resolve)
+        .map_err(|reason| invalid("gripper_urdf", reason))?;
     // The planner starts from the gripper's figures (G_r, pad height), as the experiments do.
     let gripper = crate::sim::Gripper::from_urdf(&gripper_urdf)
         .map_err(|e| invalid("gripper_urdf", format!("{}: {e}", gripper_urdf.display())))?;
