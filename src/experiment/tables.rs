@@ -117,11 +117,46 @@ pub(crate) fn friction_label(r: &TrialRecord) -> String {
     }
 }
 
+/// A CSV table written to text: the csv crate's writer over a buffer (it quotes a field only
+/// when it must), its errors as [`ExperimentError::Csv`].
+pub(crate) struct CsvText(csv::Writer<Vec<u8>>);
+
+impl CsvText {
+    /// A table with this header row.
+    pub(crate) fn new<I, F>(header: I) -> Result<Self, ExperimentError>
+    where
+        I: IntoIterator<Item = F>,
+        F: AsRef<[u8]>,
+    {
+        let mut t = CsvText(csv::Writer::from_writer(Vec::new()));
+        t.row(header)?;
+        Ok(t)
+    }
+
+    /// Appends one row.
+    pub(crate) fn row<I, F>(&mut self, fields: I) -> Result<(), ExperimentError>
+    where
+        I: IntoIterator<Item = F>,
+        F: AsRef<[u8]>,
+    {
+        self.0
+            .write_record(fields)
+            .map_err(|e| ExperimentError::Csv(e.to_string()))
+    }
+
+    /// The table's text.
+    pub(crate) fn finish(self) -> Result<String, ExperimentError> {
+        let bytes = self
+            .0
+            .into_inner()
+            .map_err(|e| ExperimentError::Csv(e.to_string()))?;
+        String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+    }
+}
+
 /// `trials.csv` as text.
 pub fn trials_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
-    w.write_record(TRIALS_COLUMNS).map_err(csv_err)?;
+    let mut w = CsvText::new(TRIALS_COLUMNS)?;
     for r in &res.records {
         let g = &r.grasp;
         let o = &r.outcome;
@@ -170,12 +205,9 @@ pub fn trials_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
                 .map(|s| status_name(s).to_string())
                 .unwrap_or_default(),
         ];
-        w.write_record(&row).map_err(csv_err)?;
+        w.row(&row)?;
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+    w.finish()
 }
 
 /// Success counts of one group of trials.
@@ -300,9 +332,7 @@ pub fn summarize(res: &ExperimentResults) -> Vec<GroupSummary> {
 
 /// `summary.csv` as text.
 pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
-    w.write_record([
+    let mut w = CsvText::new([
         "rig",
         "selection",
         "friction",
@@ -321,8 +351,7 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
         "invalid",
         "max_penetration_m",
         "p99_penetration_m",
-    ])
-    .map_err(csv_err)?;
+    ])?;
     for g in groups {
         let (lo, hi) = g.wilson().map_or((None, None), |(a, b)| (Some(a), Some(b)));
         let (plo, phi) = g
@@ -330,7 +359,7 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
             .map_or((None, None), |(a, b)| (Some(a), Some(b)));
         let planned_rate =
             (g.valid_planned() > 0).then(|| g.successes as f64 / g.valid_planned() as f64);
-        w.write_record([
+        w.row([
             g.rig.clone(),
             g.selection.clone(),
             g.friction.clone(),
@@ -349,20 +378,14 @@ pub fn summary_csv(groups: &[GroupSummary]) -> Result<String, ExperimentError> {
             g.invalid.to_string(),
             opt6(g.max_penetration_m()),
             opt6(g.p99_penetration_m()),
-        ])
-        .map_err(csv_err)?;
+        ])?;
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+    w.finish()
 }
 
 /// `timing.csv` as text (wall times: not deterministic).
 pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
-    w.write_record([
+    let mut w = CsvText::new([
         "object",
         "viewpoint",
         "rig",
@@ -373,10 +396,9 @@ pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
         "planner_millis",
         "trial_ms",
         "simulated_time_s",
-    ])
-    .map_err(csv_err)?;
+    ])?;
     for r in &res.records {
-        w.write_record([
+        w.row([
             r.object.clone(),
             r.viewpoint.to_string(),
             serde_name(&r.rig),
@@ -387,11 +409,10 @@ pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
             format!("{:.3}", r.grasp.millis),
             format!("{:.3}", r.timing.trial_ms),
             f6(r.outcome.simulated_time_s),
-        ])
-        .map_err(csv_err)?;
+        ])?;
     }
     // The last row: the whole run's wall time, in the trial_ms column.
-    w.write_record([
+    w.row([
         "all".to_string(),
         String::new(),
         String::new(),
@@ -402,12 +423,8 @@ pub fn timing_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
         String::new(),
         format!("{:.3}", res.wall_s * 1e3),
         String::new(),
-    ])
-    .map_err(csv_err)?;
-    let bytes = w
-        .into_inner()
-        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+    ])?;
+    w.finish()
 }
 
 mod figures;

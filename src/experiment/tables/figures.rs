@@ -100,9 +100,7 @@ const BINS: [(&str, &[f64]); 3] = [
 /// table, with the 95 % Wilson interval. A monotone fall with the figure is what the
 /// paper's claim predicts; a correlation can hide it when most grasps sit in one bin.
 pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
-    w.write_record([
+    let mut w = CsvText::new([
         "rig",
         "selection",
         "figure",
@@ -113,8 +111,7 @@ pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
         "success_rate",
         "wilson_low",
         "wilson_high",
-    ])
-    .map_err(csv_err)?;
+    ])?;
     let arms: BTreeMap<usize, (String, String)> = res
         .records
         .iter()
@@ -149,7 +146,7 @@ pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
             }
             let rate = (n > 0).then(|| k as f64 / n as f64);
             let wilson = wilson_interval(k, n, Z_95);
-            w.write_record([
+            w.row([
                 rig.clone(),
                 selection.clone(),
                 figure.to_string(),
@@ -164,21 +161,15 @@ pub fn bins_csv(res: &ExperimentResults) -> Result<String, ExperimentError> {
                 opt6(rate),
                 opt6(wilson.map(|(lo, _)| lo)),
                 opt6(wilson.map(|(_, hi)| hi)),
-            ])
-            .map_err(csv_err)?;
+            ])?;
         }
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+    w.finish()
 }
 
 /// `correlations.csv` as text.
 pub fn correlations_csv(cs: &[Correlation]) -> Result<String, ExperimentError> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let csv_err = |e: csv::Error| ExperimentError::Csv(e.to_string());
-    w.write_record([
+    let mut w = CsvText::new([
         "rig",
         "selection",
         "friction",
@@ -188,10 +179,9 @@ pub fn correlations_csv(cs: &[Correlation]) -> Result<String, ExperimentError> {
         "n",
         "spearman_rho",
         "p_value",
-    ])
-    .map_err(csv_err)?;
+    ])?;
     for c in cs {
-        w.write_record([
+        w.row([
             c.rig.clone(),
             c.selection.clone(),
             c.friction.clone(),
@@ -201,11 +191,7 @@ pub fn correlations_csv(cs: &[Correlation]) -> Result<String, ExperimentError> {
             c.spearman.n.to_string(),
             opt6(c.spearman.rho),
             opt6(c.spearman.p_value),
-        ])
-        .map_err(csv_err)?;
+        ])?;
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| ExperimentError::Csv(e.to_string()))?;
-    String::from_utf8(bytes).map_err(|e| ExperimentError::Csv(e.to_string()))
+    w.finish()
 }
