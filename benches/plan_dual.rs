@@ -15,13 +15,17 @@
 //! viewpoint-dependent part on the already fused cloud), `dual/single_view_hand` (the
 //! single-view `plan` on the hand cloud alone: the baseline).
 //!
-//! Run: `cargo bench --bench plan_dual`.
+//! Run: `cargo bench --bench plan_dual`. With `PLAN_DUAL_WRITE_PCD=DIR` it also writes the two
+//! clouds as `DIR/head.pcd` and `DIR/hand.pcd` (binary, f64: the bench's points bit for bit), for
+//! `pcagrasp plan --head DIR/head.pcd --hand DIR/hand.pcd --param filter.voxel.voxel_size_m=0.002`
+//! (JSON before and after a change; `valgrind --tool=callgrind` instruction counts).
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use pcagrasp::cloud::Cloud;
 use pcagrasp::cloud::filter::FilterParams;
+use pcagrasp::cloud::io::{PcdEncoding, Scalar, write_pcd_with};
 use pcagrasp::cloud::synthetic::{revolved_view, table_patch};
 use pcagrasp::geom::{Isometry3, Point3, Vector3};
 use pcagrasp::planner::{PlannerParams, Selection, VirtualViewParams, plan, plan_dual, plan_fused};
@@ -107,6 +111,15 @@ fn bench(c: &mut Criterion) {
     }
     let scale = 0.5 * (lo + hi);
     let (head_cloud, hand_cloud) = build(scale);
+    if let Some(dir) = std::env::var_os("PLAN_DUAL_WRITE_PCD") {
+        let dir = std::path::PathBuf::from(dir);
+        std::fs::create_dir_all(&dir).expect("PLAN_DUAL_WRITE_PCD: a writable directory");
+        for (name, cloud) in [("head", &head_cloud), ("hand", &hand_cloud)] {
+            let file = dir.join(format!("{name}.pcd"));
+            write_pcd_with(&file, cloud, PcdEncoding::Binary, Scalar::F64).expect("write");
+            eprintln!("wrote {}", file.display());
+        }
+    }
     let out = plan_dual(&head_cloud, &hand_cloud, &params, &views).expect("finite");
     let plane = out
         .hand_filter

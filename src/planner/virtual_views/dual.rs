@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use super::columns::ViewColumns;
 use super::thin::voxel_thin;
 use super::view::{SharedViewInput, VirtualView, plan_view};
 use super::viewpoints::{VirtualViewParams, virtual_viewpoints};
@@ -394,8 +395,15 @@ fn plan_fused_checked(
         let h = up.dot(&(p - pca.centroid));
         height_range_m = [height_range_m[0].min(h), height_range_m[1].max(h)];
     }
+    // The views' shared origin O_c and axis Y (eq. 8: the same in every view's frame, which
+    // builds Y from the axis and up alone), and the columns of the points they share.
+    let y_in_world = viewpoints
+        .iter()
+        .find_map(|vp| ObjectFrame::new(pca.centroid, &axis, &vp.camera_in_world, up_in_world).ok())
+        .map_or(axis, |frame| frame.y_in_world);
+    let columns = ViewColumns::new(view_points, &pca.centroid, &y_in_world, params.hull_grid_m);
     let input = SharedViewInput {
-        points_in_world: view_points,
+        columns: &columns,
         pca: &pca,
         axis_in_world: &axis,
         up_in_world,

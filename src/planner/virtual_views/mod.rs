@@ -53,6 +53,7 @@
 // `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod columns;
 mod dual;
 mod thin;
 mod view;

@@ -1,11 +1,11 @@
 //! One virtual viewpoint's plan (paper Sec. V.C–D, eq. 8, Figs. 21–24): its object frame
 //! and its best XOY candidate g_i.
 
+use super::columns::ViewColumns;
 use super::viewpoints::VirtualViewpoint;
 use crate::cloud::filter::Plane;
 use crate::geom::{Point3, Vector3};
-use crate::planner::concave_hull::{self, Xy};
-use crate::planner::force_balance::ContactSums;
+use crate::planner::concave_hull;
 use crate::planner::graspable_zone;
 use crate::planner::object_frame::ObjectFrame;
 use crate::planner::pca::Pca;
@@ -79,9 +79,9 @@ impl VirtualView {
 /// What every view shares (paper Sec. V, steps 1–3 done once): the points each view plans
 /// on, the fused cloud's PCA and axis, up, the removed table and the planner's parameters.
 pub(super) struct SharedViewInput<'a> {
-    /// The points every view moves into its frame, world frame, metres: the fused cloud,
-    /// or under [`Selection::Robust`] its 3-D thinning ([`super::thin::voxel_thin`]).
-    pub points_in_world: &'a [Point3],
+    /// The view-invariant columns of the points every view moves into its frame: the fused
+    /// cloud, or under [`Selection::Robust`] its 3-D thinning ([`super::thin::voxel_thin`]).
+    pub columns: &'a ViewColumns,
     /// PCA of the whole fused cloud (eq. 1–2): the shared centroid O_c.
     pub pca: &'a Pca,
     /// The principal axis Y, signed toward up, world frame (unit).
@@ -152,14 +152,12 @@ pub(super) fn plan_view(input: &SharedViewInput<'_>, viewpoint: &VirtualViewpoin
         return view;
     };
     view.frame = Some(frame);
-    let points_in_object: Vec<Point3> = input
-        .points_in_world
-        .iter()
-        .map(|p| frame.to_object(p))
-        .collect();
-    // Step 4.
-    let projection: Vec<Xy> = points_in_object.iter().map(|p| [p.x, p.y]).collect();
-    let projected = concave_hull::thin_projection(&projection, params.hull_grid_m);
+    // Every view's frame has the shared origin O_c and axis Y (eq. 8), so the y of every
+    // point and p − O_c are the shared columns'; this view adds x, and z where it is needed.
+    debug_assert_eq!(frame.y_in_world, *input.columns.y_in_world());
+    let xs = input.columns.along(&frame.x_in_world);
+    // Step 4 (`concave_hull::thin_projection` and `alpha_shape`).
+    let projected = input.columns.thin(&xs);
     let Ok(hull) = concave_hull::alpha_shape(&projected, params.hull_alpha_m) else {
         view.failure = Some(FailureReason::NoContour);
         return view;
@@ -170,9 +168,11 @@ pub(super) fn plan_view(input: &SharedViewInput<'_>, viewpoint: &VirtualViewpoin
         view.failure = Some(FailureReason::TooWide);
         return view;
     };
-    // Step 6, eq. (5), with the contact sums of eq. (9) for step 7.
+    // Step 6, eq. (5), with the contact sums of eq. (9) for step 7 (`ContactSums::new`).
     let window_len = select::window_len(params.finger_pad_height_m, params.scan_step_m);
-    let sums = ContactSums::new(&zone, &points_in_object, params.contact_band_m);
+    let sums = input
+        .columns
+        .contact_sums(&zone, &xs, &frame.z_in_world, params.contact_band_m);
     let mut candidates = select::candidates(&zone, &sums, window_len);
     view.num_candidates = candidates.len();
     if params.selection == Selection::Robust {

@@ -1,0 +1,355 @@
+//! What the virtual views share of the fused cloud's coordinates (paper Sec. V, eq. 8): every
+//! virtual object frame has the centroid O_c as origin and the principal axis as Y, and differs
+//! from the others only by its X and Z (a turn about Y). So p − O_c and the object-frame y of
+//! every point are the same in every view and are computed once ([`ViewColumns::new`]); a view
+//! computes only x for every point and z for the contact points.
+//!
+//! [`ViewColumns::thin`] and [`ViewColumns::contact_sums`] give, bit for bit, what
+//! `concave_hull::thin_projection` and `ContactSums::new` give on the view's object-frame
+//! points (the tests below check both against them): the same arithmetic on the same values,
+//! only with the view-invariant part done once and the points visited in order of y.
+
+use crate::geom::{Point3, Vector3};
+use crate::planner::concave_hull::Xy;
+use crate::planner::force_balance::ContactSums;
+use crate::planner::graspable_zone::GraspableZone;
+
+/// The view-invariant columns of the points every virtual view plans on.
+pub(super) struct ViewColumns {
+    /// The views' common Y axis, world frame (unit).
+    y_in_world: Vector3,
+    /// Point indices (input order) in ascending object-frame y (as numbers; ties: ascending
+    /// index). Every column below is in this order.
+    by_y: Vec<u32>,
+    /// p − O_c per point, world frame, metres.
+    offsets: Vec<Vector3>,
+    /// Object-frame y = Y·(p − O_c) per point, metres: every view's y.
+    ys: Vec<f64>,
+    /// The thinning's rows, when the thinning runs (`Some` unless its cell is not positive or
+    /// there are fewer than 64 points, `thin_projection`'s own conditions).
+    rows: Option<ThinRows>,
+}
+
+/// The y half of `thin_projection`'s grid (cell `cell_m`): its rows, each a run of
+/// `ViewColumns::by_y`, and every point's squared offset from its row's centre line.
+struct ThinRows {
+    cell_m: f64,
+    /// Rows of the grid, as `thin_projection` counts them (a float: its size guard).
+    ny: f64,
+    /// Row r holds the points `row_start[r]..row_start[r + 1]` (order of `by_y`).
+    row_start: Vec<usize>,
+    /// dy² of each point (order of `by_y`), cells².
+    dy2: Vec<f64>,
+}
+
+impl ViewColumns {
+    /// The columns of `points_in_world` for frames with origin `origin_in_world` and Y axis
+    /// `y_in_world` (both exactly as every view's [`ObjectFrame`] holds them), thinned on a
+    /// grid of `hull_grid_m` (`PlannerParams::hull_grid_m`).
+    ///
+    /// [`ObjectFrame`]: crate::planner::object_frame::ObjectFrame
+    pub(super) fn new(
+        points_in_world: &[Point3],
+        origin_in_world: &Point3,
+        y_in_world: &Vector3,
+        hull_grid_m: f64,
+    ) -> ViewColumns {
+        // As `ObjectFrame::to_object`: d = p − origin, y = Y·d.
+        let ys_in_input: Vec<f64> = points_in_world
+            .iter()
+            .map(|p| y_in_world.dot(&(p - origin_in_world)))
+            .collect();
+        // Ascending (y, index), y compared as numbers (−0 = +0, as `thin_projection`'s keys
+        // compare them): the integer key of `total_cmp` of y + 0 (which is +0 for −0).
+        let mut keyed: Vec<(i64, u32)> = ys_in_input
+            .iter()
+            .enumerate()
+            .map(|(i, y)| {
+                let b = (y + 0.0).to_bits() as i64;
+                (b ^ ((((b >> 63) as u64) >> 1) as i64), i as u32)
+            })
+            .collect();
+        keyed.sort_unstable();
+        let by_y: Vec<u32> = keyed.into_iter().map(|(_, i)| i).collect();
+        let offsets: Vec<Vector3> = by_y
+            .iter()
+            .map(|&i| points_in_world[i as usize] - origin_in_world)
+            .collect();
+        let ys: Vec<f64> = by_y.iter().map(|&i| ys_in_input[i as usize]).collect();
+        let rows = (hull_grid_m > 0.0 && ys.len() >= 64).then(|| {
+            // `thin_projection`'s y extent, in its order of evaluation (input order).
+            let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+            for &y in &ys_in_input {
+                min = min.min(y);
+                max = max.max(y);
+            }
+            let ny = ((max - min) / hull_grid_m).floor() + 1.0;
+            let inv = 1.0 / hull_grid_m;
+            let mut row_start = vec![0];
+            let mut dy2 = Vec::with_capacity(ys.len());
+            for (k, &y) in ys.iter().enumerate() {
+                let fy = (y - min) * inv;
+                // As `thin_projection`: fy ≥ 0, truncation is floor; the last row is closed.
+                // Rows never decrease along `by_y`; a row far beyond the grid's size guard
+                // (ny ≤ 4n + 4096) is never used.
+                let iy = (fy as i64)
+                    .min(ny as i64 - 1)
+                    .min(ys.len() as i64 * 4 + 4096);
+                while (row_start.len() as i64) <= iy {
+                    row_start.push(k);
+                }
+                let dy = fy - iy as f64 - 0.5;
+                dy2.push(dy * dy);
+            }
+            while (row_start.len() as f64) <= ny && row_start.len() <= ys.len() * 4 + 4097 {
+                row_start.push(ys.len());
+            }
+            ThinRows {
+                cell_m: hull_grid_m,
+                ny,
+                row_start,
+                dy2,
+            }
+        });
+        ViewColumns {
+            y_in_world: *y_in_world,
+            by_y,
+            offsets,
+            ys,
+            rows,
+        }
+    }
+
+    /// The views' common Y axis, world frame.
+    pub(super) fn y_in_world(&self) -> &Vector3 {
+        &self.y_in_world
+    }
+
+    /// The object-frame coordinate along `axis_in_world` (a view's X or Z) of every point,
+    /// metres, in the columns' order (ascending y): `axis · (p − O_c)`, as
+    /// `ObjectFrame::to_object`.
+    pub(super) fn along(&self, axis_in_world: &Vector3) -> Vec<f64> {
+        self.offsets.iter().map(|d| axis_in_world.dot(d)).collect()
+    }
+
+    /// `concave_hull::thin_projection` of the view's projection (x = `xs` from
+    /// [`along`](Self::along), y = the shared y), bit for bit: each occupied cell keeps its
+    /// point nearest the centre (ties: smaller x, then y), each row of cells its leftmost and
+    /// rightmost points, output in (y, x) order; every point, in input order, when the grid
+    /// would be too large.
+    pub(super) fn thin(&self, xs: &[f64]) -> Vec<Xy> {
+        let n = xs.len();
+        let all = || {
+            let mut out = vec![[0.0; 2]; n];
+            for (k, &i) in self.by_y.iter().enumerate() {
+                out[i as usize] = [xs[k], self.ys[k]];
+            }
+            out
+        };
+        let Some(rows) = &self.rows else {
+            return all();
+        };
+        // `thin_projection`'s x extent, in its order of evaluation (input order).
+        let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut xs_in_input = vec![0.0; n];
+        for (k, &i) in self.by_y.iter().enumerate() {
+            xs_in_input[i as usize] = xs[k];
+        }
+        for &x in &xs_in_input {
+            min = min.min(x);
+            max = max.max(x);
+        }
+        let nx = ((max - min) / rows.cell_m).floor() + 1.0;
+        if !(nx * rows.ny <= (4 * n + 4096) as f64) {
+            return all();
+        }
+        let nx = nx as usize;
+        let inv = 1.0 / rows.cell_m;
+        let mut keep = vec![false; n];
+        // Per cell of the current row: the kept point (position k), its d² and x.
+        let mut best: Vec<usize> = vec![usize::MAX; nx];
+        let mut best_key: Vec<(f64, f64)> = vec![(f64::INFINITY, 0.0); nx];
+        for run in rows.row_start.windows(2) {
+            let (start, end) = (run[0], run[1]);
+            if start == end {
+                continue;
+            }
+            best.fill(usize::MAX);
+            // The row's points come in ascending y, then input order, so of two with equal x
+            // (equal d² and x in a cell) the first has the smaller (x, y), or equal ones and
+            // the earlier index: the strict comparisons below keep the point that
+            // `thin_projection`'s keys (d², x, y), (x, y) and (x, −y) keep.
+            let (mut row_min, mut row_max) = (start, start);
+            for k in start..end {
+                let x = xs[k];
+                let fx = (x - min) * inv;
+                let ix = (fx as i64).min(nx as i64 - 1) as usize;
+                let dx = fx - ix as f64 - 0.5;
+                let d2 = dx * dx + rows.dy2[k];
+                let (best_d2, best_x) = best_key[ix];
+                if best[ix] == usize::MAX || d2 < best_d2 || (d2 == best_d2 && x < best_x) {
+                    best[ix] = k;
+                    best_key[ix] = (d2, x);
+                }
+                if x < xs[row_min] {
+                    row_min = k;
+                }
+                if x > xs[row_max] {
+                    row_max = k;
+                }
+            }
+            for &k in &best {
+                if k != usize::MAX {
+                    keep[k] = true;
+                }
+            }
+            keep[row_min] = true;
+            keep[row_max] = true;
+        }
+        // Already in y order; `thin_projection` sorts by (y, x) with `total_cmp`: order each
+        // run of equal y (as numbers: −0 and +0 together) that way.
+        let mut out: Vec<Xy> = (0..n)
+            .filter(|&k| keep[k])
+            .map(|k| [xs[k], self.ys[k]])
+            .collect();
+        let mut start = 0;
+        while start < out.len() {
+            let y = out[start][1];
+            let end = start + out[start..].iter().take_while(|p| p[1] == y).count();
+            if end - start > 1 {
+                out[start..end]
+                    .sort_unstable_by(|a, b| a[1].total_cmp(&b[1]).then(a[0].total_cmp(&b[0])));
+            }
+            start = end;
+        }
+        out
+    }
+
+    /// `ContactSums::new(zone, points_in_object, band_m)` bit for bit, from the view's x
+    /// (`xs` from [`along`](Self::along)) and its Z axis (`z_in_world`; z is computed only for
+    /// the contact points): the same slot of each point (the scanline n nearest its y, eq. 4),
+    /// the same exclusive bands, and each slot's Σz added in input order.
+    pub(super) fn contact_sums(
+        &self,
+        zone: &GraspableZone,
+        xs: &[f64],
+        z_in_world: &Vector3,
+        band_m: f64,
+    ) -> ContactSums {
+        let m = zone.scanlines.len();
+        let mut s = ContactSums {
+            num_left: vec![0; m],
+            sum_z_left: vec![0.0; m],
+            num_right: vec![0; m],
+            sum_z_right: vec![0.0; m],
+        };
+        // A point's scanline is the one whose n is `((y − y_min) / Δy).round()`, a
+        // non-decreasing function of y: each scanline's points are a run of the columns.
+        let n_of = |y: f64| ((y - zone.y_min) / zone.step).round();
+        // (input index, position) of the contact points of one side of one scanline.
+        let (mut left, mut right): (Vec<(u32, u32)>, Vec<(u32, u32)>) = (Vec::new(), Vec::new());
+        for (slot, line) in zone.scanlines.iter().enumerate() {
+            if !line.graspable {
+                continue;
+            }
+            let n = line.n as f64;
+            let lo = self.ys.partition_point(|&y| n_of(y) < n);
+            let hi = lo + self.ys[lo..].partition_point(|&y| n_of(y) <= n);
+            left.clear();
+            right.clear();
+            for k in lo..hi {
+                let x = xs[k];
+                let (to_left, to_right) = ((x - line.left).abs(), (x - line.right).abs());
+                if to_left <= band_m && to_left < to_right {
+                    left.push((self.by_y[k], k as u32));
+                } else if to_right <= band_m && to_right < to_left {
+                    right.push((self.by_y[k], k as u32));
+                }
+            }
+            for (ids, num, sum) in [
+                (&mut left, &mut s.num_left[slot], &mut s.sum_z_left[slot]),
+                (&mut right, &mut s.num_right[slot], &mut s.sum_z_right[slot]),
+            ] {
+                ids.sort_unstable();
+                *num = ids.len();
+                for &(_, k) in ids.iter() {
+                    *sum += z_in_world.dot(&self.offsets[k as usize]);
+                }
+            }
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::concave_hull::{alpha_shape, thin_projection};
+    use crate::planner::graspable_zone::scan;
+    use crate::planner::object_frame::ObjectFrame;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// A noisy bottle-like cloud about a tilted axis, with exact duplicates and equal y
+    /// (ties in every comparison the thinning makes), world frame.
+    fn cloud(seed: u64) -> Vec<Point3> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut pts: Vec<Point3> = (0..6000)
+            .map(|_| {
+                let h: f64 = rng.random_range(0.0..0.25);
+                let r = 0.03 + 0.015 * (h * 20.0).sin();
+                let a: f64 = rng.random_range(-1.8..1.8);
+                Point3::new(r * a.cos() + 0.3, r * a.sin() - 0.1, h + 0.02 * a)
+            })
+            .collect();
+        let copies: Vec<Point3> = pts.iter().step_by(97).copied().collect();
+        pts.extend(copies);
+        // Points on a grid: equal coordinates along the axis in many views.
+        for i in 0..200 {
+            pts.push(Point3::new(
+                0.3 + 0.001 * (i % 7) as f64,
+                -0.1,
+                0.05 + 0.005 * (i / 7) as f64,
+            ));
+        }
+        pts
+    }
+
+    #[test]
+    fn thinning_and_contact_sums_match_the_single_view_functions_bit_for_bit() {
+        for seed in 0..3 {
+            let pts = cloud(seed);
+            let n = pts.len() as f64;
+            let centroid = Point3::from(pts.iter().map(|p| p.coords).sum::<Vector3>() / n);
+            let axis = Vector3::new(0.05, -0.02, 1.0);
+            for (cell, band) in [(0.005, 0.005), (0.002, 0.003), (0.0, 0.005), (1e-6, 0.005)] {
+                let mut cols: Option<ViewColumns> = None;
+                for k in 0..12 {
+                    let a = k as f64 * 0.5;
+                    let camera = centroid + Vector3::new(a.cos(), a.sin(), 0.3);
+                    let frame = ObjectFrame::new(centroid, &axis, &camera, &Vector3::z())
+                        .expect("camera off the axis");
+                    let cols = cols.get_or_insert_with(|| {
+                        ViewColumns::new(&pts, &frame.origin_in_world, &frame.y_in_world, cell)
+                    });
+                    assert_eq!(*cols.y_in_world(), frame.y_in_world);
+                    let in_object: Vec<Point3> = pts.iter().map(|p| frame.to_object(p)).collect();
+                    let xs = cols.along(&frame.x_in_world);
+                    let projection: Vec<Xy> = in_object.iter().map(|p| [p.x, p.y]).collect();
+                    let thinned = thin_projection(&projection, cell);
+                    assert_eq!(cols.thin(&xs), thinned, "seed {seed} cell {cell} view {k}");
+                    let Ok(hull) = alpha_shape(&thinned, 0.01) else {
+                        continue;
+                    };
+                    let zone = scan(&hull.edges, 0.005, 0.085).expect("small");
+                    assert!(zone.num_graspable() > 0);
+                    assert_eq!(
+                        cols.contact_sums(&zone, &xs, &frame.z_in_world, band),
+                        ContactSums::new(&zone, &in_object, band),
+                        "seed {seed} cell {cell} view {k}"
+                    );
+                }
+            }
+        }
+    }
+}
