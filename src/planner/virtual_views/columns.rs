@@ -149,13 +149,11 @@ impl ViewColumns {
         let Some(rows) = &self.rows else {
             return all();
         };
-        // `thin_projection`'s x extent, in its order of evaluation (input order).
+        // `thin_projection`'s x extent. Its order of evaluation (input order) could only
+        // change the sign of a zero extreme, which changes neither x − min (but for the sign
+        // of a zero, whose cell and offset are the same) nor the grid.
         let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
-        let mut xs_in_input = vec![0.0; n];
-        for (k, &i) in self.by_y.iter().enumerate() {
-            xs_in_input[i as usize] = xs[k];
-        }
-        for &x in &xs_in_input {
+        for &x in xs {
             min = min.min(x);
             max = max.max(x);
         }
