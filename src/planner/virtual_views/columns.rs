@@ -245,7 +245,8 @@ impl ViewColumns {
         // non-decreasing function of y: each scanline's points are a run of the columns.
         let n_of = |y: f64| ((y - zone.y_min) / zone.step).round();
         // (input index, position) of the contact points of one side of one scanline.
-        let (mut left, mut right): (Vec<(u32, u32)>, Vec<(u32, u32)>) = (Vec::new(), Vec::new());
+        let mut left: Vec<(u32, u32)> = Vec::new();
+        let mut right: Vec<(u32, u32)> = Vec::new();
         for (slot, line) in zone.scanlines.iter().enumerate() {
             if !line.graspable {
                 continue;
@@ -255,8 +256,7 @@ impl ViewColumns {
             let hi = lo + self.ys[lo..].partition_point(|&y| n_of(y) <= n);
             left.clear();
             right.clear();
-            for k in lo..hi {
-                let x = xs[k];
+            for (k, &x) in xs.iter().enumerate().take(hi).skip(lo) {
                 let (to_left, to_right) = ((x - line.left).abs(), (x - line.right).abs());
                 if to_left <= band_m && to_left < to_right {
                     left.push((self.by_y[k], k as u32));
