@@ -77,7 +77,17 @@ pub struct RayScene {
     /// Surface of each triangle.
     tri_ids: Vec<SurfaceId>,
     prims: Vec<(Prim, SurfaceId)>,
+    /// Index in `prims` of the table box, if there is a table.
+    table: Option<usize>,
+    /// Bounding box of every object part (triangles and primitives, not the table), padded
+    /// by [`OBJECT_BOUNDS_PAD_M`], world frame, metres (`None` without objects).
+    object_bounds: Option<(Point3, Point3)>,
 }
+
+/// Padding of [`RayScene`]'s object bounds, metres: far beyond the rounding of any ray test
+/// (`f32` triangles at 1e-7 m, `f64` primitives at 1e-15 m), so that a ray missing the padded
+/// box misses every object part whatever the rounding.
+const OBJECT_BOUNDS_PAD_M: f64 = 0.01;
 
 impl RayScene {
     /// Builds the BVH over the table and every object's surface parts, transformed by each
@@ -90,6 +100,7 @@ impl RayScene {
         let mut tris = Vec::new();
         let mut tri_ids = Vec::new();
         let mut prims = Vec::new();
+        let table = scene.table.map(|_| 0);
         if let Some(table) = &scene.table {
             let [sx, sy] = table.size_m;
             if !(sx.is_finite() && sy.is_finite() && sx > 0.0 && sy > 0.0) {
@@ -220,6 +231,23 @@ impl RayScene {
             .copied()
             .reduce(|a, b| a.merged(&b))
             .map(|b| (b.mins, b.maxs));
+        let object_bounds = tri_aabbs
+            .iter()
+            .copied()
+            .chain(
+                prims
+                    .iter()
+                    .filter(|(_, id)| *id != SurfaceId::Table)
+                    .map(|(p, _)| p.aabb()),
+            )
+            .reduce(|a, b| a.merged(&b))
+            .map(|b| {
+                let pad = Vector3::repeat(OBJECT_BOUNDS_PAD_M);
+                (
+                    Point3::from(vec64(b.mins) - pad),
+                    Point3::from(vec64(b.maxs) + pad),
+                )
+            });
         let tri_bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &tri_aabbs);
         let prim_bvh = Bvh::from_iter(
             BvhBuildStrategy::Binned,
@@ -232,6 +260,44 @@ impl RayScene {
             tris,
             tri_ids,
             prims,
+            table,
+            object_bounds,
+        })
+    }
+
+    /// The corners of the padded bounding box of every object part (`None` without
+    /// objects), world frame, metres: a ray that misses this box hits no object, so
+    /// [`RayScene::cast_table`] gives its hit.
+    pub(super) fn object_bounds_corners(&self) -> Option<[Point3; 8]> {
+        let (lo, hi) = self.object_bounds?;
+        Some(std::array::from_fn(|i| {
+            let pick = |bit: usize, a: f64, b: f64| if i & (1 << bit) == 0 { a } else { b };
+            Point3::new(
+                pick(0, lo.x, hi.x),
+                pick(1, lo.y, hi.y),
+                pick(2, lo.z, hi.z),
+            )
+        }))
+    }
+
+    /// [`RayScene::cast`] of a ray known to miss the padded object bounds
+    /// ([`RayScene::object_bounds_corners`]): the table's hit, if any, bit for bit what `cast`
+    /// returns for that ray (no object part can be hit, so `cast`'s winner is the table box,
+    /// tested with the same bound), without the object tests.
+    pub(super) fn cast_table(
+        &self,
+        origin: &Point3,
+        direction: &Vector3,
+        max_toi: f64,
+    ) -> Option<RayHit> {
+        let (prim, surface) = &self.prims[self.table?];
+        let bound = max_toi as f32;
+        let (toi, normal) = prim.cast(origin, direction, f64::from(bound))?;
+        ((toi as f32) < bound).then(|| RayHit {
+            toi,
+            point_in_world: origin + direction * toi,
+            normal_in_world: normal,
+            surface: *surface,
         })
     }
 

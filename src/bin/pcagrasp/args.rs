@@ -245,6 +245,14 @@ pub struct ExperimentArgs {
     /// --out; join the shards with `pcagrasp merge`.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<pcagrasp::experiment::paper::Shard>,
+    /// Run only these camera rigs, in this arm order (comma-separated `single`, `dual`),
+    /// instead of the config's `rigs`, e.g. `--rigs single --selections paper` for one arm.
+    #[arg(long, value_name = "RIG,...", value_delimiter = ',')]
+    pub rigs: Option<Vec<RigKind>>,
+    /// Run only these grasp selections, in this arm order (comma-separated `paper`,
+    /// `robust`), instead of the config's `selections`.
+    #[arg(long, value_name = "SELECTION,...", value_delimiter = ',')]
+    pub selections: Option<Vec<pcagrasp::planner::Selection>>,
 }
 
 #[derive(clap::Args, Debug)]

@@ -21,7 +21,13 @@ pub fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
         args.shard.is_none(),
         "--shard: only for reproduction configs (experiments/table1.toml, ...)"
     );
-    let exp = Experiment::load(&args.config)?;
+    let mut exp = Experiment::load(&args.config)?;
+    if let Some(rigs) = args.rigs {
+        exp.rigs = arm_list("rigs", rigs)?;
+    }
+    if let Some(selections) = args.selections {
+        exp.selections = arm_list("selections", selections)?;
+    }
     let out = args
         .out
         .unwrap_or_else(|| PathBuf::from("results").join(&exp.name));
@@ -45,7 +51,21 @@ pub fn cmd_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The list of `--rigs` or `--selections` (`flag`), checked as the config's own lists are:
+/// at least one entry, no repeats.
+fn arm_list<T: PartialEq>(flag: &str, list: Vec<T>) -> anyhow::Result<Vec<T>> {
+    anyhow::ensure!(!list.is_empty(), "--{flag}: the list is empty");
+    if let Some(i) = (1..list.len()).find(|&i| list[..i].contains(&list[i])) {
+        anyhow::bail!("--{flag}: entry {} repeats an earlier one", i + 1);
+    }
+    Ok(list)
+}
+
 fn cmd_paper_experiment(args: ExperimentArgs) -> anyhow::Result<ExitCode> {
+    anyhow::ensure!(
+        args.rigs.is_none() && args.selections.is_none(),
+        "--rigs, --selections: only for experiment configs (experiments/physics_validation.toml, ...), not reproduction configs"
+    );
     use pcagrasp::experiment::paper::{
         GitState, PaperConfig, PaperFiles, jobs, run_paper, write_shard,
     };
