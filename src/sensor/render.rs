@@ -123,7 +123,7 @@ impl ObjectWindow {
         let mut v = [f64::INFINITY, f64::NEG_INFINITY];
         for corner in scene.object_bounds_corners()? {
             let p = camera_from_world * corner;
-            if !(p.z > 1e-6) {
+            if p.z <= 1e-6 {
                 return None;
             }
             let (pu, pv) = camera.intrinsics.project(&p)?;
