@@ -275,3 +275,45 @@ fn misspelt_key_names_file_and_field() {
         "{stderr}"
     );
 }
+
+#[test]
+fn one_selection_from_the_command_line_gives_the_same_rows() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let config = tiny_config(dir.path());
+    let out_dir = dir.path().join("paper_only");
+    let out = run_pcagrasp([
+        Path::new("experiment"),
+        config.as_path(),
+        Path::new("--selections"),
+        Path::new("paper"),
+        Path::new("--out"),
+        out_dir.as_path(),
+    ]);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let one = std::fs::read_to_string(out_dir.join("trials.csv")).expect("trials.csv");
+    let both = &two_thread_run()["trials.csv"];
+    // The header, then the paper rows of the two-selection run, in order.
+    let paper_rows: Vec<&str> = both
+        .lines()
+        .enumerate()
+        .filter(|(i, l)| *i == 0 || l.split(',').nth(3) == Some("paper"))
+        .map(|(_, l)| l)
+        .collect();
+    assert!(paper_rows.len() > 1, "the tiny run has paper rows");
+    assert_eq!(one.lines().collect::<Vec<_>>(), paper_rows);
+
+    let out = run_pcagrasp([
+        Path::new("experiment"),
+        config.as_path(),
+        Path::new("--rigs"),
+        Path::new("single,single"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("--rigs"), "{stderr}");
+}
