@@ -9,6 +9,7 @@ use rapier3d::prelude::*;
 
 use crate::geom::{Isometry3, UnitQuaternion, Vector3};
 use crate::objects::ObjectModel;
+use crate::sim::depth::penetration_depth;
 use crate::sim::error::SimError;
 use crate::sim::hand::{Grip, Hand};
 use crate::sim::outcome::Phase;
@@ -349,8 +350,8 @@ impl Sim {
     /// impulse in rapier's manifolds, so only pairs with an active contact count (README,
     /// "Physics verdicts").
     ///
-    /// The penetration of a pair is its exact depth (parry's `contact` query, the least
-    /// translation that separates the two shapes) at the poses after the step. The contact
+    /// The penetration of a pair is its exact depth (the least translation that separates
+    /// the two shapes, [`Sim::exact_depth`]) at the poses after the step. The contact
     /// manifold's own point depths are not used for it: for a thin convex piece met at an
     /// angle (the 2 mm wall wedges of a hollow revolution, the slivers of a V-HACD mesh) the
     /// clipped manifold points lie up to a pad's height beyond the face, 10–30 mm, while
@@ -424,9 +425,14 @@ impl Sim {
     }
 
     /// Exact interpenetration depth of two colliders at their current poses, metres (0 when
-    /// they do not overlap).
+    /// they do not overlap): the separating-axis depth of [`depth`](super::depth) (every
+    /// collider of a trial is a convex polyhedron or a cuboid), parry's `contact` query for
+    /// any other shape.
     pub(super) fn exact_depth(&self, a: ColliderHandle, b: ColliderHandle) -> f64 {
         let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);
+        if let Some(d) = penetration_depth(ca.position(), ca.shape(), cb.position(), cb.shape()) {
+            return d;
+        }
         match rapier3d::parry::query::contact(
             ca.position(),
             ca.shape(),
@@ -435,8 +441,8 @@ impl Sim {
             0.0,
         ) {
             Ok(Some(c)) => (-(c.dist as f64)).max(0.0),
-            // Separated, or a shape pair parry cannot query (all ours are convex): no overlap
-            // is known, so the manifold decides.
+            // Separated, or a shape pair parry cannot query: no overlap is known, so the
+            // manifold decides.
             Ok(None) => 0.0,
             Err(_) => 0.0,
         }
