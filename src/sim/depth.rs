@@ -113,7 +113,7 @@ pub(super) fn penetration_depth(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use rapier3d::parry::shape::{ConvexPolyhedron, Cuboid};
     use rapier3d::prelude::*;
 
@@ -123,7 +123,7 @@ mod tests {
     /// glass (10 points 0.17–0.19 m above the body origin), poses from step 150 of
     /// `wine_glass` viewpoint 7, single rig, robust selection of
     /// `experiments/physics_validation.toml`, where parry's `contact` reported 17.7 mm.
-    fn wall_piece_and_finger() -> (ConvexPolyhedron, Pose, Cuboid, Pose) {
+    pub(in crate::sim) fn wall_piece_and_finger() -> (ConvexPolyhedron, Pose, Cuboid, Pose) {
         let pts = [
             [-0.026373576, -0.030436728, 0.17],
             [-0.016730243, -0.03663412, 0.17],

@@ -250,3 +250,48 @@ fn every_object_settles_on_the_table() {
         p.max_settle_time_s
     );
 }
+
+/// The wine-glass wall piece of `sim::depth::tests` as the whole object, at its recorded body
+/// pose, and the finger pad beside it as a fixed box: rapier's own contact generation must
+/// see no contact deeper than 0.1 mm. With the hull built about the body origin (its points
+/// 0.17–0.19 m away) the narrow phase reported a 17.4 mm deep contact there, and the solver
+/// pushed on it.
+#[test]
+fn a_pad_beside_a_high_wall_piece_gets_no_phantom_contact() {
+    use rapier3d::prelude::{ColliderBuilder, RigidBodyBuilder};
+    let (piece, body, pad, finger) = crate::sim::depth::tests::wall_piece_and_finger();
+    let object = crate::objects::ObjectModel {
+        name: "wine_glass wall piece".into(),
+        surface: Vec::new(),
+        convex_parts: vec![
+            piece
+                .points()
+                .iter()
+                .map(|v| Point3::new(v.x as f64, v.y as f64, v.z as f64))
+                .collect(),
+        ],
+        mass_kg: 0.19,
+        friction: 0.6,
+    };
+    let mut sim =
+        Sim::new(&object, &from_pose(&body), &TrialParams::default()).expect("valid object");
+    let (_, pad) = sim.world.insert(
+        RigidBodyBuilder::fixed().pose(finger),
+        ColliderBuilder::cuboid(pad.half_extents.x, pad.half_extents.y, pad.half_extents.z),
+    );
+    // A zero step only runs the collision detection.
+    sim.world.integration_parameters.dt = 0.0;
+    sim.world.step();
+    let pair = sim
+        .world
+        .narrow_phase
+        .contact_pair(sim.object_colliders[0], pad)
+        .expect("the pad is within the prediction distance of the piece");
+    let deepest = pair
+        .manifolds()
+        .iter()
+        .flat_map(|m| m.points.iter())
+        .map(|p| -p.dist)
+        .fold(0.0f32, f32::max);
+    assert!(deepest < 1e-4, "contact {deepest} m deep");
+}

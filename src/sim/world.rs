@@ -134,12 +134,23 @@ impl Sim {
                 .friction_combine_rule(CoefficientCombineRule::Min),
         );
 
-        // Object: one body, one convex hull per part, mass split by volume.
+        // Object: one body, one convex hull per part, mass split by volume. Each hull is
+        // built about the mean of its points and placed there on the body: on a hull whose
+        // points lie 0.1–0.2 m from its own origin (the upper pieces of a tall object in the
+        // body frame), rapier's contact generation and parry's queries (GJK in f32) report
+        // phantom contacts up to 18 mm deep with a finger beside the piece, and the solver
+        // pushes on them (README, "Physics verdicts"); built about its centre, the same
+        // hull gives none.
         let mut shapes = Vec::with_capacity(object.convex_parts.len());
         for (i, part) in object.convex_parts.iter().enumerate() {
+            let centre =
+                part.iter().fold(Vector3::zeros(), |s, q| s + q.coords) / part.len().max(1) as f64;
             let pts: Vec<Vector> = part
                 .iter()
-                .map(|q| Vector::new(q.x as f32, q.y as f32, q.z as f32))
+                .map(|q| {
+                    let v = q.coords - centre;
+                    Vector::new(v.x as f32, v.y as f32, v.z as f32)
+                })
                 .collect();
             if pts.iter().any(|v| !v.is_finite()) {
                 return Err(bad(format!("convex part {i} has a non-finite point")));
@@ -154,9 +165,9 @@ impl Sim {
             if volume.is_nan() || volume <= 0.0 {
                 return Err(bad(format!("convex part {i} has no volume")));
             }
-            shapes.push((shape, volume));
+            shapes.push((shape, volume, centre));
         }
-        let total_volume: f32 = shapes.iter().map(|(_, v)| *v).sum();
+        let total_volume: f32 = shapes.iter().map(|(_, v, _)| *v).sum();
         let density = object.mass_kg as f32 / total_volume;
         let body = RigidBodyBuilder::dynamic()
             .pose(to_pose(world_from_body))
@@ -164,8 +175,13 @@ impl Sim {
             .build();
         let object_h = world.bodies.insert(body);
         let mut object_colliders = Vec::new();
-        for (shape, _) in shapes {
+        for (shape, _, centre) in shapes {
             let c = ColliderBuilder::new(shape)
+                .translation(Vector::new(
+                    centre.x as f32,
+                    centre.y as f32,
+                    centre.z as f32,
+                ))
                 .density(density)
                 .friction(friction as f32)
                 .friction_combine_rule(CoefficientCombineRule::Min);
