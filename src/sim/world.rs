@@ -9,6 +9,7 @@ use rapier3d::prelude::*;
 
 use crate::geom::{Isometry3, UnitQuaternion, Vector3};
 use crate::objects::ObjectModel;
+use crate::sim::depth::penetration_depth;
 use crate::sim::error::SimError;
 use crate::sim::hand::{Grip, Hand};
 use crate::sim::outcome::Phase;
@@ -133,12 +134,23 @@ impl Sim {
                 .friction_combine_rule(CoefficientCombineRule::Min),
         );
 
-        // Object: one body, one convex hull per part, mass split by volume.
+        // Object: one body, one convex hull per part, mass split by volume. Each hull is
+        // built about the mean of its points and placed there on the body: on a hull whose
+        // points lie 0.1–0.2 m from its own origin (the upper pieces of a tall object in the
+        // body frame), rapier's contact generation and parry's queries (GJK in f32) report
+        // phantom contacts up to 18 mm deep with a finger beside the piece, and the solver
+        // pushes on them (README, "Physics verdicts"); built about its centre, the same
+        // hull gives none.
         let mut shapes = Vec::with_capacity(object.convex_parts.len());
         for (i, part) in object.convex_parts.iter().enumerate() {
+            let centre =
+                part.iter().fold(Vector3::zeros(), |s, q| s + q.coords) / part.len().max(1) as f64;
             let pts: Vec<Vector> = part
                 .iter()
-                .map(|q| Vector::new(q.x as f32, q.y as f32, q.z as f32))
+                .map(|q| {
+                    let v = q.coords - centre;
+                    Vector::new(v.x as f32, v.y as f32, v.z as f32)
+                })
                 .collect();
             if pts.iter().any(|v| !v.is_finite()) {
                 return Err(bad(format!("convex part {i} has a non-finite point")));
@@ -153,9 +165,9 @@ impl Sim {
             if volume.is_nan() || volume <= 0.0 {
                 return Err(bad(format!("convex part {i} has no volume")));
             }
-            shapes.push((shape, volume));
+            shapes.push((shape, volume, centre));
         }
-        let total_volume: f32 = shapes.iter().map(|(_, v)| *v).sum();
+        let total_volume: f32 = shapes.iter().map(|(_, v, _)| *v).sum();
         let density = object.mass_kg as f32 / total_volume;
         let body = RigidBodyBuilder::dynamic()
             .pose(to_pose(world_from_body))
@@ -163,8 +175,13 @@ impl Sim {
             .build();
         let object_h = world.bodies.insert(body);
         let mut object_colliders = Vec::new();
-        for (shape, _) in shapes {
+        for (shape, _, centre) in shapes {
             let c = ColliderBuilder::new(shape)
+                .translation(Vector::new(
+                    centre.x as f32,
+                    centre.y as f32,
+                    centre.z as f32,
+                ))
                 .density(density)
                 .friction(friction as f32)
                 .friction_combine_rule(CoefficientCombineRule::Min);
@@ -349,8 +366,8 @@ impl Sim {
     /// impulse in rapier's manifolds, so only pairs with an active contact count (README,
     /// "Physics verdicts").
     ///
-    /// The penetration of a pair is its exact depth (parry's `contact` query, the least
-    /// translation that separates the two shapes) at the poses after the step. The contact
+    /// The penetration of a pair is its exact depth (the least translation that separates
+    /// the two shapes, [`Sim::exact_depth`]) at the poses after the step. The contact
     /// manifold's own point depths are not used for it: for a thin convex piece met at an
     /// angle (the 2 mm wall wedges of a hollow revolution, the slivers of a V-HACD mesh) the
     /// clipped manifold points lie up to a pad's height beyond the face, 10–30 mm, while
@@ -424,9 +441,14 @@ impl Sim {
     }
 
     /// Exact interpenetration depth of two colliders at their current poses, metres (0 when
-    /// they do not overlap).
+    /// they do not overlap): the separating-axis depth of [`depth`](super::depth) (every
+    /// collider of a trial is a convex polyhedron or a cuboid), parry's `contact` query for
+    /// any other shape.
     pub(super) fn exact_depth(&self, a: ColliderHandle, b: ColliderHandle) -> f64 {
         let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);
+        if let Some(d) = penetration_depth(ca.position(), ca.shape(), cb.position(), cb.shape()) {
+            return d;
+        }
         match rapier3d::parry::query::contact(
             ca.position(),
             ca.shape(),
@@ -435,8 +457,8 @@ impl Sim {
             0.0,
         ) {
             Ok(Some(c)) => (-(c.dist as f64)).max(0.0),
-            // Separated, or a shape pair parry cannot query (all ours are convex): no overlap
-            // is known, so the manifold decides.
+            // Separated, or a shape pair parry cannot query: no overlap is known, so the
+            // manifold decides.
             Ok(None) => 0.0,
             Err(_) => 0.0,
         }
