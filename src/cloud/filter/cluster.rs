@@ -82,6 +82,14 @@ impl Cluster {
 /// Resolution of the view-axis distance in [`select_object`], metres.
 const AXIS_DISTANCE_RESOLUTION_M: f64 = 0.001;
 
+/// Dense grids of more cells than this (16 MB) are not kept for the next call.
+const MAX_RETAINED_GRID: usize = 1 << 22;
+
+thread_local! {
+    /// [`euclidean_clusters`]' dense cell grid, all [`NONE`], kept between calls.
+    static GRID: std::cell::Cell<Vec<u32>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
 type CellKey = [i64; 3];
 type CellMap = HashMap<CellKey, u32, foldhash::fast::FixedState>;
 
@@ -130,7 +138,12 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
         if !q.iter().all(|v| v.abs() < MAX_CELL) {
             return euclidean_clusters_flood(points, params);
         }
-        let key: [i64; 3] = std::array::from_fn(|a| q[a].floor() as i64);
+        // floor(q), exact for |q| < 2^40 and without a libm call: truncate,
+        // then step down where truncation rounded a negative q up.
+        let key: [i64; 3] = std::array::from_fn(|a| {
+            let t = q[a] as i64;
+            t - i64::from(t as f64 > q[a])
+        });
         for a in 0..3 {
             lo[a] = lo[a].min(key[a]);
             hi[a] = hi[a].max(key[a]);
@@ -151,11 +164,13 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
         (((k[0] - lo[0] + 2) * dims[1] + (k[1] - lo[1] + 2)) * dims[2] + (k[2] - lo[2] + 2))
             as usize
     };
-    let mut grid: Vec<u32> = if dense {
-        vec![NONE; volume as usize]
-    } else {
-        Vec::new()
-    };
+    // The dense grid is this thread's buffer of the last call, all NONE
+    // (each call resets the cells it set): no 1 MB fill, and no fresh pages,
+    // per call.
+    let mut grid: Vec<u32> = GRID.take();
+    if dense && grid.len() < volume as usize {
+        grid.resize(volume as usize, NONE);
+    }
     let mut map: CellMap = HashMap::with_hasher(Default::default());
     let mut cell_keys: Vec<CellKey> = Vec::new();
     let cell_of: Vec<u32> = keys
@@ -179,14 +194,6 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
         })
         .collect();
     drop(keys);
-    let lookup = |k: &[i64; 3]| -> Option<u32> {
-        if dense {
-            let c = grid[index_of(k)];
-            (c != NONE).then_some(c)
-        } else {
-            map.get(k).copied()
-        }
-    };
 
     // Members of each cell, compressed rows, ascending point index.
     let num_cells = cell_keys.len();
@@ -212,14 +219,32 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
     let (near, far): (Vec<[i64; 3]>, Vec<[i64; 3]>) = offsets
         .into_iter()
         .partition(|o| o.iter().all(|d| d.abs() <= 1));
+    // In the dense grid an offset is a fixed step of the cell's index (the
+    // 2-cell padding keeps every probe inside the grid); unused otherwise.
+    let step = |o: &[i64; 3]| {
+        if dense {
+            (o[0] * dims[1] + o[1]) * dims[2] + o[2]
+        } else {
+            0
+        }
+    };
+    let near_steps: Vec<i64> = near.iter().map(step).collect();
+    let far_steps: Vec<i64> = far.iter().map(step).collect();
     let tolerance_sq = tolerance * tolerance;
     let mut parent: Vec<u32> = (0..num_cells as u32).collect();
-    for offsets in [&near, &far] {
+    for (offsets, steps) in [(&near, &near_steps), (&far, &far_steps)] {
         for (c, key) in cell_keys.iter().enumerate() {
             let own = &members[start[c]..start[c + 1]];
-            for o in offsets {
-                let probe = [key[0] + o[0], key[1] + o[1], key[2] + o[2]];
-                let Some(d) = lookup(&probe) else { continue };
+            let base = if dense { index_of(key) as i64 } else { 0 };
+            for (o, &step) in offsets.iter().zip(steps) {
+                let found = if dense {
+                    let d = grid[(base + step) as usize];
+                    (d != NONE).then_some(d)
+                } else {
+                    map.get(&[key[0] + o[0], key[1] + o[1], key[2] + o[2]])
+                        .copied()
+                };
+                let Some(d) = found else { continue };
                 let (rc, rd) = (find(&mut parent, c as u32), find(&mut parent, d));
                 if rc == rd {
                     continue;
@@ -237,6 +262,15 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
                 }
             }
         }
+    }
+
+    if dense {
+        for key in &cell_keys {
+            grid[index_of(key)] = NONE;
+        }
+    }
+    if grid.len() <= MAX_RETAINED_GRID {
+        GRID.set(grid);
     }
 
     // Components in order of their smallest point index; indices ascending.
