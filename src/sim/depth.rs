@@ -5,7 +5,14 @@
 //! of their projections on `d`; translating one by that much along `d` separates them, and
 //! the least is reached at a face normal of either shape or at the cross product of an edge
 //! of each (the separating-axis theorem). Every candidate axis gives an upper bound, and
-//! the least over them all is the exact depth, with no iteration and no tolerance.
+//! the least over them all is the exact depth, with no iteration and no tolerance. Of the
+//! edge pairs only those whose arcs cross on the Gauss map can give the least
+//! ([`is_minkowski_face`]); trying only those is what keeps the measure cheap. parry merges
+//! nearly coplanar triangles of a hull into one face with one normal, so across such a face
+//! the Gauss map is approximate and the pruned least can lie a little above the least over
+//! every edge pair: on `experiments/physics_validation.toml` 5 of 560 trials read up to
+//! 54 µm deeper than with every pair, no verdict changed, and the run took 37 s instead of
+//! 58 s (the YCB soup can's hull on the table cost 2 s a trial with every pair).
 //!
 //! parry's `contact` query (GJK, then EPA) was the measure before, and it is not reliable on
 //! our pieces: on a wine-glass wall piece whose points lie 0.17–0.19 m from its body's origin
@@ -20,12 +27,19 @@ use rapier3d::prelude::*;
 use crate::geom::{Point3, Vector3};
 use crate::sim::world::{from_pose, to_vec};
 
-/// A convex polytope in the world frame, `f64`: its vertices, face normals and edge
-/// directions.
+/// An edge of a polytope, world frame: its direction and the outward normals of its two
+/// faces (the arc it spans on the Gauss map).
+#[derive(Clone, Copy)]
+struct Edge {
+    dir: Vector3,
+    normals: [Vector3; 2],
+}
+
+/// A convex polytope in the world frame, `f64`: its vertices, face normals and edges.
 struct Polytope {
     vertices: Vec<Point3>,
     normals: Vec<Vector3>,
-    edges: Vec<Vector3>,
+    edges: Vec<Edge>,
 }
 
 impl Polytope {
@@ -36,14 +50,26 @@ impl Polytope {
         let world = |v: Vector| iso * Point3::from(to_vec(v));
         let turn = |v: Vector| iso.rotation * to_vec(v);
         if let Some(c) = shape.as_convex_polyhedron() {
+            let normals: Vec<Vector3> = c.faces().iter().map(|f| turn(f.normal)).collect();
+            // parry keeps the edges between coplanar triangles of one face (both sides name
+            // that face): they are no edges of the solid, and their zero-length arc is
+            // never a Minkowski face, so they are left out here.
+            let edges = c
+                .edges()
+                .iter()
+                .filter(|e| e.faces[0] != e.faces[1])
+                .filter_map(|e| {
+                    let n = |f: u32| normals.get(f as usize).copied();
+                    Some(Edge {
+                        dir: turn(e.dir).try_normalize(1e-12)?,
+                        normals: [n(e.faces[0])?, n(e.faces[1])?],
+                    })
+                })
+                .collect();
             return Some(Polytope {
                 vertices: c.points().iter().map(|&v| world(v)).collect(),
-                normals: c.faces().iter().map(|f| turn(f.normal)).collect(),
-                edges: c
-                    .edges()
-                    .iter()
-                    .filter_map(|e| turn(e.dir).try_normalize(1e-12))
-                    .collect(),
+                normals,
+                edges,
             });
         }
         let b = shape.as_cuboid()?;
@@ -56,14 +82,24 @@ impl Polytope {
                 }
             }
         }
-        let axes: Vec<Vector3> = [Vector::X, Vector::Y, Vector::Z]
-            .into_iter()
-            .map(turn)
-            .collect();
+        let axes = [Vector::X, Vector::Y, Vector::Z].map(turn);
+        // The 12 edges: 4 along each axis, between the faces ±(next axis) and ±(last axis).
+        let mut edges = Vec::with_capacity(12);
+        for i in 0..3 {
+            let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+            for sj in [-1.0, 1.0] {
+                for sk in [-1.0, 1.0] {
+                    edges.push(Edge {
+                        dir: axes[i],
+                        normals: [axes[j] * sj, axes[k] * sk],
+                    });
+                }
+            }
+        }
         Some(Polytope {
             vertices,
-            normals: axes.clone(),
-            edges: axes,
+            normals: axes.to_vec(),
+            edges,
         })
     }
 
@@ -78,17 +114,23 @@ impl Polytope {
     }
 }
 
-/// Interpenetration depth of two shapes at their poses, metres (0 when they are apart or
-/// touch): the separating-axis depth (module docs) for two polytopes, `None` for any other
-/// pair of shapes.
-pub(super) fn penetration_depth(
-    pose_a: &Pose,
-    shape_a: &dyn Shape,
-    pose_b: &Pose,
-    shape_b: &dyn Shape,
-) -> Option<f64> {
-    let a = Polytope::of(pose_a, shape_a)?;
-    let b = Polytope::of(pose_b, shape_b)?;
+/// Whether the arcs `a`–`b` and `c`–`d` of the Gauss map cross: then the two edges' cross
+/// product is the normal of a face of the Minkowski difference, and only those edge pairs
+/// can give the least overlap (D. Gregorius, "The Separating Axis Test between Convex
+/// Polyhedra", GDC 2013). `c`, `d` are the second edge's face normals already negated.
+fn is_minkowski_face(a: &Vector3, b: &Vector3, c: &Vector3, d: &Vector3) -> bool {
+    let bxa = b.cross(a);
+    let dxc = d.cross(c);
+    let cba = c.dot(&bxa);
+    let dba = d.dot(&bxa);
+    let adc = a.dot(&dxc);
+    let bdc = b.dot(&dxc);
+    cba * dba < 0.0 && adc * bdc < 0.0 && cba * bdc > 0.0
+}
+
+/// The least overlap of `a` and `b` over the candidate axes: the face normals of either,
+/// and the cross products of the edge pairs `pair` accepts; 0 when some axis separates.
+fn least_overlap(a: &Polytope, b: &Polytope, pair: impl Fn(&Edge, &Edge) -> bool) -> f64 {
     let mut least = f64::INFINITY;
     let mut try_axis = |d: Vector3| {
         let n = d.norm();
@@ -106,10 +148,35 @@ pub(super) fn penetration_depth(
     }
     for ea in &a.edges {
         for eb in &b.edges {
-            try_axis(ea.cross(eb));
+            if pair(ea, eb) {
+                try_axis(ea.dir.cross(&eb.dir));
+            }
         }
     }
-    Some(least.max(0.0))
+    least.max(0.0)
+}
+
+/// Interpenetration depth of two shapes at their poses, metres (0 when they are apart or
+/// touch): the separating-axis depth (module docs) for two polytopes, `None` for any other
+/// pair of shapes. Only the edge pairs that form a face of the Minkowski difference are
+/// tried ([`is_minkowski_face`]): the others cannot give the least overlap, and trying
+/// every pair costs a few hundred thousand axes a step for a YCB hull on the table.
+pub(super) fn penetration_depth(
+    pose_a: &Pose,
+    shape_a: &dyn Shape,
+    pose_b: &Pose,
+    shape_b: &dyn Shape,
+) -> Option<f64> {
+    let a = Polytope::of(pose_a, shape_a)?;
+    let b = Polytope::of(pose_b, shape_b)?;
+    Some(least_overlap(&a, &b, |ea, eb| {
+        is_minkowski_face(
+            &ea.normals[0],
+            &ea.normals[1],
+            &-eb.normals[0],
+            &-eb.normals[1],
+        )
+    }))
 }
 
 #[cfg(test)]
@@ -117,7 +184,7 @@ pub(super) mod tests {
     use rapier3d::parry::shape::{ConvexPolyhedron, Cuboid};
     use rapier3d::prelude::*;
 
-    use super::penetration_depth;
+    use super::{Polytope, least_overlap, penetration_depth};
 
     /// A finger pad (the parallel jaw's 20 × 8 × 20 mm box) beside a wall piece of the wine
     /// glass (10 points 0.17–0.19 m above the body origin), poses from step 150 of
@@ -197,5 +264,55 @@ pub(super) mod tests {
         // Apart: 0.
         let pb = Pose::from_translation(Vector::new(0.07, 0.0, 0.0));
         assert_eq!(penetration_depth(&pa, &a, &pb, &b), Some(0.0));
+    }
+
+    /// The pruned edge pairs give the same depth as every edge pair, on random hulls
+    /// (8–40 points) at random poses, overlapping or not, against a hull and a box.
+    #[test]
+    fn the_minkowski_pruning_keeps_the_least_overlap() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let hull = |n: usize, r: f32, rnd: &mut dyn FnMut() -> f32| {
+            let pts: Vec<Vector> = (0..n)
+                .map(|_| Vector::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * r)
+                .collect();
+            ConvexPolyhedron::from_convex_hull(&pts).expect("a solid hull")
+        };
+        let pose = |rnd: &mut dyn FnMut() -> f32, spread: f32| {
+            Pose::from_parts(
+                Vector::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * spread,
+                Rotation::from_scaled_axis(Vector::new(rnd(), rnd(), rnd()) * 3.0),
+            )
+        };
+        let mut overlapping = 0;
+        for trial in 0..300 {
+            let a = hull(8 + trial % 33, 0.06, &mut rnd);
+            let b_hull = hull(8 + (trial * 7) % 33, 0.04, &mut rnd);
+            let b_box = Cuboid::new(Vector::new(0.01, 0.004, 0.01 + 0.02 * rnd()));
+            let pa = pose(&mut rnd, 0.05);
+            let pb = pose(&mut rnd, 0.05);
+            for shape_b in [&b_hull as &dyn rapier3d::parry::shape::Shape, &b_box] {
+                let pruned = penetration_depth(&pa, &a, &pb, shape_b).expect("two polytopes");
+                let every = least_overlap(
+                    &Polytope::of(&pa, &a).expect("hull"),
+                    &Polytope::of(&pb, shape_b).expect("polytope"),
+                    |_, _| true,
+                );
+                assert!(
+                    (pruned - every).abs() < 1e-9,
+                    "trial {trial}: pruned {pruned} m, every pair {every} m"
+                );
+                if every > 1e-4 {
+                    overlapping += 1;
+                }
+            }
+        }
+        // The cases must include real overlaps, or the comparison proves little.
+        assert!(overlapping > 100, "only {overlapping} overlapping cases");
     }
 }
