@@ -92,15 +92,20 @@ pub struct ContactSums {
 }
 
 impl ContactSums {
-    /// Accumulate the contact regions of every graspable scanline.
-    pub fn new(zone: &GraspableZone, points_in_object: &[Point3], band_m: f64) -> ContactSums {
-        let m = zone.scanlines.len();
-        let mut s = ContactSums {
+    /// No contact point yet on any of `m` scanline slots.
+    pub fn empty(m: usize) -> ContactSums {
+        ContactSums {
             num_left: vec![0; m],
             sum_z_left: vec![0.0; m],
             num_right: vec![0; m],
             sum_z_right: vec![0.0; m],
-        };
+        }
+    }
+
+    /// Accumulate the contact regions of every graspable scanline.
+    pub fn new(zone: &GraspableZone, points_in_object: &[Point3], band_m: f64) -> ContactSums {
+        let m = zone.scanlines.len();
+        let mut s = ContactSums::empty(m);
         // Dense n → slot table (scanlines are nearly always contiguous in n);
         // its size is bounded by the number of scanlines, else fall back to
         // a binary search.

@@ -234,13 +234,7 @@ impl ViewColumns {
         z_in_world: &Vector3,
         band_m: f64,
     ) -> ContactSums {
-        let m = zone.scanlines.len();
-        let mut s = ContactSums {
-            num_left: vec![0; m],
-            sum_z_left: vec![0.0; m],
-            num_right: vec![0; m],
-            sum_z_right: vec![0.0; m],
-        };
+        let mut s = ContactSums::empty(zone.scanlines.len());
         // A point's scanline is the one whose n is `((y − y_min) / Δy).round()`, a
         // non-decreasing function of y: each scanline's points are a run of the columns.
         let n_of = |y: f64| ((y - zone.y_min) / zone.step).round();
