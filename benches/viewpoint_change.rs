@@ -11,7 +11,7 @@ mod scene;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use pcagrasp::planner::{ViewpointParams, next_viewpoint, plan};
+use pcagrasp::planner::{next_viewpoint, plan};
 
 fn bench(c: &mut Criterion) {
     let params = scene::planner_params();
@@ -22,7 +22,7 @@ fn bench(c: &mut Criterion) {
         .expect("the oatmeal box scene");
     let cloud = s.cloud();
     let outcome = plan(&cloud, &params).expect("finite");
-    let change = next_viewpoint(&outcome, &params, &ViewpointParams::default());
+    let change = next_viewpoint(&outcome, &params);
     eprintln!(
         "{}: {:?}, {} object points; move: {:?}",
         s.name,
@@ -37,7 +37,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| plan(black_box(&cloud), &params).expect("finite"))
     });
     group.bench_function("next_viewpoint", |b| {
-        b.iter(|| next_viewpoint(black_box(&outcome), &params, &ViewpointParams::default()))
+        b.iter(|| next_viewpoint(black_box(&outcome), &params))
     });
     group.finish();
 }

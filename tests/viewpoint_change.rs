@@ -14,9 +14,7 @@ use pcagrasp::experiment::closed_loop::{
 };
 use pcagrasp::geom::{Isometry3, Point3, Vector3};
 use pcagrasp::planner::viewpoint_change::ViewMove;
-use pcagrasp::planner::{
-    FailureReason, GraspStatus, PlannerParams, ViewpointParams, next_viewpoint, plan_object,
-};
+use pcagrasp::planner::{FailureReason, GraspStatus, PlannerParams, next_viewpoint, plan_object};
 use pcagrasp::sensor::{NoiseModel, RayScene, RigKind, Scene, look_target, viewpoint_on_sphere};
 use pcagrasp::sim::{Gripper, TrialParams, run_trial};
 use proptest::prelude::*;
@@ -291,7 +289,7 @@ proptest! {
         let points = box_view([sx, sy, sz], &camera, 0.004, 0.0005, seed);
         let params = PlannerParams::default();
         let out = plan_object(&points, &camera, &Vector3::z(), &params).expect("valid input");
-        let change = next_viewpoint(&out, &params, &ViewpointParams::default());
+        let change = next_viewpoint(&out, &params);
         // Views with a grasp (or no move) are rejected; proptest fails on too many, so the
         // 48 cases are all moves.
         prop_assume!(change.is_ok());

@@ -16,8 +16,7 @@ use std::time::Instant;
 
 use crate::geom::Point3;
 use crate::planner::{
-    Grasp, GraspStatus, NoNextView, ViewReport, ViewpointChange, ViewpointParams, next_viewpoint,
-    plan,
+    Grasp, GraspStatus, NoNextView, ViewReport, ViewpointChange, next_viewpoint, plan,
 };
 use crate::report::millis_since;
 use crate::sensor::{ObjectScan, ScanParams, scan_object_in, splitmix64_finalize};
@@ -34,15 +33,12 @@ pub struct ClosedLoopParams {
     /// Most views tried, K ≥ 1, count (default [`DEFAULT_MAX_VIEWS`] = 3). 1 is the plain
     /// single-view planner.
     pub max_views: usize,
-    /// The viewpoint change's tuning (default [`ViewpointParams::default`], as `plan`).
-    pub viewpoint: ViewpointParams,
 }
 
 impl Default for ClosedLoopParams {
     fn default() -> Self {
         ClosedLoopParams {
             max_views: DEFAULT_MAX_VIEWS,
-            viewpoint: ViewpointParams::default(),
         }
     }
 }
@@ -245,7 +241,7 @@ fn run_loop(
             viewpoint: req.viewpoint,
             source,
         })?;
-        let change = next_viewpoint(&outcome, req.planner, &params.viewpoint);
+        let change = next_viewpoint(&outcome, req.planner);
         let mut grasp = outcome.grasp;
         grasp.next_view = change.as_ref().ok().map(ViewpointChange::next_view);
         let view = ViewScan {

@@ -46,7 +46,7 @@ pub enum PlanError {
         camera: &'static str,
     },
     /// `--param` named a key that [`PlannerParams`] does not have.
-    #[error("unknown planner parameter {key:?} (known: {}, and filter.<distance|voxel|plane|cluster>.<field>)", PlannerParams::KEYS.join(", "))]
+    #[error("unknown planner parameter {key:?} (known: {}, selection, robust.<field>, filter.<distance|voxel|plane|cluster>.<field>, viewpoint.<field>)", PlannerParams::KEYS.join(", "))]
     UnknownParam {
         /// The key given.
         key: String,

@@ -3,6 +3,7 @@
 
 use super::error::PlanError;
 use super::select::{RobustParams, Selection};
+use super::viewpoint_change::ViewpointParams;
 use crate::cloud::filter::FilterParams;
 
 /// Tuning of the single-view planner (paper Sec. II, steps 3–7).
@@ -104,6 +105,10 @@ pub struct PlannerParams {
     /// `[filter.plane]`, `[filter.cluster]`; on the command line
     /// `--param filter.voxel.voxel_size_m=0.004`.
     pub filter: FilterParams,
+    /// The viewpoint change after a failed view (paper Sec. II.C, [`next_viewpoint`](super::next_viewpoint)):
+    /// the `next_view` of [`plan`](super::plan) and the closed loop's moves (the TOML table
+    /// `[viewpoint]`; on the command line `--param viewpoint.min_rotation_deg=10`).
+    pub viewpoint: ViewpointParams,
 }
 
 impl Default for PlannerParams {
@@ -125,13 +130,15 @@ impl Default for PlannerParams {
             selection: Selection::default(),
             robust: RobustParams::default(),
             filter: FilterParams::default(),
+            viewpoint: ViewpointParams::default(),
         }
     }
 }
 
 impl PlannerParams {
     /// The keys [`PlannerParams::set`] accepts (the field names); it also takes
-    /// `selection` (`paper` or `robust`) and the paths `robust.*`, `filter.*`.
+    /// `selection` (`paper` or `robust`) and the paths `robust.*`, `filter.*`,
+    /// `viewpoint.*` ([`ViewpointParams::KEYS`]).
     pub const KEYS: [&'static str; 13] = [
         "gripper_range_m",
         "finger_pad_height_m",
@@ -223,6 +230,15 @@ impl PlannerParams {
                     next.filter = set_by_path(&next.filter, key, path, value)?
                 } else if let Some(path) = key.strip_prefix("robust.") {
                     next.robust = set_by_path(&next.robust, key, path, value)?
+                } else if let Some(path) = key.strip_prefix("viewpoint.") {
+                    // The error names the whole key (`viewpoint.min_rotation_deg`).
+                    next.viewpoint.set(path, value).map_err(|e| match e {
+                        PlanError::InvalidParams { message, .. } => PlanError::InvalidParam {
+                            key: key.to_string(),
+                            message,
+                        },
+                        other => other,
+                    })?
                 } else {
                     return Err(PlanError::UnknownParam {
                         key: key.to_string(),
@@ -315,7 +331,7 @@ impl PlannerParams {
                 message: format!("{} is absurdly large", self.min_points),
             });
         }
-        Ok(())
+        self.viewpoint.validate()
     }
 }
 

@@ -10,7 +10,7 @@ use super::grasp::{ClusterJson, FailureReason, PlaneJson};
 use super::params::PlannerParams;
 use super::steps::{check_camera, check_points, check_up, plan_checked};
 use super::trace::PlanOutcome;
-use super::viewpoint_change::{ViewpointParams, next_viewpoint};
+use super::viewpoint_change::next_viewpoint;
 use crate::cloud::filter::{FilterOutput, filter_scene};
 use crate::cloud::{Cloud, CloudFrame, UpSource};
 use crate::geom::{Point3, Vector3};
@@ -36,10 +36,9 @@ use crate::report::millis_since;
 /// When step 1 leaves no object, the failure says why: `too_near_camera`
 /// when every point lies within the range gate's minimum (an object-only
 /// cloud in its own frame read with no pose: pass `--camera`), else
-/// `empty_cloud` with the stage that emptied it in `detail`.
-/// the extra fields `cluster` and `support_plane` say what was isolated, and a `no_grasp`
+/// `empty_cloud` with the stage that emptied it in `detail`. A `no_grasp`
 /// after steps 5–7 carries `next_view`, the viewpoint change of Sec. II.C
-/// ([`next_viewpoint`] with the default [`ViewpointParams`]).
+/// ([`next_viewpoint`] with [`PlannerParams::viewpoint`]).
 ///
 /// ```
 /// use pcagrasp::cloud::Cloud;
@@ -125,7 +124,7 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
     });
     outcome.filter = Some(filtered);
     // Paper Sec. II.C: where to look next when this view gave no grasp.
-    let change = next_viewpoint(&outcome, params, &ViewpointParams::default());
+    let change = next_viewpoint(&outcome, params);
     outcome.grasp.next_view = change.ok().map(|c| c.next_view());
     outcome.grasp.millis = millis_since(start);
     Ok(outcome)

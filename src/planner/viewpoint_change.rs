@@ -91,7 +91,8 @@ impl Default for ViewpointParams {
 }
 
 impl ViewpointParams {
-    /// The keys [`ViewpointParams::set`] knows (`pcagrasp grasp --viewpoint-param KEY=VALUE`).
+    /// The keys [`ViewpointParams::set`] knows (on the command line
+    /// `--param viewpoint.KEY=VALUE`, in a TOML file the planner's `[viewpoint]` table).
     pub const KEYS: [&'static str; 5] = [
         "plane_tolerance_m",
         "max_hypothesis_points",
@@ -101,10 +102,9 @@ impl ViewpointParams {
     ];
 
     /// Sets one field from text (`min_rotation_deg` sets `min_rotation_rad` in degrees),
-    /// then checks the whole: [`PlanError::InvalidParams`] naming the field when the key is
-    /// unknown, the value is not a number, or it is out of range (the tolerance and the
-    /// rotation finite and ≥ 0, the rotation at most π/2, at least 2 hypothesis points, the
-    /// height finite). Unchanged on error.
+    /// then checks the whole ([`ViewpointParams::validate`]): [`PlanError::InvalidParams`]
+    /// naming the field when the key is unknown, the value is not a number, or it is out of
+    /// range. Unchanged on error.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), PlanError> {
         let field = Self::KEYS
             .iter()
@@ -134,20 +134,44 @@ impl ViewpointParams {
             "min_rotation_deg" => next.min_rotation_rad = num()?.to_radians(),
             _ => next.min_height_above_support_m = num()?,
         }
-        let ok = match field {
-            "plane_tolerance_m" => {
-                next.plane_tolerance_m.is_finite() && next.plane_tolerance_m >= 0.0
-            }
-            "max_hypothesis_points" => next.max_hypothesis_points >= 2,
-            "min_rotation_rad" | "min_rotation_deg" => {
-                next.min_rotation_rad >= 0.0 && next.min_rotation_rad <= std::f64::consts::FRAC_PI_2
-            }
-            _ => next.min_height_above_support_m.is_finite(),
-        };
-        if !ok {
-            return Err(bad(format!("{value} is out of range")));
-        }
+        next.validate()
+            .map_err(|_| bad(format!("{value} is out of range")))?;
         *self = next;
+        Ok(())
+    }
+
+    /// Checks every field's range: the tolerance and the rotation finite and ≥ 0, the
+    /// rotation at most π/2, at least 2 hypothesis points, the height finite. The error
+    /// names the first bad field (`viewpoint.FIELD`).
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |field: &'static str, value: String| PlanError::InvalidParams {
+            field,
+            message: format!("{value} is out of range"),
+        };
+        if !(self.plane_tolerance_m.is_finite() && self.plane_tolerance_m >= 0.0) {
+            return Err(bad(
+                "viewpoint.plane_tolerance_m",
+                self.plane_tolerance_m.to_string(),
+            ));
+        }
+        if self.max_hypothesis_points < 2 {
+            return Err(bad(
+                "viewpoint.max_hypothesis_points",
+                self.max_hypothesis_points.to_string(),
+            ));
+        }
+        if !(self.min_rotation_rad >= 0.0 && self.min_rotation_rad <= std::f64::consts::FRAC_PI_2) {
+            return Err(bad(
+                "viewpoint.min_rotation_rad",
+                self.min_rotation_rad.to_string(),
+            ));
+        }
+        if !self.min_height_above_support_m.is_finite() {
+            return Err(bad(
+                "viewpoint.min_height_above_support_m",
+                self.min_height_above_support_m.to_string(),
+            ));
+        }
         Ok(())
     }
 }
@@ -435,7 +459,8 @@ pub fn main_plane(
 
 /// The viewpoint change of paper Sec. II.C from a failed plan (see the module docs): the
 /// best grasp area, its main plane, α, the move and β, and the new sensor point of eq. (6).
-/// `planner` must be the parameters the plan ran with (G_r, the XOY limit, the window).
+/// `planner` must be the parameters the plan ran with (G_r, the XOY limit, the window);
+/// the viewpoint change's own tuning is its [`PlannerParams::viewpoint`].
 ///
 /// # Errors
 /// [`NoNextView`] saying why no view is suggested (a grasp was found, no principal axis, no
@@ -443,8 +468,8 @@ pub fn main_plane(
 pub fn next_viewpoint(
     outcome: &PlanOutcome,
     planner: &PlannerParams,
-    params: &ViewpointParams,
 ) -> Result<ViewpointChange, NoNextView> {
+    let params = &planner.viewpoint;
     let grasp = &outcome.grasp;
     if grasp.status == GraspStatus::Ok {
         return Err(NoNextView::Planned);

@@ -124,7 +124,8 @@ pub struct PlanArgs {
     /// median, min and max on stderr.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub repeat: Option<u32>,
-    /// Override a planner parameter, e.g. `--param voxel_size_m=0.004`.
+    /// Override a planner parameter (README "Planner parameters"), e.g.
+    /// `--param filter.voxel.voxel_size_m=0.004`, `--param viewpoint.min_rotation_deg=10`.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     pub params: Vec<String>,
 }
@@ -213,11 +214,6 @@ pub struct GraspArgs {
     /// Override a planner parameter, as for `plan` (e.g. `--param selection=paper`).
     #[arg(long = "param", value_name = "KEY=VALUE")]
     pub params: Vec<String>,
-    /// Override a viewpoint-change parameter (paper Sec. II.C; README "Viewpoint change"):
-    /// plane_tolerance_m, max_hypothesis_points, min_rotation_deg (or min_rotation_rad),
-    /// min_height_above_support_m; e.g. `--viewpoint-param min_rotation_deg=10`.
-    #[arg(long = "viewpoint-param", value_name = "KEY=VALUE")]
-    pub viewpoint_params: Vec<String>,
 }
 
 #[derive(clap::Args, Debug)]

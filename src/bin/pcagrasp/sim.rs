@@ -17,15 +17,6 @@ pub fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
     let gripper = Gripper::from_urdf(Gripper::default_urdf_path())?;
     let mut planner = gripper.planner_params();
     set_params(&mut planner, &args.params)?;
-    let mut viewpoint = pcagrasp::planner::ViewpointParams::default();
-    for kv in &args.viewpoint_params {
-        let (key, value) = kv
-            .split_once('=')
-            .with_context(|| format!("--viewpoint-param {kv:?}: expected KEY=VALUE"))?;
-        viewpoint
-            .set(key.trim(), value)
-            .with_context(|| format!("--viewpoint-param {kv:?}"))?;
-    }
     let report = run_grasp_trials(&GraspTrials {
         planner,
         object: &object,
@@ -38,7 +29,6 @@ pub fn cmd_grasp(args: GraspArgs) -> anyhow::Result<ExitCode> {
         trial: TrialParams::default(),
         views: view_params(args.step_deg)?,
         max_views: args.max_views,
-        viewpoint,
     })
     .with_context(|| args.object.display().to_string())?;
     for record in &report.records {

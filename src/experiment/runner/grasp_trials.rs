@@ -2,7 +2,6 @@
 //! Sec. II.C for the single rig, the virtual viewpoints of Sec. V for the dual rig).
 
 use super::*;
-use crate::planner::ViewpointParams;
 
 /// `pcagrasp grasp`: `num_trials` scan → plan → execute runs of one object standing at the
 /// origin, trial `k` with seed [`trial_seed`]`(seed, 0, k)`.
@@ -32,8 +31,6 @@ pub struct GraspTrials<'a> {
     /// Most views per trial, K (paper Sec. II.C: on a `no_grasp` the camera moves and the
     /// object is scanned and planned again; [`super::closed_loop`]); 1 is a single view.
     pub max_views: usize,
-    /// The viewpoint change's tuning (paper Sec. II.C) for those later views.
-    pub viewpoint: ViewpointParams,
 }
 
 /// What [`run_grasp_trials`] gave: one record per trial, in trial order.
@@ -128,7 +125,6 @@ pub fn run_grasp_trials(req: &GraspTrials<'_>) -> Result<GraspTrialsReport, Expe
                 RigKind::Single => {
                     let views = ClosedLoopParams {
                         max_views: req.max_views,
-                        viewpoint: req.viewpoint.clone(),
                     };
                     plan_with_viewpoint_changes(&request, &views)?.scan_plan()
                 }

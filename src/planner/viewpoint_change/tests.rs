@@ -113,7 +113,7 @@ fn oatmeal_box_too_wide_then_grasped_after_the_tangent_move() {
     )
     .expect("valid input");
     assert_eq!(first.grasp.failure, Some(FailureReason::TooWide));
-    let change = next_viewpoint(&first, &params, &ViewpointParams::default()).expect("a move");
+    let change = next_viewpoint(&first, &params).expect("a move");
     let plane = change.main_plane;
     assert!(
         plane.normal_in_world.dot(&Vector3::x()) > 0.999,
@@ -121,6 +121,13 @@ fn oatmeal_box_too_wide_then_grasped_after_the_tangent_move() {
     );
     assert!((plane.width_m - 0.14).abs() < 0.01, "W_m {}", plane.width_m);
     assert_eq!(change.view_move, ViewMove::Tangent);
+    // The move follows the planner's viewpoint tuning: no rotation under π/2 is worth it.
+    let mut strict = params.clone();
+    strict.viewpoint.min_rotation_rad = FRAC_PI_2;
+    assert_eq!(
+        next_viewpoint(&first, &strict),
+        Err(NoNextView::AlreadyThere)
+    );
     // α: the view direction (eye to centroid, horizontal here) against the face (its
     // trace along world Y); about 77° (13° off the face's normal).
     let view = change.centroid_in_world - eye;
@@ -158,10 +165,7 @@ fn oatmeal_box_too_wide_then_grasped_after_the_tangent_move() {
     );
     let w = second.grasp.width.expect("ok grasp");
     assert!((w - 0.065).abs() < 0.006, "width {w}");
-    assert_eq!(
-        next_viewpoint(&second, &params, &ViewpointParams::default()),
-        Err(NoNextView::Planned)
-    );
+    assert_eq!(next_viewpoint(&second, &params), Err(NoNextView::Planned));
 }
 
 /// A face narrower than the gripper (8 cm) dominating an oblique view of a 7 × 8 × 19 cm
@@ -182,7 +186,7 @@ fn narrow_dominant_face_gives_the_normal_move() {
     )
     .expect("valid input");
     assert_eq!(first.grasp.failure, Some(FailureReason::TooWide));
-    let change = next_viewpoint(&first, &params, &ViewpointParams::default()).expect("a move");
+    let change = next_viewpoint(&first, &params).expect("a move");
     assert_eq!(change.view_move, ViewMove::Normal);
     assert!(change.main_plane.normal_in_world.dot(&Vector3::y()) > 0.999);
     assert!((change.main_plane.width_m - 0.08).abs() < 0.006);
@@ -221,7 +225,7 @@ fn no_move_without_a_frame_or_after_a_grasp() {
     let eye = Point3::new(0.6, 0.0, 0.3);
     let empty = plan_object(&[], &eye, &Vector3::z(), &params).expect("valid input");
     assert_eq!(
-        next_viewpoint(&empty, &params, &ViewpointParams::default()),
+        next_viewpoint(&empty, &params),
         Err(NoNextView::NoObjectFrame)
     );
 }
@@ -243,8 +247,7 @@ fn under_the_table_turns_the_other_way_round() {
         &params,
     )
     .expect("valid input");
-    let vp = ViewpointParams::default();
-    let rule = next_viewpoint(&first, &params, &vp).expect("a move");
+    let rule = next_viewpoint(&first, &params).expect("a move");
     assert!(!rule.other_way_round);
     let c = rule.centroid_in_world;
     // A plane through the centroid with the rule's new camera on its lower side.
@@ -254,7 +257,7 @@ fn under_the_table_turns_the_other_way_round() {
         normal: normal.into(),
         offset: -normal.dot(&c.coords),
     });
-    let turned = next_viewpoint(&first, &params, &vp).expect("the other way round");
+    let turned = next_viewpoint(&first, &params).expect("the other way round");
     assert!(turned.other_way_round);
     let want = rule.beta_rad - std::f64::consts::PI.copysign(rule.beta_rad);
     assert!((turned.beta_rad - want).abs() < 1e-12);
@@ -269,7 +272,7 @@ fn under_the_table_turns_the_other_way_round() {
         offset: -1.0,
     });
     assert_eq!(
-        next_viewpoint(&first, &params, &vp),
+        next_viewpoint(&first, &params),
         Err(NoNextView::BelowSupport)
     );
 }
@@ -301,5 +304,27 @@ fn params_are_set_by_key_and_checked() {
             other => panic!("{key}={value}: {other:?}"),
         }
         assert_eq!(p, before, "unchanged on error");
+    }
+}
+
+#[test]
+fn the_planner_params_carry_the_viewpoint_change_s_tuning() {
+    let mut params = PlannerParams::default();
+    params
+        .set("viewpoint.min_rotation_deg", "10")
+        .expect("a viewpoint key");
+    assert!((params.viewpoint.min_rotation_rad - 10f64.to_radians()).abs() < 1e-15);
+    match params.set("viewpoint.min_rotation_deg", "100") {
+        Err(PlanError::InvalidParam { key, .. }) => assert_eq!(key, "viewpoint.min_rotation_deg"),
+        other => panic!("{other:?}"),
+    }
+    // A TOML table is checked as a whole by `validate`, naming the field.
+    let from_toml: PlannerParams =
+        toml::from_str("[viewpoint]\nmax_hypothesis_points = 1\n").expect("parses");
+    match from_toml.validate() {
+        Err(PlanError::InvalidParams { field, .. }) => {
+            assert_eq!(field, "viewpoint.max_hypothesis_points")
+        }
+        other => panic!("{other:?}"),
     }
 }
