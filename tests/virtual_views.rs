@@ -276,12 +276,10 @@ fn check_robust_final(out: &DualPlanOutcome, params: &PlannerParams) {
     assert!(chosen.failure.is_none() && c.clears_support);
     assert!(c.xoy_angle <= params.max_xoy_angle_rad && c.xoz_dz < params.max_xoz_dz_m);
     assert!(
-        [
-            0.0,
-            params.robust.depth_offset_m,
-            -params.robust.max_pull_back_m
-        ]
-        .contains(&c.depth_offset_m)
+        c.depth_offset_m >= -params.robust.max_pull_back_m
+            && c.depth_offset_m <= params.robust.depth_offset_m,
+        "depth offset {}",
+        c.depth_offset_m
     );
     let key = |v: &pcagrasp::planner::virtual_views::VirtualView| {
         (

@@ -101,9 +101,10 @@ pub struct RobustParams {
     /// half of each pad overlaps the object.
     pub depth_offset_m: f64,
     /// When the fingers would meet the support plane at `depth_offset_m`, the grasp
-    /// centre may instead stay at the contacts' depth or come back toward the camera
-    /// by up to this, metres (default 0.01, half the pad depth, so the pads still
-    /// cover the contacts); the deepest of the three that clears is taken.
+    /// centre may instead come back toward the camera, as far as the contacts' depth
+    /// and beyond it by up to this, metres (default 0.01, half the pad depth, so the
+    /// pads still cover the contacts); the deepest offset that clears is taken
+    /// ([`assign_robust_depths`]).
     pub max_pull_back_m: f64,
     /// A candidate is rejected when any point of the fingers or palm, anywhere
     /// along the approach, comes closer than this to the removed support plane,
@@ -260,22 +261,46 @@ pub fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustPar
 }
 
 /// Robust selection, before [`select_robust`]: each candidate's grasp depth, the
-/// deepest of `depth_offset_m`, 0 and −`max_pull_back_m` beyond the contacts' mean
+/// deepest offset in [−`max_pull_back_m`, `depth_offset_m`] beyond the contacts' mean
 /// depth at which the fingers and palm clear the support plane by
 /// `support_clearance_m` ([`support_clearance`]); `clears_support` is false when none
 /// does (the offset is then left at `depth_offset_m`).
+///
+/// The clearance is linear in the offset (every corner of the finger and palm boxes
+/// moves by the offset along the approach, so each corner's height above the plane
+/// changes by offset · (normal · approach)), so the deepest clearing offset is found
+/// exactly from the two ends: a flat object lying on the table is then held with the
+/// pads as low as the table allows, not pulled back by a whole step.
 pub fn assign_robust_depths(
     candidates: &mut [Candidate],
     ctx: &RobustContext,
     robust: &RobustParams,
 ) {
-    for c in candidates {
-        let offsets = [robust.depth_offset_m, 0.0, -robust.max_pull_back_m];
-        let clear = offsets.iter().copied().find(|&offset| {
+    let need = robust.support_clearance_m;
+    let (deep, shallow) = (robust.depth_offset_m, -robust.max_pull_back_m);
+    for c in candidates.iter_mut() {
+        let clearance = |offset: f64| {
             let centre = Point3::new(c.centre_x, c.centre_y(), c.depth() + offset);
-            support_clearance(c, &centre, ctx, robust) >= robust.support_clearance_m
-        });
-        c.depth_offset_m = clear.unwrap_or(robust.depth_offset_m);
+            support_clearance(c, &centre, ctx, robust)
+        };
+        let at_deep = clearance(deep);
+        let clear = if at_deep >= need {
+            Some(deep)
+        } else {
+            let at_shallow = clearance(shallow);
+            (at_shallow >= need && deep > shallow).then(|| {
+                // at_deep < need ≤ at_shallow: the line crosses `need` in between.
+                let slope = (at_deep - at_shallow) / (deep - shallow);
+                let offset = (deep + (need - at_deep) / slope).clamp(shallow, deep);
+                // Rounding may leave the crossing a hair short of `need`: a micrometre
+                // back, else the shallow end (which clears).
+                [offset, (offset - 1e-6).max(shallow)]
+                    .into_iter()
+                    .find(|&o| clearance(o) >= need)
+                    .unwrap_or(shallow)
+            })
+        };
+        c.depth_offset_m = clear.unwrap_or(deep);
         c.clears_support = clear.is_some();
     }
 }

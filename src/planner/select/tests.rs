@@ -64,6 +64,22 @@ fn fingers_that_would_meet_the_table_are_rejected() {
         assert_eq!(low[0].depth_offset_m, robust.depth_offset_m);
         assert_eq!(select_robust(&low, 0.39, 0.02, &ctx, &robust), Ok(0));
     }
+    // Straight down with the table 2 cm below the contacts: the full offset would put
+    // the fingertips (1 cm ahead of the centre) on the table; the deepest depth that
+    // clears it by 2 mm is 8 mm below the contacts, where the clearance is exactly 2 mm.
+    let ctx = ctx_with_table(down, 0.02);
+    let mut low = vec![cand(0, 0.0, 0.001, 0.0)];
+    low[0].mean_z = [0.0, 0.0];
+    assign_robust_depths(&mut low, &ctx, &robust);
+    assert!(low[0].clears_support);
+    let o = low[0].depth_offset_m;
+    assert!((o - 0.008).abs() < 1e-5, "offset {o}");
+    let centre = Point3::new(low[0].centre_x, low[0].centre_y(), low[0].depth() + o);
+    let clearance = support_clearance(&low[0], &centre, &ctx, &robust);
+    assert!(
+        clearance >= robust.support_clearance_m && clearance < robust.support_clearance_m + 1e-5,
+        "clearance {clearance} at offset {o}"
+    );
     // Sideways approach (up = object +Y): the fingertips stay level with the centre,
     // so only the palm's half-height (2 cm) matters.
     let ctx = ctx_with_table(Vector3::y(), 0.025);
