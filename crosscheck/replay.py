@@ -122,7 +122,7 @@ def object_urdf(root, o):
 
 
 class Scene:
-    def __init__(self, root, t, gui=False, pad_torsion=False):
+    def __init__(self, root, t, gui=False, pad_torsion=True):
         self.t = t
         self.pad_torsion = pad_torsion
         self.cid = pb.connect(pb.GUI if gui else pb.DIRECT)
@@ -134,8 +134,12 @@ class Scene:
         # own convex_NNN.obj, so caching would hand one object the previous one's pieces.
         pb.setPhysicsEngineParameter(enableFileCaching=0, physicsClientId=c)
         fr = t["friction"]
-        # PyBullet multiplies the two coefficients; rapier takes the minimum. With the object
-        # at 1.0 each pair gets exactly rapier's effective coefficient.
+        # PyBullet multiplies the two lateral coefficients; rapier takes the minimum. With the
+        # object at 1.0 each pair gets exactly rapier's effective coefficient. Its spinning
+        # friction stays Bullet's 0: Bullet combines spinning friction as
+        # spin_a * mu_b + spin_b * mu_a (btManifoldResult), a length (torque per newton of
+        # normal force at each contact point), so a 1.0 there gave every contact of the
+        # object 0.5 m of torsional lever (10 N m per pad at 20 N, μ 0.5).
         table_shape = pb.createCollisionShape(
             pb.GEOM_BOX, halfExtents=w["table_half_extents_m"], physicsClientId=c
         )
@@ -154,7 +158,7 @@ class Scene:
             flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c,
         )
         pb.changeDynamics(
-            self.object, -1, lateralFriction=1.0, spinningFriction=1.0, physicsClientId=c
+            self.object, -1, lateralFriction=1.0, spinningFriction=0.0, physicsClientId=c
         )
         self.gripper = None
         self.steps = 0
@@ -212,10 +216,14 @@ class Scene:
         self.finger_links = set(self.joints)  # PyBullet: link index = joint index
         self.link_masses = {-1: info[0]}
         mu = t["friction"]["finger_object"]
-        # Optional (--pad-torsion): torsional friction mu h/2 at each pad contact (a length:
-        # torque limit per newton of normal force; PyBullet multiplies it with the object's
-        # 1.0), the torque rapier's manifold can carry with points at the pad's ends. Over
-        # the 140 physics_validation trials it changed no verdict (crosscheck/README.md).
+        # Torsional friction mu h/2 at each pad contact (h = pad height; a length: torque
+        # limit per newton of normal force, combined with the object's lateral 1.0 into
+        # exactly mu h/2): the torque a contact patch carries with its load at the pad's
+        # ends, as rapier's manifold carries it (its twist limit is mu * sum(N_k d_k) over
+        # manifold points at the pad's corners, d_k up to h/sqrt(2) from their centre).
+        # Bullet's own manifolds hold 1-3 points close together on the pads and carry
+        # almost no torque about the closing axis. --no-pad-torsion leaves them so
+        # (crosscheck/README.md, "Torsion at the pads").
         spin = mu * g["finger_pad_height_m"] / 2.0 if self.pad_torsion else 0.0
         for k, j in enumerate(self.joints):
             pb.changeDynamics(self.gripper, j, mass=g["finger_mass_kg"][k], physicsClientId=c)
@@ -311,7 +319,7 @@ class Scene:
 
 
 # ---------------------------------------------------------------- the protocol
-def replay(root, t, gui=False, pad_torsion=False):
+def replay(root, t, gui=False, pad_torsion=True):
     out = {"status": None, "reason": "", "fall_off_phase": None}
     s = t["schedule"]
     if s is None:
@@ -527,8 +535,8 @@ def main():
     ap.add_argument("dir", help="folder written by --export-trials")
     ap.add_argument("--only", default="", help="replay only trial folders containing this")
     ap.add_argument("--gui", action="store_true", help="watch in the PyBullet GUI")
-    ap.add_argument("--pad-torsion", action="store_true",
-                    help="add torsional friction mu*h/2 at the pads (default: PyBullet's own contacts)")
+    ap.add_argument("--no-pad-torsion", action="store_true",
+                    help="no torsional friction mu*h/2 at the pads (PyBullet's own contacts only)")
     ap.add_argument("--verdicts", default="verdicts.csv",
                     help="file name of the verdict table in DIR (default verdicts.csv)")
     a = ap.parse_args()
@@ -556,8 +564,8 @@ def main():
         if missing and t.get("schedule") is not None:
             sys.exit(f"replay.py: {path}: missing field(s) {', '.join(missing)}: "
                      "the export's schema changed; update the replay")
-        res = replay(root, t, a.gui, a.pad_torsion)
-        name = "pybullet_torsion_outcome.json" if a.pad_torsion else "pybullet_outcome.json"
+        res = replay(root, t, a.gui, not a.no_pad_torsion)
+        name = "pybullet_notorsion_outcome.json" if a.no_pad_torsion else "pybullet_outcome.json"
         tmp = os.path.join(root, row["trial_dir"], "." + name + ".tmp")
         with open(tmp, "w") as f:
             json.dump(res, f, indent=1)
