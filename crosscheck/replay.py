@@ -3,7 +3,7 @@
 
 Input: a folder written by `pcagrasp experiment CONFIG --export-trials DIR` (layout in
 src/experiment/export.rs; one `trials/*/trial.json` per trial, schema
-`pcagrasp.trial_export/1`). For each trial this script builds the same scene in PyBullet
+`pcagrasp.trial_export/2`). For each trial this script builds the same scene in PyBullet
 (table box with top z = 0, the object's convex pieces as one compound body with rapier's
 mass, centre of mass and principal inertia, the gripper URDF with its palm held by a moving
 fixed constraint whose force is capped at the export's `arm_max_force_n` (rapier's arm
@@ -32,7 +32,7 @@ import sys
 
 import pybullet as pb
 
-SCHEMA = "pcagrasp.trial_export/1"
+SCHEMA = "pcagrasp.trial_export/2"
 # A finger "touches" the object when a contact point is at most this far apart, metres.
 # rapier counts a contact active from its (small) prediction distance; 1 mm is of that order.
 TOUCH_DISTANCE_M = 1e-3
@@ -463,8 +463,8 @@ def run(sc, root, t, s, out):
     why = []
     if not (touching[0] and touching[1]):
         why.append(f"fingers touching {touching}")
-    if gap <= rule["min_gap_fraction"] * g["max_opening_m"]:
-        why.append(f"finger gap {gap:.4f} m")
+    if gap <= rule["min_gap_m"]:
+        why.append(f"fingers shut (gap {gap:.4f} m)")
     if rise < rule["min_rise_m"]:
         why.append(f"rose {rise:.4f} m")
     if why:
@@ -487,6 +487,22 @@ def run(sc, root, t, s, out):
 
 
 # ---------------------------------------------------------------- driver
+def torsion_figures(t):
+    """The gravity torque on the object at rest about the grasp's closing axis through the
+    grasp position, and the most two square pads of side h (the pad height) can carry about
+    that axis at the squeeze F and the pair friction mu: 2 mu F h/sqrt(2), all their load at
+    the corners (a uniform pressure carries 0.38 h instead of 0.71 h per newton), N m."""
+    o, g = t["object"], t["gripper"]
+    com = compose(pose7(o["world_from_body"]), (tuple(o["mass"]["com_in_body_m"]), (0.0, 0.0, 0.0, 1.0)))[0]
+    weight = [o["mass"]["mass_kg"] * x for x in t["world"]["gravity_m_s2"]]
+    r = sub(com, t["grasp"]["position"])
+    torque = (r[1] * weight[2] - r[2] * weight[1], r[2] * weight[0] - r[0] * weight[2],
+              r[0] * weight[1] - r[1] * weight[0])
+    tau = abs(sum(a * b for a, b in zip(torque, t["grasp"]["closing"])))
+    cap = 2.0 * t["friction"]["finger_object"] * g["squeeze_force_n"] * g["finger_pad_height_m"] / math.sqrt(2.0)
+    return tau, cap
+
+
 def likely_reason(t, res):
     """A one-line reason for a disagreement, from what each simulator measured. Heuristic:
     a reason it names is a fact measured in this trial; "not explained" says so."""
@@ -494,23 +510,26 @@ def likely_reason(t, res):
     g = t["gripper"]
     pen = (r.get("max_finger_penetration_m") or 0.0) * 1000.0
     force = max(r.get("grip_force_n") or [0.0])
-    gap_rule = t["success_rule"]["min_gap_fraction"] * g["max_opening_m"]
     if pen >= 10.0:
         return f"rapier unreliable: a finger sank {pen:.0f} mm into the object (tunnelling)"
     if force > 1.1 * g["squeeze_force_n"]:
         return f"rapier unreliable: grip force {force:.0f} N over the {g['squeeze_force_n']:.0f} N squeeze"
-    gaps = [r.get("final_gap_m"), res.get("final_gap_m")]
-    if all(x is not None for x in gaps) and min(gaps) <= gap_rule < max(gaps) and max(gaps) - gap_rule < 0.003:
-        return (f"threshold: final gaps {1000 * gaps[0]:.1f} (rapier) / {1000 * gaps[1]:.1f} mm (PyBullet) "
-                f"straddle the {1000 * gap_rule:.1f} mm rule; PyBullet's collision margin keeps the pads apart")
     if r.get("grip_force_n") and max(r["grip_force_n"]) < 1.0:
         return "rapier: no finger force at the end of closing (the pads closed beside the object)"
+    if r["status"] == "unreachable" or res["status"] == "unreachable":
+        return f"{'rapier' if r['status'] == 'unreachable' else 'PyBullet'} finds the gripper touching at the pre-grasp pose: {r.get('reason') or res.get('reason')}"
     lost = r.get("fall_off_phase") or res.get("fall_off_phase") or "-"
     slip_r, slip_p = r.get("slip_m"), res.get("slip_m")
     def mm(x):
         return "-" if x is None else f"{1000 * x:.0f} mm"
-    return f"not explained: lost in {lost}; slip {mm(slip_r)} (rapier) vs {mm(slip_p)} (PyBullet)"
-
+    tau, cap = torsion_figures(t)
+    turn = abs(math.degrees(r.get("rotation_about_closing_rad") or 0.0))
+    if r["status"] != "success" and turn >= 20.0:
+        verdict = "over what the pads can carry: it must turn, rapier right" if tau > cap else "within what the pads carry"
+        return (f"rapier turned {turn:.0f} deg about the closing axis; gravity torque {tau:.2f} N m, "
+                f"pads carry at most {cap:.2f} ({verdict}); slip {mm(slip_r)} vs {mm(slip_p)} (PyBullet)")
+    return (f"not explained: lost in {lost}; slip {mm(slip_r)} (rapier) vs {mm(slip_p)} (PyBullet); "
+            f"gravity torque {tau:.2f} N m (pads carry at most {cap:.2f})")
 
 
 VERDICTS = ("success", "dropped", "slipped", "unreachable", "refused")
@@ -525,7 +544,7 @@ REQUIRED = {
                  "settle_radius_m", "settle_window_steps", "max_settle_steps", "approach",
                  "max_close_steps", "stall_gap_change_m", "shut_gap_m", "lift", "hold_steps",
                  "shake"),
-    "success_rule": ("min_gap_fraction", "min_rise_m", "max_slip_m", "max_slip_angle_rad"),
+    "success_rule": ("min_gap_m", "min_rise_m", "max_slip_m", "max_slip_angle_rad"),
     "trial_params": ("guarded_approach",),
 }
 

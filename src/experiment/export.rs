@@ -7,7 +7,7 @@
 //! DIR/gripper.urdf                 the gripper URDF (mesh paths made absolute)
 //! DIR/objects/NAME/surface.obj     the ray-casting surface, body frame, metres
 //! DIR/objects/NAME/convex_NN.obj   each convex collider piece as its closed hull
-//! DIR/trials/NAME_vVV_fF_RIG_SELECTION/trial.json  schema `pcagrasp.trial_export/1` ([`TrialExport`])
+//! DIR/trials/NAME_vVV_fF_RIG_SELECTION/trial.json  schema `pcagrasp.trial_export/2` ([`TrialExport`])
 //! ```
 //!
 //! `trial.json` holds the object's files, mass, centre of mass and principal inertia, the
@@ -33,7 +33,7 @@ use crate::sim::replay::{
 use crate::sim::{Gripper, TrialOutcome, TrialParams};
 
 /// Schema name of `trial.json`.
-pub const TRIAL_EXPORT_SCHEMA: &str = "pcagrasp.trial_export/1";
+pub const TRIAL_EXPORT_SCHEMA: &str = "pcagrasp.trial_export/2";
 
 /// The object of one exported trial.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,8 +91,8 @@ pub struct SuccessRule {
     pub max_slip_m: f64,
     /// Largest rotation relative to the palm since closing, radians.
     pub max_slip_angle_rad: f64,
-    /// Least finger gap, fraction of the stroke.
-    pub min_gap_fraction: f64,
+    /// Least finger gap, metres: at or below it the fingers are at their closed stop.
+    pub min_gap_m: f64,
 }
 
 /// Which trial of the run.
@@ -192,7 +192,7 @@ pub fn trial_export(
             min_rise_m: params.min_rise_m,
             max_slip_m: params.max_slip_m,
             max_slip_angle_rad: params.max_slip_angle_rad,
-            min_gap_fraction: params.min_gap_fraction,
+            min_gap_m: params.min_gap_m,
         },
         trial_params: params.clone(),
         rapier_outcome: outcome.clone(),

@@ -203,12 +203,13 @@ pub(super) struct EndOfShake {
 }
 
 impl TrialOutcome {
-    /// The verdict of phase 6 on `end`: success if both fingers touch the object, the gap is
-    /// over `min_gap_fraction` of the stroke `max_opening_m` and the object rose at least
-    /// `min_rise_m`, and it slipped less than `max_slip_m` and turned less than
-    /// `max_slip_angle_rad`. Not held is `dropped` (with the fall-off time), held but moved
-    /// in the hand is `slipped`. Records the figures of `end` too.
-    pub(super) fn judge(&mut self, end: &EndOfShake, p: &TrialParams, max_opening_m: f64) {
+    /// The verdict of phase 6 on `end`: success if both fingers touch the object, the fingers
+    /// are not at their closed stop (gap over `min_gap_m`: closed past the object, or on
+    /// nothing) and the object rose at least `min_rise_m`, and it slipped less than
+    /// `max_slip_m` and turned less than `max_slip_angle_rad`. Not held is `dropped` (with the
+    /// fall-off time), held but moved in the hand is `slipped`. Records the figures of `end`
+    /// too.
+    pub(super) fn judge(&mut self, end: &EndOfShake, p: &TrialParams) {
         let (touching, gap, rise) = (end.touching, end.gap_m, end.rise_m);
         let (slip, slip_angle) = (end.slip_m, end.slip_angle_rad);
         self.fingers_touching = touching;
@@ -221,8 +222,8 @@ impl TrialOutcome {
         if !(touching[0] && touching[1]) {
             why.push(format!("fingers touching {touching:?}"));
         }
-        if gap <= p.min_gap_fraction * max_opening_m {
-            why.push(format!("finger gap {gap:.4} m"));
+        if gap <= p.min_gap_m {
+            why.push(format!("fingers shut (gap {gap:.4} m)"));
         }
         if rise < p.min_rise_m {
             why.push(format!("rose {rise:.4} m"));
@@ -324,5 +325,41 @@ fn phase_name(p: Phase) -> &'static str {
         Phase::Lift => "lift",
         Phase::Hold => "hold",
         Phase::Shake => "shake",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn end(gap_m: f64, touching: [bool; 2]) -> EndOfShake {
+        EndOfShake {
+            touching,
+            gap_m,
+            rise_m: 0.1,
+            slip_m: 0.005,
+            slip_angle_rad: 0.05,
+            fall_off: None,
+            fell: false,
+        }
+    }
+
+    #[test]
+    fn a_thin_object_held_by_both_fingers_is_a_success_and_shut_fingers_are_not() {
+        let p = TrialParams::default();
+        // A 7 mm wine-glass stem between the pads, both touching: held.
+        let mut out = TrialOutcome::new(TrialStatus::Dropped);
+        out.judge(&end(0.007, [true, true]), &p);
+        assert_eq!(out.status, TrialStatus::Success, "{}", out.reason);
+        // Fingers at their closed stop, both pads touching the object's sides: not held.
+        let mut out = TrialOutcome::new(TrialStatus::Dropped);
+        out.judge(&end(0.0004, [true, true]), &p);
+        assert_eq!(out.status, TrialStatus::Dropped);
+        assert!(out.reason.contains("fingers shut"), "{}", out.reason);
+        // A gap with one finger off the object: not held either.
+        let mut out = TrialOutcome::new(TrialStatus::Dropped);
+        out.judge(&end(0.007, [true, false]), &p);
+        assert_eq!(out.status, TrialStatus::Dropped);
+        assert!(out.reason.contains("fingers touching"), "{}", out.reason);
     }
 }

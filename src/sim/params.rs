@@ -68,8 +68,11 @@ pub struct TrialParams {
     pub max_slip_m: f64,
     /// Success: largest rotation relative to the palm, radians (default 20° = 0.349).
     pub max_slip_angle_rad: f64,
-    /// Success: least finger gap as a fraction of the stroke (default 0.10).
-    pub min_gap_fraction: f64,
+    /// Success: the fingers must not be at their closed stop, where they end when they close
+    /// past the object or on nothing: the finger gap at the end must be over this, metres
+    /// (default 0.001; the stop is at gap 0, and a pad sinks well under 1 mm into what it
+    /// holds). Any gap above it is an object between the pads, however thin (a 7 mm stem).
+    pub min_gap_m: f64,
     /// Friction of the finger pads (rubber), unitless (default 1.0). Contacts use the
     /// `Min` combine rule, so the object's own friction governs unless it is higher.
     pub finger_friction: f64,
@@ -124,7 +127,7 @@ impl Default for TrialParams {
             min_rise_m: 0.08,
             max_slip_m: 0.02,
             max_slip_angle_rad: 20f64.to_radians(),
-            min_gap_fraction: 0.10,
+            min_gap_m: 0.001,
             finger_friction: 1.0,
             table_friction: 1.0,
             friction_override: None,
@@ -184,6 +187,7 @@ impl TrialParams {
             ("finger_mass_kg", self.finger_mass_kg.unwrap_or(0.0)),
             ("max_valid_penetration_m", self.max_valid_penetration_m),
             ("max_force_overshoot", self.max_force_overshoot),
+            ("min_gap_m", self.min_gap_m),
         ];
         for (field, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {

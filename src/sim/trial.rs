@@ -35,7 +35,7 @@
 //!    no longer succeed then, and its fall (its landing on the table) is no part of the
 //!    grasp.
 //! 6. **Judge** at the end of the shake (or at the fall-off): success if both fingers touch the object, the
-//!    finger gap is over 10 % of the stroke, the object has risen ≥ 8 cm, and its slip
+//!    fingers are not at their closed stop (gap over 1 mm), the object has risen ≥ 8 cm, and its slip
 //!    relative to the palm since the end of closing is < 2 cm and < 20°. Not held → `dropped`;
 //!    held but moved too much in the hand → `slipped`. Then validity, over the simulated
 //!    part (up to the fall-off, if it fell): an interpenetration deeper than 2 mm, or a

@@ -208,7 +208,7 @@ pub(super) fn judge(
         },
         fell: carry.fell,
     };
-    out.judge(&end, s.p, gripper.max_opening_m);
+    out.judge(&end, s.p);
     out.check_validity(
         &Validity {
             max_penetration_m: sim.max_penetration_m,
