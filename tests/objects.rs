@@ -740,3 +740,76 @@ fn colliders_keep_the_mass_distribution_of_the_surface() {
         );
     }
 }
+
+#[test]
+fn scanned_hulls_stand_on_a_quadrilateral_foot() {
+    // A mesh collider without V-HACD pieces is the scan's hull with a standing base
+    // (`objects::mesh::with_standing_base`): a flat quadrilateral prism at the lowest point
+    // whose 4 corners span the base, the prisms between its sides and the section polygon,
+    // and the hull above the cut. parry's support face toward the table is then the
+    // quadrilateral (4 contact points), not one small triangle of the scanned bottom.
+    use pcagrasp::objects::revolution::FOOT_HEIGHT_M;
+    for name in ["cracker_box", "tomato_soup_can"] {
+        let m = load_object(&objects_dir().join(format!("{name}.toml"))).expect("loads");
+        let z0 = m
+            .convex_parts
+            .iter()
+            .flatten()
+            .map(|p| p.z)
+            .fold(f64::INFINITY, f64::min);
+        let top = z0 + FOOT_HEIGHT_M;
+        let (feet, upper): (Vec<_>, Vec<_>) = m
+            .convex_parts
+            .iter()
+            .partition(|piece| piece.iter().all(|p| p.z <= top + 1e-9));
+        assert_eq!(upper.len(), 1, "{name}: one piece above the foot");
+        assert!(
+            upper[0].iter().all(|p| p.z >= top - 1e-9),
+            "{name}: the piece above starts at the cut"
+        );
+        let quad = feet
+            .iter()
+            .find(|piece| piece.len() == 8)
+            .expect("the quadrilateral prism");
+        let bottom: Vec<&Point3> = quad.iter().filter(|p| (p.z - z0).abs() < 1e-9).collect();
+        assert_eq!(bottom.len(), 4, "{name}: 4 corners on the table");
+        let quad_area = 0.5
+            * (0..4)
+                .map(|k| {
+                    let (a, b) = (bottom[k], bottom[(k + 1) % 4]);
+                    a.x * b.y - a.y * b.x
+                })
+                .sum::<f64>()
+                .abs();
+        let footprint: f64 = feet
+            .iter()
+            .map(|piece| {
+                let h = hull(piece);
+                signed_volume(&h.0, &h.1)
+            })
+            .sum::<f64>()
+            / FOOT_HEIGHT_M;
+        // A box's corners span nearly all of its base, a disc's inscribed square 2/π of it.
+        assert!(
+            quad_area > 0.6 * footprint,
+            "{name}: the foot's corners span {quad_area:e} of {footprint:e} m²"
+        );
+        // The foot squares off the scan's bottom millimetre only.
+        let whole = {
+            let h = hull(&m.triangle_mesh().0);
+            signed_volume(&h.0, &h.1)
+        };
+        let pieces: f64 = m
+            .convex_parts
+            .iter()
+            .map(|piece| {
+                let h = hull(piece);
+                signed_volume(&h.0, &h.1)
+            })
+            .sum();
+        assert!(
+            pieces > whole * (1.0 - 1e-3) && pieces < whole * 1.02,
+            "{name}: pieces {pieces:e} m³ against the hull's {whole:e}"
+        );
+    }
+}

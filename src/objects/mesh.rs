@@ -263,6 +263,164 @@ pub fn merge_hulls(pieces: Vec<Vec<Point3>>, max_added_m3: f64) -> Vec<Vec<Point
     alive.into_iter().flatten().map(|(h, _, _)| h).collect()
 }
 
+/// A convex piece (its points, body frame, z up) with a standing base: the bottom
+/// `foot_height_m` (at most half the piece's height) cut off and rebuilt as a flat
+/// quadrilateral foot, as the revolutions have (`revolution::FOOT_HEIGHT_M`).
+///
+/// parry (0.31) gives a convex polyhedron's support face toward a contact with at most its
+/// first 4 vertices, and on a scanned hull (the YCB cracker box: 424 vertices, no two
+/// triangles exactly coplanar) that face is the one small triangle whose normal is nearest
+/// the table's: the box stood on a sliver at one end of its bottom and rocked. Here the
+/// piece above the cut is the hull of the points above it and of its cross-section polygon
+/// there; below it come the prism on the 4 section vertices that span the largest
+/// quadrilateral (its 4 contact points span the base) and, for each side of that quadrilateral,
+/// the prism between it and the polygon, all from the lowest point of the piece to the cut.
+/// The foot pieces tile the section's prism exactly, so the base is flat at the lowest
+/// point (the scan's bottom within `foot_height_m` of it is squared off: its rounded
+/// bottom edges filled, at most `foot_height_m` high).
+///
+/// Returns the piece unchanged when it has no section with at least 4 vertices (a sliver).
+pub fn with_standing_base(piece: &[Point3], foot_height_m: f64) -> Vec<Vec<Point3>> {
+    let unchanged = || vec![piece.to_vec()];
+    let v: Vec<parry3d::math::Vector> = piece
+        .iter()
+        .map(|p| parry3d::math::Vector::new(p.x as f32, p.y as f32, p.z as f32))
+        .collect();
+    let Ok((hv, ht)) = parry3d::transformation::try_convex_hull(&v) else {
+        return unchanged();
+    };
+    let hv: Vec<Point3> = hv
+        .iter()
+        .map(|p| Point3::new(p.x as f64, p.y as f64, p.z as f64))
+        .collect();
+    let z0 = hv.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+    let z1 = hv.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+    let top = z0 + foot_height_m.min(0.5 * (z1 - z0));
+    // The cross-section at `top`: where the hull's edges cross it.
+    let mut section: Vec<[f64; 2]> = Vec::new();
+    let mut seen = std::collections::HashSet::new();
+    for t in &ht {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            if !seen.insert((a.min(b), a.max(b))) {
+                continue;
+            }
+            let (pa, pb) = (hv[a as usize], hv[b as usize]);
+            if (pa.z - top) * (pb.z - top) < 0.0 {
+                let f = (top - pa.z) / (pb.z - pa.z);
+                section.push([pa.x + f * (pb.x - pa.x), pa.y + f * (pb.y - pa.y)]);
+            }
+        }
+    }
+    let polygon = convex_polygon(section);
+    if polygon.len() < 4 {
+        return unchanged();
+    }
+    let corners = largest_quadrilateral(&polygon);
+    let at = |i: usize, z: f64| Point3::new(polygon[i][0], polygon[i][1], z);
+    let prism = |idx: &[usize]| -> Vec<Point3> {
+        [z0, top]
+            .iter()
+            .flat_map(|&z| idx.iter().map(move |&i| at(i, z)))
+            .collect()
+    };
+    let mut upper: Vec<Point3> = hv.iter().filter(|p| p.z > top).copied().collect();
+    upper.extend((0..polygon.len()).map(|i| at(i, top)));
+    let mut out = vec![upper, prism(&corners)];
+    let n = polygon.len();
+    for q in 0..4 {
+        let (a, b) = (corners[q], corners[(q + 1) % 4]);
+        let chain: Vec<usize> = (0..=(b + n - a) % n).map(|k| (a + k) % n).collect();
+        if chain.len() >= 3 {
+            out.push(prism(&chain));
+        }
+    }
+    out
+}
+
+/// The convex hull of 2D points, counter-clockwise, without collinear or repeated points
+/// (Andrew's monotone chain).
+fn convex_polygon(mut pts: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
+    pts.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    pts.dedup();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    };
+    let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * pts.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(pts.iter())
+        } else {
+            Box::new(pts.iter().rev())
+        };
+        for &p in iter {
+            while hull.len() >= start + 2 && cross(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop();
+    }
+    hull
+}
+
+/// Indices (in the polygon's counter-clockwise order) of the 4 vertices of a convex polygon
+/// that span the largest quadrilateral among its vertices extreme in 16 directions (every
+/// 22.5°): a box's corners, a disc's inscribed square. Deterministic: ties go to the first.
+fn largest_quadrilateral(polygon: &[[f64; 2]]) -> [usize; 4] {
+    let mut cand: Vec<usize> = (0..16)
+        .map(|k| {
+            let a = std::f64::consts::PI * k as f64 / 8.0;
+            let (c, s) = (a.cos(), a.sin());
+            (0..polygon.len())
+                .max_by(|&i, &j| {
+                    let (pi, pj) = (polygon[i], polygon[j]);
+                    (pi[0] * c + pi[1] * s)
+                        .total_cmp(&(pj[0] * c + pj[1] * s))
+                        .then(j.cmp(&i))
+                })
+                .expect("a polygon has vertices")
+        })
+        .collect();
+    cand.sort_unstable();
+    cand.dedup();
+    if cand.len() < 4 {
+        // Fewer distinct extremes (a thin polygon): any 4 vertices spread over it.
+        let n = polygon.len();
+        return [0, n / 4, n / 2, 3 * n / 4].map(|i| i.min(n - 1));
+    }
+    let area = |q: [usize; 4]| {
+        (0..4)
+            .map(|k| {
+                let (a, b) = (polygon[q[k]], polygon[q[(k + 1) % 4]]);
+                a[0] * b[1] - a[1] * b[0]
+            })
+            .sum::<f64>()
+    };
+    let m = cand.len();
+    let mut best = [cand[0], cand[1], cand[2], cand[3]];
+    let mut best_area = area(best);
+    for a in 0..m {
+        for b in a + 1..m {
+            for c in b + 1..m {
+                for d in c + 1..m {
+                    let q = [cand[a], cand[b], cand[c], cand[d]];
+                    let s = area(q);
+                    if s > best_area {
+                        best = q;
+                        best_area = s;
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
 /// The rotation that turns the file's `up` axis ("x", "y", "z", "-x", "-y",
 /// "-z") into body +Z (a right-handed quarter or half turn), or `None` for
 /// any other string.

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use super::error::ObjectError;
-use super::mesh::{merge_hulls, split_closed_runs, up_rotation};
+use super::mesh::{merge_hulls, split_closed_runs, up_rotation, with_standing_base};
 use super::revolution::{
-    MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges, segment_count,
+    FOOT_HEIGHT_M, MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges, segment_count,
     signed_volume,
 };
 use super::validate::Validator;
@@ -358,7 +358,7 @@ impl ObjectSpec {
                     "needs collision_path",
                 ));
             }
-            None => vec![vertices.clone()],
+            None => with_standing_base(&vertices, FOOT_HEIGHT_M),
         };
         Ok((
             vec![SurfacePart::Mesh {

@@ -247,16 +247,12 @@ fn every_object_settles_on_the_table() {
             ));
         }
     }
-    // Known exception: the cracker box's single hull (the YCB scan's) meets the table with
-    // parry's 4-vertex support face, all 4 at one end of its 36-vertex bottom (README,
-    // "Physics verdicts"): with its hull built about its centre it rocks at 0.09 m/s after the
-    // 1 s cap; it settled in 0.55 s with the hull built about the body origin.
-    let expected = ["cracker_box (settled false"];
+    // The scanned hulls (cracker box, soup can) stand on their quadrilateral feet
+    // (`objects::mesh::with_standing_base`); without them the cracker box rocked at 0.09 m/s
+    // at the 1 s cap on the one small triangle of its bottom parry took as its support face.
     assert!(
-        unsettled
-            .iter()
-            .all(|u| expected.iter().any(|e| u.starts_with(e))),
-        "unexpected settle result after {} s: {unsettled:?}",
+        unsettled.is_empty(),
+        "not at rest after {} s: {unsettled:?}",
         p.max_settle_time_s
     );
 }
