@@ -8,8 +8,8 @@ use serde::Deserialize;
 use super::error::ObjectError;
 use super::mesh::{merge_hulls, split_closed_runs, up_rotation, with_standing_base};
 use super::revolution::{
-    FOOT_HEIGHT_M, MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges, segment_count,
-    signed_volume,
+    FOOT_HEIGHT_M, MAX_TESSELLATION_ERROR_M, Revolution, area_preserving_scale, count_bad_edges,
+    segment_count, signed_volume,
 };
 use super::validate::Validator;
 use super::{ObjectModel, SurfacePart};
