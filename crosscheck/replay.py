@@ -596,6 +596,7 @@ def main():
         comparable = ours in VERDICTS and theirs in VERDICTS
         out_rows.append({
             "trial_dir": row["trial_dir"], "object": row["object"], "viewpoint": row["viewpoint"],
+            "rig": row["rig"], "selection": row["selection"],
             "rapier_status": ours, "pybullet_status": theirs,
             "comparable": int(comparable),
             "agree_success": int(comparable and (ours == "success") == (theirs == "success")),
@@ -625,6 +626,14 @@ def main():
           " (refused trials agree by construction)")
     print(f"  of the simulated trials: {agree_sim}/{len(sim)} = {100.0 * agree_sim / max(len(sim), 1):.1f} %")
     print(f"same status: {sum(r['agree_status'] for r in comp)}/{len(comp)}")
+    for arm in sorted({(r["rig"], r["selection"]) for r in out_rows}):
+        rows_arm = [r for r in out_rows if (r["rig"], r["selection"]) == arm]
+        comp_arm = [r for r in rows_arm if r["comparable"]]
+        agree_arm = sum(r["agree_success"] for r in comp_arm)
+        wins = {who: sum(r[who + "_status"] == "success" for r in rows_arm) for who in ("rapier", "pybullet")}
+        print(f"  {arm[0]}/{arm[1]}: agree {agree_arm}/{len(comp_arm)} = "
+              f"{100.0 * agree_arm / max(len(comp_arm), 1):.1f} %; successes rapier {wins['rapier']}, "
+              f"PyBullet {wins['pybullet']}; rapier invalid {sum(r['rapier_status'] == 'invalid' for r in rows_arm)}")
     print()
     print("| trial | rapier | PyBullet | phase lost | likely reason |")
     print("|---|---|---|---|---|")
