@@ -3,7 +3,7 @@
 
 Input: a folder written by `pcagrasp experiment CONFIG --export-trials DIR` (layout in
 src/experiment/export.rs; one `trials/*/trial.json` per trial, schema
-`pcagrasp.trial_export/1`). For each trial this script builds the same scene in PyBullet
+`pcagrasp.trial_export/2`). For each trial this script builds the same scene in PyBullet
 (table box with top z = 0, the object's convex pieces as one compound body with rapier's
 mass, centre of mass and principal inertia, the gripper URDF with its palm held by a moving
 fixed constraint whose force is capped at the export's `arm_max_force_n` (rapier's arm
@@ -32,7 +32,7 @@ import sys
 
 import pybullet as pb
 
-SCHEMA = "pcagrasp.trial_export/1"
+SCHEMA = "pcagrasp.trial_export/2"
 # A finger "touches" the object when a contact point is at most this far apart, metres.
 # rapier counts a contact active from its (small) prediction distance; 1 mm is of that order.
 TOUCH_DISTANCE_M = 1e-3
@@ -122,7 +122,7 @@ def object_urdf(root, o):
 
 
 class Scene:
-    def __init__(self, root, t, gui=False, pad_torsion=False):
+    def __init__(self, root, t, gui=False, pad_torsion=True):
         self.t = t
         self.pad_torsion = pad_torsion
         self.cid = pb.connect(pb.GUI if gui else pb.DIRECT)
@@ -134,8 +134,12 @@ class Scene:
         # own convex_NNN.obj, so caching would hand one object the previous one's pieces.
         pb.setPhysicsEngineParameter(enableFileCaching=0, physicsClientId=c)
         fr = t["friction"]
-        # PyBullet multiplies the two coefficients; rapier takes the minimum. With the object
-        # at 1.0 each pair gets exactly rapier's effective coefficient.
+        # PyBullet multiplies the two lateral coefficients; rapier takes the minimum. With the
+        # object at 1.0 each pair gets exactly rapier's effective coefficient. Its spinning
+        # friction stays Bullet's 0: Bullet combines spinning friction as
+        # spin_a * mu_b + spin_b * mu_a (btManifoldResult), a length (torque per newton of
+        # normal force at each contact point), so a 1.0 there gave every contact of the
+        # object 0.5 m of torsional lever (10 N m per pad at 20 N, μ 0.5).
         table_shape = pb.createCollisionShape(
             pb.GEOM_BOX, halfExtents=w["table_half_extents_m"], physicsClientId=c
         )
@@ -154,7 +158,7 @@ class Scene:
             flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c,
         )
         pb.changeDynamics(
-            self.object, -1, lateralFriction=1.0, spinningFriction=1.0, physicsClientId=c
+            self.object, -1, lateralFriction=1.0, spinningFriction=0.0, physicsClientId=c
         )
         self.gripper = None
         self.steps = 0
@@ -212,10 +216,14 @@ class Scene:
         self.finger_links = set(self.joints)  # PyBullet: link index = joint index
         self.link_masses = {-1: info[0]}
         mu = t["friction"]["finger_object"]
-        # Optional (--pad-torsion): torsional friction mu h/2 at each pad contact (a length:
-        # torque limit per newton of normal force; PyBullet multiplies it with the object's
-        # 1.0), the torque rapier's manifold can carry with points at the pad's ends. Over
-        # the 140 physics_validation trials it changed no verdict (crosscheck/README.md).
+        # Torsional friction mu h/2 at each pad contact (h = pad height; a length: torque
+        # limit per newton of normal force, combined with the object's lateral 1.0 into
+        # exactly mu h/2): the torque a contact patch carries with its load at the pad's
+        # ends, as rapier's manifold carries it (its twist limit is mu * sum(N_k d_k) over
+        # manifold points at the pad's corners, d_k up to h/sqrt(2) from their centre).
+        # Bullet's own manifolds hold 1-3 points close together on the pads and carry
+        # almost no torque about the closing axis. --no-pad-torsion leaves them so
+        # (crosscheck/README.md, "Torsion at the pads").
         spin = mu * g["finger_pad_height_m"] / 2.0 if self.pad_torsion else 0.0
         for k, j in enumerate(self.joints):
             pb.changeDynamics(self.gripper, j, mass=g["finger_mass_kg"][k], physicsClientId=c)
@@ -311,7 +319,7 @@ class Scene:
 
 
 # ---------------------------------------------------------------- the protocol
-def replay(root, t, gui=False, pad_torsion=False):
+def replay(root, t, gui=False, pad_torsion=True):
     out = {"status": None, "reason": "", "fall_off_phase": None}
     s = t["schedule"]
     if s is None:
@@ -455,8 +463,8 @@ def run(sc, root, t, s, out):
     why = []
     if not (touching[0] and touching[1]):
         why.append(f"fingers touching {touching}")
-    if gap <= rule["min_gap_fraction"] * g["max_opening_m"]:
-        why.append(f"finger gap {gap:.4f} m")
+    if gap <= rule["min_gap_m"]:
+        why.append(f"fingers shut (gap {gap:.4f} m)")
     if rise < rule["min_rise_m"]:
         why.append(f"rose {rise:.4f} m")
     if why:
@@ -479,6 +487,22 @@ def run(sc, root, t, s, out):
 
 
 # ---------------------------------------------------------------- driver
+def torsion_figures(t):
+    """The gravity torque on the object at rest about the grasp's closing axis through the
+    grasp position, and the most two square pads of side h (the pad height) can carry about
+    that axis at the squeeze F and the pair friction mu: 2 mu F h/sqrt(2), all their load at
+    the corners (a uniform pressure carries 0.38 h instead of 0.71 h per newton), N m."""
+    o, g = t["object"], t["gripper"]
+    com = compose(pose7(o["world_from_body"]), (tuple(o["mass"]["com_in_body_m"]), (0.0, 0.0, 0.0, 1.0)))[0]
+    weight = [o["mass"]["mass_kg"] * x for x in t["world"]["gravity_m_s2"]]
+    r = sub(com, t["grasp"]["position"])
+    torque = (r[1] * weight[2] - r[2] * weight[1], r[2] * weight[0] - r[0] * weight[2],
+              r[0] * weight[1] - r[1] * weight[0])
+    tau = abs(sum(a * b for a, b in zip(torque, t["grasp"]["closing"])))
+    cap = 2.0 * t["friction"]["finger_object"] * g["squeeze_force_n"] * g["finger_pad_height_m"] / math.sqrt(2.0)
+    return tau, cap
+
+
 def likely_reason(t, res):
     """A one-line reason for a disagreement, from what each simulator measured. Heuristic:
     a reason it names is a fact measured in this trial; "not explained" says so."""
@@ -486,23 +510,26 @@ def likely_reason(t, res):
     g = t["gripper"]
     pen = (r.get("max_finger_penetration_m") or 0.0) * 1000.0
     force = max(r.get("grip_force_n") or [0.0])
-    gap_rule = t["success_rule"]["min_gap_fraction"] * g["max_opening_m"]
     if pen >= 10.0:
         return f"rapier unreliable: a finger sank {pen:.0f} mm into the object (tunnelling)"
     if force > 1.1 * g["squeeze_force_n"]:
         return f"rapier unreliable: grip force {force:.0f} N over the {g['squeeze_force_n']:.0f} N squeeze"
-    gaps = [r.get("final_gap_m"), res.get("final_gap_m")]
-    if all(x is not None for x in gaps) and min(gaps) <= gap_rule < max(gaps) and max(gaps) - gap_rule < 0.003:
-        return (f"threshold: final gaps {1000 * gaps[0]:.1f} (rapier) / {1000 * gaps[1]:.1f} mm (PyBullet) "
-                f"straddle the {1000 * gap_rule:.1f} mm rule; PyBullet's collision margin keeps the pads apart")
     if r.get("grip_force_n") and max(r["grip_force_n"]) < 1.0:
         return "rapier: no finger force at the end of closing (the pads closed beside the object)"
+    if r["status"] == "unreachable" or res["status"] == "unreachable":
+        return f"{'rapier' if r['status'] == 'unreachable' else 'PyBullet'} finds the gripper touching at the pre-grasp pose: {r.get('reason') or res.get('reason')}"
     lost = r.get("fall_off_phase") or res.get("fall_off_phase") or "-"
     slip_r, slip_p = r.get("slip_m"), res.get("slip_m")
     def mm(x):
         return "-" if x is None else f"{1000 * x:.0f} mm"
-    return f"not explained: lost in {lost}; slip {mm(slip_r)} (rapier) vs {mm(slip_p)} (PyBullet)"
-
+    tau, cap = torsion_figures(t)
+    turn = abs(math.degrees(r.get("rotation_about_closing_rad") or 0.0))
+    if r["status"] != "success" and turn >= 20.0:
+        verdict = "over what the pads can carry: it must turn, rapier right" if tau > cap else "within what the pads carry"
+        return (f"rapier turned {turn:.0f} deg about the closing axis; gravity torque {tau:.2f} N m, "
+                f"pads carry at most {cap:.2f} ({verdict}); slip {mm(slip_r)} vs {mm(slip_p)} (PyBullet)")
+    return (f"not explained: lost in {lost}; slip {mm(slip_r)} (rapier) vs {mm(slip_p)} (PyBullet); "
+            f"gravity torque {tau:.2f} N m (pads carry at most {cap:.2f})")
 
 
 VERDICTS = ("success", "dropped", "slipped", "unreachable", "refused")
@@ -517,7 +544,7 @@ REQUIRED = {
                  "settle_radius_m", "settle_window_steps", "max_settle_steps", "approach",
                  "max_close_steps", "stall_gap_change_m", "shut_gap_m", "lift", "hold_steps",
                  "shake"),
-    "success_rule": ("min_gap_fraction", "min_rise_m", "max_slip_m", "max_slip_angle_rad"),
+    "success_rule": ("min_gap_m", "min_rise_m", "max_slip_m", "max_slip_angle_rad"),
     "trial_params": ("guarded_approach",),
 }
 
@@ -527,8 +554,8 @@ def main():
     ap.add_argument("dir", help="folder written by --export-trials")
     ap.add_argument("--only", default="", help="replay only trial folders containing this")
     ap.add_argument("--gui", action="store_true", help="watch in the PyBullet GUI")
-    ap.add_argument("--pad-torsion", action="store_true",
-                    help="add torsional friction mu*h/2 at the pads (default: PyBullet's own contacts)")
+    ap.add_argument("--no-pad-torsion", action="store_true",
+                    help="no torsional friction mu*h/2 at the pads (PyBullet's own contacts only)")
     ap.add_argument("--verdicts", default="verdicts.csv",
                     help="file name of the verdict table in DIR (default verdicts.csv)")
     a = ap.parse_args()
@@ -556,8 +583,8 @@ def main():
         if missing and t.get("schedule") is not None:
             sys.exit(f"replay.py: {path}: missing field(s) {', '.join(missing)}: "
                      "the export's schema changed; update the replay")
-        res = replay(root, t, a.gui, a.pad_torsion)
-        name = "pybullet_torsion_outcome.json" if a.pad_torsion else "pybullet_outcome.json"
+        res = replay(root, t, a.gui, not a.no_pad_torsion)
+        name = "pybullet_notorsion_outcome.json" if a.no_pad_torsion else "pybullet_outcome.json"
         tmp = os.path.join(root, row["trial_dir"], "." + name + ".tmp")
         with open(tmp, "w") as f:
             json.dump(res, f, indent=1)
@@ -569,6 +596,7 @@ def main():
         comparable = ours in VERDICTS and theirs in VERDICTS
         out_rows.append({
             "trial_dir": row["trial_dir"], "object": row["object"], "viewpoint": row["viewpoint"],
+            "rig": row["rig"], "selection": row["selection"],
             "rapier_status": ours, "pybullet_status": theirs,
             "comparable": int(comparable),
             "agree_success": int(comparable and (ours == "success") == (theirs == "success")),
@@ -598,6 +626,14 @@ def main():
           " (refused trials agree by construction)")
     print(f"  of the simulated trials: {agree_sim}/{len(sim)} = {100.0 * agree_sim / max(len(sim), 1):.1f} %")
     print(f"same status: {sum(r['agree_status'] for r in comp)}/{len(comp)}")
+    for arm in sorted({(r["rig"], r["selection"]) for r in out_rows}):
+        rows_arm = [r for r in out_rows if (r["rig"], r["selection"]) == arm]
+        comp_arm = [r for r in rows_arm if r["comparable"]]
+        agree_arm = sum(r["agree_success"] for r in comp_arm)
+        wins = {who: sum(r[who + "_status"] == "success" for r in rows_arm) for who in ("rapier", "pybullet")}
+        print(f"  {arm[0]}/{arm[1]}: agree {agree_arm}/{len(comp_arm)} = "
+              f"{100.0 * agree_arm / max(len(comp_arm), 1):.1f} %; successes rapier {wins['rapier']}, "
+              f"PyBullet {wins['pybullet']}; rapier invalid {sum(r['rapier_status'] == 'invalid' for r in rows_arm)}")
     print()
     print("| trial | rapier | PyBullet | phase lost | likely reason |")
     print("|---|---|---|---|---|")
