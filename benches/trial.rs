@@ -57,11 +57,11 @@ fn bench_trial(c: &mut Criterion) {
                 .expect("trial runs")
         })
     });
-    // The coarser alternative: dt 1/120 s with 8 substeps (half the steps, twice the
-    // solver iterations per step).
+    // The coarser alternative: dt 1/120 s with twice the substeps (half the steps and
+    // collision passes, the same solver substep length).
     let coarse = TrialParams {
         dt_s: 1.0 / 120.0,
-        substeps: 8,
+        substeps: 2 * TrialParams::default().substeps,
         ..TrialParams::default()
     };
     let out =
@@ -77,7 +77,7 @@ fn bench_trial(c: &mut Criterion) {
         run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse).expect("trial runs");
     });
     eprintln!("coarse: {wall:.1} ms wall, {cpu:.1?} ms on-CPU per trial");
-    c.bench_function("trial_box_centred_dt120_sub8", |b| {
+    c.bench_function("trial_box_centred_dt120", |b| {
         b.iter(|| {
             run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &coarse)
                 .expect("trial runs")

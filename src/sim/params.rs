@@ -13,11 +13,18 @@ pub struct TrialParams {
     /// the finer step. 1/120 s with 4 substeps let the box turn 29° in the shake and dropped
     /// a top grasp; 1/60 s dropped everything.
     pub dt_s: f64,
-    /// Solver substeps (rapier `num_solver_iterations`) per step (default 4).
+    /// Solver substeps (rapier `num_solver_iterations`) per step (default 8). Raised from 4
+    /// together with `contact_natural_frequency_hz` (README, "Physics verdicts": contact
+    /// stiffness and substep rate together).
     pub substeps: usize,
     /// rapier `length_unit`, metres (default 0.1: tabletop scale, pitfall 7 of the note).
     pub length_unit_m: f64,
-    /// Contact natural frequency, Hz (default 120; rapier's 30 Hz is too soft, pitfall 1).
+    /// Contact natural frequency, Hz (default 240; rapier's 30 Hz is too soft, pitfall 1).
+    /// A contact's stiffness is m_eff (2π f)² with m_eff the pair's reduced mass at the
+    /// contact, so a 0.05 kg pair is 28 kN/m at 120 Hz and 114 kN/m at 240 Hz. The frequency
+    /// only pays with the substep rate raised with it (f · dt / substeps kept at 1/8, as
+    /// 120 Hz with 4 substeps of 1/240 s): 240 Hz with 4 substeps gave more invalid trials,
+    /// 240 Hz with 8 fewer (README, "Physics verdicts").
     pub contact_natural_frequency_hz: f64,
     /// Settle: the object counts as at rest when its fastest point's mean speed over the
     /// settle window is below this, m/s (default 0.01).
@@ -100,9 +107,9 @@ impl Default for TrialParams {
     fn default() -> Self {
         TrialParams {
             dt_s: 1.0 / 240.0,
-            substeps: 4,
+            substeps: 8,
             length_unit_m: 0.1,
-            contact_natural_frequency_hz: 120.0,
+            contact_natural_frequency_hz: 240.0,
             settle_speed_m_s: 0.01,
             settle_window_s: 0.05,
             max_settle_time_s: 1.0,
