@@ -125,6 +125,16 @@ impl Sim {
         ip.num_solver_iterations = p.substeps;
         ip.length_unit = p.length_unit_m as f32;
         ip.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
+        // No CCD. rapier 0.36 sweeps every dynamic body that moves more than half its
+        // thinnest collider's extent in a step against the fixed colliders (its automatic
+        // tier, whatever `ccd_enabled` says), and builds each sweep from the collider's mass
+        // properties, recomputed from the hull every time. One thin wall piece or V-HACD
+        // sliver makes the object "fast" through most of the lift and the shake, and those
+        // sweeps against the table cost about a tenth of a trial. Nothing here moves fast
+        // enough to tunnel: the fastest body moves ~2 mm a step (shake, 0.5 m/s) and the
+        // table is 10 cm thick, the speculative contacts (`prediction_distance`) catch the
+        // rest (README, "Physics verdicts").
+        ip.max_ccd_substeps = 0;
 
         // Table: top at z = 0.
         let (_, table_collider) = world.insert(
