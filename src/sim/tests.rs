@@ -305,3 +305,35 @@ fn a_pad_beside_a_high_wall_piece_gets_no_phantom_contact() {
         .fold(0.0f32, f32::max);
     assert!(deepest < 1e-4, "contact {deepest} m deep");
 }
+
+#[test]
+fn a_light_object_squeezed_at_the_effort_stays_within_a_millimetre() {
+    // The contact spring is m_eff (2π f)² on the pair's reduced mass: a 50 g box between two
+    // 0.1 kg fingers squeezed at the 40 N effort sinks F / k deep. At the defaults (240 Hz,
+    // 8 substeps) that is 0.6 mm through close, lift and a 0.5 s hold; at the old 120 Hz with
+    // 4 substeps the same grasp sinks 2.3 mm, over the validity limit (README, "Physics
+    // verdicts": contact stiffness with the substep rate).
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
+    let object = box_object([0.06, 0.06, 0.12], 0.05, 0.8);
+    let g = grasp_at([0.0, 0.0, 0.06], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
+    let short = TrialParams {
+        grip_force_n: 40.0,
+        hold_time_s: 0.5,
+        shake_time_s: 0.0,
+        ..Default::default()
+    };
+    let depth = |p: &TrialParams| {
+        let out = run_trial(&object, &Isometry3::identity(), &g, &gripper, p).expect("runs");
+        let hold = out.hold_grip_force_n.expect("held");
+        assert!(hold[0] > 30.0 && hold[1] > 30.0, "squeezed: {hold:?}");
+        out.max_finger_penetration_m.expect("simulated")
+    };
+    let now = depth(&short);
+    assert!(now < 0.001, "defaults: {now} m");
+    let old = depth(&TrialParams {
+        contact_natural_frequency_hz: 120.0,
+        substeps: 4,
+        ..short.clone()
+    });
+    assert!(old > 0.002, "120 Hz x 4: {old} m");
+}
