@@ -74,6 +74,33 @@ pub(crate) fn in_range(
     }
 }
 
+/// The range gate's count and the bounding box of the points it keeps (`None`
+/// when it keeps none), in one read of `points`: the first pass of
+/// [`super::filter_scene`], whose voxel grid then reads the kept points in place.
+pub(crate) fn gate_and_bounds(
+    points: &[Point3],
+    camera_in_world: &Point3,
+    params: &DistanceFilterParams,
+) -> (usize, Option<(Point3, Point3)>) {
+    let keep = in_range(camera_in_world, params);
+    let mut count = 0usize;
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        let kept = keep(p);
+        count += usize::from(kept);
+        // Kept points are finite, so plain comparisons (one instruction
+        // each, unlike `f64::min`'s NaN rule) give the same box.
+        for a in 0..3 {
+            let v = p[a];
+            lo[a] = if kept && v < lo[a] { v } else { lo[a] };
+            hi[a] = if kept && v > hi[a] { v } else { hi[a] };
+        }
+    }
+    let bounds = (count > 0).then(|| (Point3::from(lo), Point3::from(hi)));
+    (count, bounds)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -142,15 +142,8 @@ pub fn filter_scene(
     // the voxel grid then reads the kept points in place (no copy).
     let started = Instant::now();
     let keep = distance::in_range(camera_in_world, &params.distance);
-    let mut num_near = 0usize;
-    let mut lo = Point3::from([f64::INFINITY; 3]);
-    let mut hi = Point3::from([f64::NEG_INFINITY; 3]);
-    for p in points_in_world.iter().filter(|p| keep(p)) {
-        num_near += 1;
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    let bounds = (num_near > 0).then_some((lo, hi));
+    let (num_near, bounds) =
+        distance::gate_and_bounds(points_in_world, camera_in_world, &params.distance);
     report(
         "distance_filter",
         started.elapsed(),
