@@ -37,7 +37,7 @@ const MAX_AXIS_VOXELS: f64 = (1u64 << 62) as f64;
 const MAX_RETAINED_RECORDS: usize = 1 << 20;
 
 /// The counting sort's per-thread scratch (see [`voxel_grid`]): the records
-/// as packed, the records in key order, and the column histogram.
+/// as packed, the records in key order, and the bucket histogram.
 struct Scratch<K> {
     records: Vec<Record<K>>,
     sorted: Vec<Record<K>>,
@@ -86,10 +86,11 @@ struct Record<K> {
 /// Keys and overflow: voxel indices are `u64` per axis relative to the box
 /// minimum (never negative). When the three indices fit in 64 bits together
 /// (extent below ~2^21 voxels per axis, i.e. 10 km at 5 mm) the packed keys
-/// are put in order by one counting pass over voxel columns `(i, j)` (coarser
-/// ones when the box has more columns than about twice the points), then each
-/// column is sorted by its full keys; otherwise (e.g. coordinates of 1e9 m)
-/// by a comparison sort of the three indices. When an axis spans more than
+/// are put in order by one counting pass over buckets of their top bits
+/// (voxel columns `(i, j)` for a dense scene, coarser runs of columns when
+/// the box has more columns than about twice the points), then each bucket is
+/// sorted by its full keys; otherwise (e.g. coordinates of 1e9 m) by a
+/// comparison sort of the three indices. When an axis spans more than
 /// 2^62 voxels the grid is meaningless and the stage is skipped: the points
 /// are returned sorted lexicographically by coordinates.
 ///
@@ -131,8 +132,9 @@ pub(crate) fn voxel_grid_where(
         return;
     }
     let inverse = 1.0 / size;
-    // The same expression as in `split` below, so the box maximum gets the
-    // largest index and the bit widths hold every index (both monotonic).
+    // The same q as a point's index below (`Grid::record`, `split`), so the
+    // box maximum gets the largest index and the bit widths hold every index
+    // (both monotonic).
     let extent = (max - min) * inverse;
     if !extent.iter().all(|e| *e < MAX_AXIS_VOXELS) {
         out.reserve(count);
@@ -147,79 +149,37 @@ pub(crate) fn voxel_grid_where(
     let bits: [u32; 3] = std::array::from_fn(|a| 64 - (extent[a] as u64).leading_zeros());
     let total_bits: u32 = bits.iter().sum();
 
-    let split = |p: &Point3| -> ([u64; 3], [u16; 3]) {
-        let mut index = [0u64; 3];
-        let mut fraction = [0u16; 3];
-        for a in 0..3 {
-            let q = (p[a] - min[a]) * inverse;
-            // q ≥ 0 and < 2^62: truncation is the floor, exact (and, unlike
-            // `f64::floor` on baseline x86-64, no libm call).
-            // Through i64: a single conversion instruction, where `as u64`
-            // is a branchy sequence; same value for 0 ≤ q < 2^62.
-            let i = q as i64 as u64;
-            index[a] = i;
-            fraction[a] = ((q - i as f64) * FRACTION_SCALE) as u16; // saturating cast
-        }
-        (index, fraction)
-    };
-
     // At most one centroid per point: no reallocation (and copy) midway;
     // pages are only touched as far as they are written.
     out.reserve(count);
     let bbox = (min, max);
-    // Counts up to 2^30 keep bucket numbers and positions within u32.
-    if total_bits <= 64 && count < 1 << 30 {
-        let shift_y = bits[2];
-        let shift_x = bits[1] + bits[2]; // 64 only when bits[0] = 0
-        let mask_z = (1u64 << bits[2]) - 1;
-        let mask_y = (1u64 << bits[1]) - 1;
-        let pack = |i: [u64; 3]| i[0].checked_shl(shift_x).unwrap_or(0) | (i[1] << shift_y) | i[2];
-        let decode = |key: u64| {
-            [
-                key.checked_shr(shift_x).unwrap_or(0),
-                (key >> shift_y) & mask_y,
-                key & mask_z,
-            ]
-        };
-        let columns = Columns::new([extent[0] as u64, extent[1] as u64], bits[1], count);
+    // Packed keys, and counts up to 2^30 (bucket numbers and positions in
+    // u32); below 2^47 voxels per axis the offsets × 2^16 fit an i64.
+    if total_bits <= 64 && count < 1 << 30 && extent.iter().all(|e| *e < FIXED_AXIS_VOXELS) {
+        let grid = Grid::new(min, inverse, bits, count);
         // Measured and dropped: one slab of x indices per thread (rayon) was
         // 20 % slower on the shared 2-core machine (other builds running):
         // each slab rereads the input, and the pass is memory-bound.
         // Keys of up to 32 bits (a table top at 2 mm: 27) sort as
         // 12-byte records instead of 16: a quarter less memory traffic.
         if total_bits <= 32 {
-            let pack32 = |p: &Point3| {
-                let (i, fraction) = split(p);
-                (pack(i) as u32, columns.of(i[0], i[1]), fraction) // total_bits ≤ 32: exact
-            };
-            let column32 = |key: u32| {
-                let [i, j, _] = decode(u64::from(key));
-                columns.of(i, j)
-            };
-            let decode32 = |key: u32| decode(u64::from(key));
-            let sorter = ColumnSort {
-                scratch: &SCRATCH32,
-                columns: &columns,
-                count,
-            };
-            sorter.run(kept(), pack32, column32, decode32, size, bbox, out);
+            bucket_sort::<u32>(&SCRATCH32, kept(), count, &grid, size, bbox, out);
         } else {
-            let pack64 = |p: &Point3| {
-                let (i, fraction) = split(p);
-                (pack(i), columns.of(i[0], i[1]), fraction)
-            };
-            let column64 = |key: u64| {
-                let [i, j, _] = decode(key);
-                columns.of(i, j)
-            };
-            let sorter = ColumnSort {
-                scratch: &SCRATCH,
-                columns: &columns,
-                count,
-            };
-            sorter.run(kept(), pack64, column64, decode, size, bbox, out);
+            bucket_sort::<u64>(&SCRATCH, kept(), count, &grid, size, bbox, out);
         }
     } else {
+        let split = |p: &Point3| -> ([u64; 3], [u16; 3]) {
+            let mut index = [0u64; 3];
+            let mut fraction = [0u16; 3];
+            for a in 0..3 {
+                let q = (p[a] - min[a]) * inverse;
+                // q ≥ 0 and < 2^62: truncation is the floor, exact.
+                let i = q as i64 as u64;
+                index[a] = i;
+                fraction[a] = ((q - i as f64) * FRACTION_SCALE) as u16; // saturating cast
+            }
+            (index, fraction)
+        };
         let mut records: Vec<Record<[u64; 3]>> = Vec::with_capacity(count);
         records.extend(kept().map(|p| {
             let (key, fraction) = split(p);
@@ -227,6 +187,217 @@ pub(crate) fn voxel_grid_where(
         }));
         records.sort_unstable_by_key(|r| r.key);
         accumulate(&records, size, bbox, out, |key| key);
+    }
+}
+
+/// Voxels per axis below which the packed-key path computes a point's voxel
+/// index and its 16-bit offset with one float-to-integer conversion of the
+/// offset in units of 2^-16 voxel (< 2^63).
+const FIXED_AXIS_VOXELS: f64 = (1u64 << 47) as f64;
+
+/// The packed-key grid: where a point's index and offset come from, how the
+/// indices pack into one key `(i, j, k)` (lexicographic order is key order),
+/// and the buckets of the counting sort.
+///
+/// Buckets are the top bits of the key, `key >> bucket_shift`, with the
+/// smallest shift that leaves at most `2 × points + 65 536` of them: voxel
+/// columns `(i, j)` for a dense scene (a table top at 2 mm: 600 × 512),
+/// coarser runs of neighbouring columns for a sparse cloud over a wide box,
+/// finer ones when there are few columns. Every bucket is a prefix range of
+/// keys, so bucket order followed by key order inside each bucket is key order.
+struct Grid {
+    min: [f64; 3],
+    /// 2^16 / voxel size: a coordinate's offset from `min`, in 2^-16 voxels.
+    fixed_scale: f64,
+    /// Left shift of each axis's index in the key (0 for an axis of one voxel).
+    shift: [u32; 3],
+    /// Mask of each axis's index after its shift.
+    mask: [u64; 3],
+    bucket_shift: u32,
+    num_buckets: usize,
+}
+
+impl Grid {
+    /// `bits` are the widths of the largest index per axis (≤ 64 in all).
+    fn new(min: Point3, inverse: f64, bits: [u32; 3], num_points: usize) -> Grid {
+        let shift = [
+            if bits[0] == 0 { 0 } else { bits[1] + bits[2] },
+            if bits[1] == 0 { 0 } else { bits[2] },
+            0,
+        ];
+        let mask: [u64; 3] = std::array::from_fn(|a| {
+            if bits[a] == 0 {
+                0
+            } else {
+                u64::MAX >> (64 - bits[a])
+            }
+        });
+        // The largest key: every index at its largest (all ones in its bits).
+        let top = (0..3).fold(0u64, |key, a| key | (mask[a] << shift[a]));
+        let limit = 2 * num_points as u64 + 65_536;
+        // s = 63 leaves at most 2 buckets.
+        let bucket_shift = (0..63).find(|&s| top >> s < limit).unwrap_or(63);
+        Grid {
+            min: min.coords.into(),
+            // × 2^16 is exact, so (offset × inverse) × 2^16 = offset × fixed_scale.
+            fixed_scale: inverse * FRACTION_SCALE,
+            shift,
+            mask,
+            bucket_shift,
+            num_buckets: (top >> bucket_shift) as usize + 1, // ≤ limit
+        }
+    }
+
+    /// The key and in-voxel offsets (2^-16 voxel) of a kept point.
+    #[inline(always)]
+    fn record(&self, p: &Point3) -> (u64, [u16; 3]) {
+        let mut key = 0u64;
+        let mut fraction = [0u16; 3];
+        for a in 0..3 {
+            // t = floor(q · 2^16) for q = (p − min) / size in [0, 2^47): q · 2^16
+            // is exact, so t >> 16 = floor(q) (the voxel index) and its low 16
+            // bits are floor((q − floor q) · 2^16) (the offset); truncation is
+            // the floor as t ≥ 0, and through i64 a single instruction.
+            let t = ((p[a] - self.min[a]) * self.fixed_scale) as i64 as u64;
+            key |= (t >> 16) << self.shift[a];
+            fraction[a] = t as u16; // the low 16 bits
+        }
+        (key, fraction)
+    }
+
+    #[inline(always)]
+    fn bucket(&self, key: u64) -> usize {
+        (key >> self.bucket_shift) as usize
+    }
+
+    #[inline(always)]
+    fn decode(&self, key: u64) -> [u64; 3] {
+        std::array::from_fn(|a| (key >> self.shift[a]) & self.mask[a])
+    }
+}
+
+/// A packed key: `u32` when the three indices fit 32 bits, else `u64`.
+trait Key: Copy + Default + Ord + 'static {
+    /// `key` fits (the grid's bit widths say so).
+    fn narrow(key: u64) -> Self;
+    fn wide(self) -> u64;
+}
+
+impl Key for u32 {
+    #[inline(always)]
+    fn narrow(key: u64) -> u32 {
+        key as u32 // total_bits ≤ 32: exact
+    }
+    #[inline(always)]
+    fn wide(self) -> u64 {
+        u64::from(self)
+    }
+}
+
+impl Key for u64 {
+    #[inline(always)]
+    fn narrow(key: u64) -> u64 {
+        key
+    }
+    #[inline(always)]
+    fn wide(self) -> u64 {
+        self
+    }
+}
+
+/// The counting sort of [`voxel_grid`]'s records by bucket ([`Grid`]), then
+/// by key inside each bucket, and the centroids, bucket by bucket (scratch
+/// kept per thread between calls: 2 × 12–16 B per point and the histogram
+/// would otherwise be fresh pages, i.e. page faults, every call).
+///
+/// Written by hand: the voxel grid is on the planner's hot path, and one
+/// counting pass over columns (a table top's column holds one or two
+/// voxels) plus tiny sorts take a fraction of the time of a comparison sort
+/// or a hash map; 26–37 % faster than a three-pass LSD radix sort in a
+/// stand-alone timing on the vase scene (README "Speed"), with the same output.
+fn bucket_sort<'p, K: Key>(
+    scratch: &'static std::thread::LocalKey<std::cell::Cell<Scratch<K>>>,
+    kept: impl Iterator<Item = &'p Point3>,
+    count: usize,
+    grid: &Grid,
+    size: f64,
+    bbox: (Point3, Point3),
+    out: &mut Vec<Point3>,
+) {
+    let mut taken = scratch.take();
+    let Scratch {
+        records,
+        sorted,
+        starts,
+    } = &mut taken;
+    starts.clear();
+    starts.resize(grid.num_buckets + 1, 0);
+    records.clear();
+    records.reserve(count);
+    // Pack and count in one read of the input.
+    for p in kept {
+        let (key, fraction) = grid.record(p);
+        starts[grid.bucket(key) + 1] += 1;
+        records.push(Record {
+            key: K::narrow(key),
+            fraction,
+        });
+    }
+    // starts[b + 1] is now the end of bucket b; scattering moves starts[b]
+    // from the start of bucket b to its end.
+    let mut running = 0u32;
+    for s in starts.iter_mut() {
+        running += *s;
+        *s = running;
+    }
+    let n = records.len();
+    if sorted.len() < n {
+        sorted.resize(n, Record::default());
+    }
+    for r in records.iter() {
+        let b = grid.bucket(r.key.wide());
+        sorted[starts[b] as usize] = *r;
+        starts[b] += 1;
+    }
+    let decode = |key: K| grid.decode(key.wide());
+    // A bucket's keys differ only in their low `bucket_shift` bits. A big
+    // bucket (a column along a wall seen edge-on: the vase's holds up to 180
+    // voxels) is put in order by counting those bits into `records`, free
+    // since the scatter, when there are at most 8 counters per record;
+    // the usual handful of records by insertion sort (`sort_bucket`).
+    let low_values = 1usize.checked_shl(grid.bucket_shift).unwrap_or(usize::MAX);
+    let low_mask = (low_values as u64).wrapping_sub(1);
+    let mut counts: Vec<u32> = Vec::new();
+    let mut begin = 0;
+    for &end in &starts[..grid.num_buckets] {
+        let end = end as usize;
+        let len = end - begin;
+        if len > 32 && low_values / 8 <= len {
+            counts.clear();
+            counts.resize(low_values + 1, 0);
+            for r in &sorted[begin..end] {
+                counts[(r.key.wide() & low_mask) as usize + 1] += 1;
+            }
+            let mut running = 0u32;
+            for c in counts.iter_mut() {
+                running += *c;
+                *c = running;
+            }
+            for r in &sorted[begin..end] {
+                let c = &mut counts[(r.key.wide() & low_mask) as usize];
+                records[begin + *c as usize] = *r;
+                *c += 1;
+            }
+            accumulate(&records[begin..end], size, bbox, out, decode);
+        } else {
+            let bucket = &mut sorted[begin..end];
+            sort_bucket(bucket);
+            accumulate(bucket, size, bbox, out, decode);
+        }
+        begin = end;
+    }
+    if records.capacity() <= MAX_RETAINED_RECORDS {
+        scratch.set(taken);
     }
 }
 
@@ -250,9 +421,10 @@ fn accumulate<K: Copy + PartialEq>(
     let mut start = 0;
     while start < records.len() {
         let key = records[start].key;
-        let mut end = start;
+        let first = records[start].fraction;
+        let mut end = start + 1;
         // Bound: a voxel holds < 2^48 points, so the u64 sums cannot overflow.
-        let mut sum = [0u64; 3];
+        let mut sum = first.map(u64::from);
         while end < records.len() && records[end].key == key {
             for (s, f) in sum.iter_mut().zip(records[end].fraction) {
                 *s += u64::from(f);
@@ -260,142 +432,30 @@ fn accumulate<K: Copy + PartialEq>(
             end += 1;
         }
         let count = end - start;
-        let n = count as f64;
         let index = decode(key);
+        // A lone point (most voxels of a fine grid) needs no division by n = 1.
+        let mean: [f64; 3] = if count == 1 {
+            first.map(f64::from)
+        } else {
+            let n = count as f64;
+            sum.map(|s| s as f64 / n)
+        };
         let centroid: [f64; 3] = std::array::from_fn(|a| {
-            // Dividing by 2^16 is multiplying by 2^-16, exactly; a lone point
-            // (most voxels of a fine grid) needs no division by n = 1 either.
-            let mean = if count == 1 {
-                sum[a] as f64
+            // Dividing by 2^16 is multiplying by 2^-16, exactly.
+            let offset = mean[a] * (1.0 / FRACTION_SCALE);
+            // index < 2^62: exact through i64, one instruction (unlike u64).
+            let v = min[a] + (index[a] as i64 as f64 + offset) * size;
+            // `f64::clamp` (v is finite and min ≤ max) without its assertion.
+            if v < min[a] {
+                min[a]
+            } else if v > max[a] {
+                max[a]
             } else {
-                sum[a] as f64 / n
-            };
-            let offset = mean * (1.0 / FRACTION_SCALE);
-            (min[a] + (index[a] as f64 + offset) * size).clamp(min[a], max[a])
+                v
+            }
         });
         out.push(Point3::from(centroid));
         start = end;
-    }
-}
-
-/// The buckets of the counting sort: voxel columns `(i, j)`, numbered in key
-/// order. When the box has more columns than `2 × points + 65 536` (a sparse
-/// cloud over a wide box), `j` is coarsened by `j_shift` bits, and, if even
-/// `(i)` alone is too many, `i` by `i_shift` bits: a bucket is then a run of
-/// neighbouring columns. Every bucket is a prefix of the key `(i, j, k)`, so
-/// bucket order followed by key order inside each bucket is key order.
-struct Columns {
-    i_shift: u32,
-    j_shift: u32,
-    /// Buckets per coarse `i`.
-    j_buckets: u64,
-    /// Number of buckets.
-    len: usize,
-}
-
-impl Columns {
-    /// `max_index` are the largest `i` and `j`, `j_bits` the bit width of `j`.
-    fn new(max_index: [u64; 2], j_bits: u32, num_points: usize) -> Columns {
-        let limit = 2 * num_points as u64 + 65_536;
-        let buckets = |i_shift: u32, j_shift: u32| {
-            ((max_index[0] >> i_shift) + 1).saturating_mul((max_index[1] >> j_shift) + 1)
-        };
-        let mut j_shift = 0;
-        while j_shift < j_bits && buckets(0, j_shift) > limit {
-            j_shift += 1;
-        }
-        let mut i_shift = 0;
-        while buckets(i_shift, j_shift) > limit {
-            i_shift += 1;
-        }
-        let j_buckets = (max_index[1] >> j_shift) + 1;
-        Columns {
-            i_shift,
-            j_shift,
-            j_buckets,
-            len: buckets(i_shift, j_shift) as usize, // ≤ limit
-        }
-    }
-
-    /// The bucket of voxel column `(i, j)`.
-    #[inline(always)]
-    fn of(&self, i: u64, j: u64) -> u32 {
-        // < len ≤ 2^31 + 65 536 (fewer than 2^30 points): exact in u32.
-        ((i >> self.i_shift) * self.j_buckets + (j >> self.j_shift)) as u32
-    }
-}
-
-/// The counting sort of [`voxel_grid`]'s records by bucket ([`Columns`]),
-/// then by key inside each bucket, and the centroids (scratch kept per
-/// thread between calls: 2 × 12–16 B per point and the histogram would
-/// otherwise be fresh pages, i.e. page faults, every call).
-///
-/// Written by hand: the voxel grid is on the planner's hot path, and one
-/// counting pass over columns (a table top's column holds one or two
-/// voxels) plus tiny sorts take a fraction of the time of a comparison sort
-/// or a hash map; 26–37 % faster than the three-pass LSD radix sort it replaced in a
-/// stand-alone timing on the vase scene (README "Speed"), with the same output.
-struct ColumnSort<'a, K: 'static> {
-    scratch: &'static std::thread::LocalKey<std::cell::Cell<Scratch<K>>>,
-    columns: &'a Columns,
-    /// Number of kept points.
-    count: usize,
-}
-
-impl<K: Copy + Default + Ord + 'static> ColumnSort<'_, K> {
-    #[allow(clippy::too_many_arguments)]
-    fn run<'p>(
-        &self,
-        kept: impl Iterator<Item = &'p Point3>,
-        pack: impl Fn(&Point3) -> (K, u32, [u16; 3]),
-        column_of: impl Fn(K) -> u32,
-        decode: impl Fn(K) -> [u64; 3],
-        size: f64,
-        bbox: (Point3, Point3),
-        out: &mut Vec<Point3>,
-    ) {
-        let mut taken = self.scratch.take();
-        let Scratch {
-            records,
-            sorted,
-            starts,
-        } = &mut taken;
-        let num_buckets = self.columns.len;
-        starts.clear();
-        starts.resize(num_buckets + 1, 0);
-        records.clear();
-        records.reserve(self.count);
-        // Pack and count in one read of the input.
-        for p in kept {
-            let (key, column, fraction) = pack(p);
-            starts[column as usize + 1] += 1;
-            records.push(Record { key, fraction });
-        }
-        // starts[c + 1] is now the end of bucket c; scattering moves starts[c]
-        // from the start of bucket c to its end.
-        let mut running = 0u32;
-        for s in starts.iter_mut() {
-            running += *s;
-            *s = running;
-        }
-        let n = records.len();
-        if sorted.len() < n {
-            sorted.resize(n, Record::default());
-        }
-        for r in records.iter() {
-            let c = column_of(r.key) as usize;
-            sorted[starts[c] as usize] = *r;
-            starts[c] += 1;
-        }
-        let mut begin = 0;
-        for &end in &starts[..num_buckets] {
-            sort_bucket(&mut sorted[begin..end as usize]);
-            begin = end as usize;
-        }
-        accumulate(&sorted[..n], size, bbox, out, decode);
-        if records.capacity() <= MAX_RETAINED_RECORDS {
-            self.scratch.set(taken);
-        }
     }
 }
 
@@ -555,6 +615,30 @@ mod tests {
             for (a, b) in out.iter().zip(&reference) {
                 assert_near(a, b, 1e-7);
             }
+        }
+    }
+
+    #[test]
+    fn big_coarse_buckets_sorted_by_their_low_key_bits_keep_key_order() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        // 60 vertical posts over a 10 × 10 m box at 1 cm voxels: 10^6 columns
+        // for 18 000 points, so a bucket spans 2^4 columns of 2^7 voxels
+        // (2^11 low key values), and each post's bucket holds its 300 points
+        // in 100 voxels: ≥ 256 records, so counted by their low key bits.
+        let mut points = Vec::new();
+        for _ in 0..60 {
+            let (x, y) = (rng.random_range(0.0..10.0), rng.random_range(0.0..10.0));
+            for _ in 0..300 {
+                points.push(Point3::new(x, y, rng.random_range(0.0..1.0)));
+            }
+        }
+        points.shuffle(&mut rng);
+        let out = voxel_grid(&points, &params(0.01));
+        let reference = reference_centroids(&points, 0.01);
+        assert_eq!(out.len(), reference.len());
+        for (a, b) in out.iter().zip(&reference) {
+            // 2^-16 voxel = 1.5e-7 m per axis: the fixed-point offsets' resolution.
+            assert_near(a, b, 3e-7);
         }
     }
 
