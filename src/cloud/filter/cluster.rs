@@ -236,6 +236,9 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
         for (c, key) in cell_keys.iter().enumerate() {
             let own = &members[start[c]..start[c + 1]];
             let base = if dense { index_of(key) as i64 } else { 0 };
+            // The root of c's component, kept up to date across the joins
+            // below (a join only ever links the larger root under the smaller).
+            let mut rc = find(&mut parent, c as u32);
             for (o, &step) in offsets.iter().zip(steps) {
                 let found = if dense {
                     let d = grid[(base + step) as usize];
@@ -245,7 +248,7 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
                         .copied()
                 };
                 let Some(d) = found else { continue };
-                let (rc, rd) = (find(&mut parent, c as u32), find(&mut parent, d));
+                let rd = find(&mut parent, d);
                 if rc == rd {
                     continue;
                 }
@@ -259,6 +262,7 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
                 if touching {
                     let (a, b) = (rc.min(rd), rc.max(rd));
                     parent[b as usize] = a;
+                    rc = a;
                 }
             }
         }
