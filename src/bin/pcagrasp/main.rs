@@ -20,7 +20,25 @@ use pcagrasp::planner::{self, GraspStatus, PlannerParams};
 use crate::args::{Cli, Command, ObjectsArgs, ScanArgs};
 use crate::shared::{exit_code, print_grasp};
 
+/// glibc's allocator keeps what the process frees for its next allocations:
+/// by default it maps every block of 128 KB or more on its own and unmaps it
+/// when freed, so the next one (the file's bytes, then a plan's voxel buffers,
+/// 2–4 MB each) is fresh memory again, faulted in 4 KB page by page. With the
+/// map threshold at its maximum, 32 MB (mallopt(3)), such blocks come from the
+/// heap, and with the trim threshold at 1 GB the heap is not given back: the
+/// plan reuses the pages reading the file touched, and a later plan the pages
+/// of the one before.
+fn keep_freed_memory() {
+    // SAFETY: mallopt only sets allocator parameters; it is called before any
+    // thread is started. A refused setting (return 0) leaves the default.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+    }
+}
+
 fn main() -> ExitCode {
+    keep_freed_memory();
     let result = match Cli::parse().command {
         Command::Demo => cmd_demo(),
         Command::Plan(args) => plan::cmd_plan(args),
