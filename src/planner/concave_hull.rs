@@ -3,7 +3,7 @@
 //!
 //! We chose an alpha shape on a Delaunay triangulation (the closest thing to
 //! PCL's `ConcaveHull`, which the paper's ROS pipeline most likely used): the
-//! projected points are triangulated with `spade`, every triangle whose
+//! projected points are Delaunay-triangulated (`delaunator`), every triangle whose
 //! circumradius is at most `alpha` is kept, and the hull contour is the set of
 //! edges of kept triangles whose other side is not kept (or is outside the
 //! triangulation). `alpha` is thus the radius of the largest empty circle that
@@ -13,8 +13,6 @@
 //! is used by the scanline step, so nothing assumes a single loop.
 // `!(x > 0.0)` style tests are deliberate: they are also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
-
-use spade::{DelaunayTriangulation, Point2, Triangulation};
 
 /// A point of the XOY projection: object-frame (x, y), metres.
 pub type Xy = [f64; 2];
@@ -41,7 +39,7 @@ pub enum HullFailure {
     /// The projection has no area at scale alpha: no triangle kept (all
     /// points collinear, fewer than three, or sparser than alpha).
     NoArea,
-    /// spade refused a coordinate.
+    /// A coordinate is not finite or too large to triangulate.
     Triangulation(String),
 }
 
@@ -156,83 +154,150 @@ pub fn circumradius(a: Xy, b: Xy, c: Xy) -> f64 {
     ab * bc * ca / (2.0 * area2)
 }
 
+/// Largest coordinate magnitude accepted, metres (2^201, as spade's limit
+/// was): beyond it the in-circle determinant of the triangulation can
+/// overflow.
+const MAX_COORDINATE: f64 = 3.2138760885179806e60;
+
 /// Step 4: the alpha shape of `points` (object-frame XOY, metres) with
 /// circumradius limit `alpha_m`.
+///
+/// The triangulation is `delaunator`'s sweep-hull (exact orientation tests,
+/// a floating-point in-circle test), ~4× fewer instructions than spade's
+/// exact bulk load on the thinned projections (README "Two cameras and
+/// virtual viewpoints", speed). The two triangulations can differ only where
+/// four or more points are co-circular (to within rounding): every
+/// triangulation of such a set of points has the same circumcircle for all its
+/// triangles, so the kept triangles, their number and the boundary are the
+/// same (the test `matches_spades_delaunay_alpha_shape` checks it against
+/// spade on grids and on noisy clouds). Exact duplicates are merged first.
 pub fn alpha_shape(points: &[Xy], alpha_m: f64) -> Result<ConcaveHull, HullFailure> {
-    // spade rejects |v| below 2^-142 unless exactly zero: flush such values.
-    let flush = |v: f64| if v.abs() < 1e-30 { 0.0 } else { v };
-    let vertices: Vec<Point2<f64>> = points
+    if let Some(v) = points
         .iter()
-        .map(|p| Point2::new(flush(p[0]), flush(p[1])))
-        .collect();
-    let tri: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::bulk_load(vertices)
-        .map_err(|e| HullFailure::Triangulation(format!("{e:?}")))?;
-    let num_faces = tri.num_all_faces();
-    let mut kept = vec![false; num_faces];
-    let mut num_kept = 0;
-    for face in tri.inner_faces() {
-        let [a, b, c] = face.positions();
-        if circumradius([a.x, a.y], [b.x, b.y], [c.x, c.y]) <= alpha_m {
-            kept[face.fix().index()] = true;
-            num_kept += 1;
-        }
+        .flatten()
+        .find(|v| !(v.abs() <= MAX_COORDINATE))
+    {
+        return Err(HullFailure::Triangulation(format!(
+            "coordinate {v} is not finite or beyond ±{MAX_COORDINATE:e} m"
+        )));
     }
+    let vertices = distinct(points);
+    let tri = delaunator::triangulate(&vertices);
+    let num_faces = tri.len();
+    let corner = |e: usize| {
+        let p = &vertices[tri.triangles[e]];
+        [p.x, p.y]
+    };
+    let kept: Vec<bool> = (0..num_faces)
+        .map(|t| circumradius(corner(3 * t), corner(3 * t + 1), corner(3 * t + 2)) <= alpha_m)
+        .collect();
+    let num_kept = kept.iter().filter(|&&k| k).count();
     if num_kept == 0 {
         return Err(HullFailure::NoArea);
     }
-    // Boundary: directed edges of kept faces whose twin's face is not kept.
-    let mut edges = Vec::new();
-    let mut directed: Vec<(usize, usize)> = Vec::new();
-    for face in tri.inner_faces() {
-        if !kept[face.fix().index()] {
-            continue;
-        }
-        for e in face.adjacent_edges() {
-            let other_kept = e
-                .rev()
-                .face()
-                .as_inner()
-                .is_some_and(|f| kept[f.fix().index()]);
-            if !other_kept {
-                let (p, q) = (e.from().position(), e.to().position());
-                edges.push([[p.x, p.y], [q.x, q.y]]);
-                directed.push((e.from().fix().index(), e.to().fix().index()));
-            }
-        }
+    // Boundary: half-edges of kept triangles whose twin's triangle is not kept
+    // (or that lie on the convex hull). Half-edge e runs from vertex
+    // `triangles[e]` to the next corner of its triangle.
+    let boundary: Vec<bool> = (0..3 * num_faces)
+        .map(|e| {
+            let twin = tri.halfedges[e];
+            kept[e / 3] && (twin == delaunator::EMPTY || !kept[twin / 3])
+        })
+        .collect();
+    let edges: Vec<[Xy; 2]> = (0..3 * num_faces)
+        .filter(|&e| boundary[e])
+        .map(|e| [corner(e), corner(delaunator::next_halfedge(e))])
+        .collect();
+    // Every vertex delaunator kept is a corner of some triangle.
+    let mut used = vec![false; vertices.len()];
+    for &v in &tri.triangles {
+        used[v] = true;
     }
-    let num_loops = count_loops(&directed, tri.num_vertices());
+    let num_loops = count_loops(&tri, &boundary, vertices.len());
     Ok(ConcaveHull {
         edges,
         num_loops,
-        num_triangles: tri.num_inner_faces(),
+        num_triangles: num_faces,
         num_kept_triangles: num_kept,
-        num_vertices: tri.num_vertices(),
+        num_vertices: used.iter().filter(|&&u| u).count(),
     })
 }
 
-/// Number of closed chains in a set of directed boundary edges (kept region
-/// on the left of each). At a vertex where two loops touch, any unused
-/// outgoing edge continues the chain, so touching loops may count as one.
-fn count_loops(directed: &[(usize, usize)], num_vertices: usize) -> usize {
-    let mut out: Vec<Vec<usize>> = vec![Vec::new(); num_vertices];
-    for (i, &(from, _)) in directed.iter().enumerate() {
-        out[from].push(i);
+/// `points` without exact duplicates (−0 equal to +0), first occurrences in
+/// input order, as delaunator's points.
+fn distinct(points: &[Xy]) -> Vec<delaunator::Point> {
+    let key = |p: &Xy| (p[1] + 0.0, p[0] + 0.0);
+    let sorted = points
+        .windows(2)
+        .all(|w| key(&w[0]).partial_cmp(&key(&w[1])) == Some(std::cmp::Ordering::Less));
+    if sorted {
+        // Strictly ascending (the thinning's (y, x) order): no duplicates.
+        return points.iter().map(|&p| p.into()).collect();
     }
-    let mut used = vec![false; directed.len()];
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_unstable_by(|&i, &j| {
+        let (a, b) = (key(&points[i]), key(&points[j]));
+        a.0.total_cmp(&b.0)
+            .then(a.1.total_cmp(&b.1))
+            .then(i.cmp(&j))
+    });
+    let mut first = vec![false; points.len()];
+    for (k, &i) in order.iter().enumerate() {
+        first[i] = k == 0 || key(&points[order[k - 1]]) != key(&points[i]);
+    }
+    points
+        .iter()
+        .zip(&first)
+        .filter(|(_, f)| **f)
+        .map(|(&p, _)| p.into())
+        .collect()
+}
+
+/// Number of closed chains the boundary half-edges form (`boundary[e]`: half-edge
+/// e of `tri`, on `num_vertices` points, borders a kept triangle on its side and no kept one on the other).
+/// A chain is followed outside the kept region: from a boundary half-edge u→v,
+/// the next one is the first boundary half-edge leaving v met on turning about v
+/// through the triangles that are not kept (and the outside of the convex hull).
+/// So a hole or a notch that touches the outline at one vertex is a loop of its
+/// own, and two blobs that touch at one vertex count as one loop, whatever the
+/// order of the triangles.
+fn count_loops(tri: &delaunator::Triangulation, boundary: &[bool], num_vertices: usize) -> usize {
+    use delaunator::{EMPTY, next_halfedge, prev_halfedge};
+    // The convex hull's half-edge leaving each hull vertex (no twin).
+    let mut hull_out = vec![EMPTY; num_vertices];
+    for (h, &twin) in tri.halfedges.iter().enumerate() {
+        if twin == EMPTY {
+            hull_out[tri.triangles[h]] = h;
+        }
+    }
+    let next_boundary = |e: usize| {
+        let v = tri.triangles[next_halfedge(e)];
+        // t: the half-edges leaving v in turn (EMPTY: the outside), starting
+        // on e's far side; each next one is the twin of the previous one's
+        // triangle's edge into v.
+        let mut t = tri.halfedges[e];
+        loop {
+            t = if t == EMPTY {
+                hull_out[v]
+            } else {
+                tri.halfedges[prev_halfedge(t)]
+            };
+            if t != EMPTY && boundary[t] {
+                return t;
+            }
+        }
+    };
+    let mut seen = vec![false; boundary.len()];
     let mut loops = 0;
-    for start in 0..directed.len() {
-        if used[start] {
+    for start in 0..boundary.len() {
+        if !boundary[start] || seen[start] {
             continue;
         }
         loops += 1;
         let mut e = start;
-        loop {
-            used[e] = true;
-            let to = directed[e].1;
-            match out[to].iter().copied().find(|&n| !used[n]) {
-                Some(n) => e = n,
-                None => break,
-            }
+        while !seen[e] {
+            seen[e] = true;
+            e = next_boundary(e);
         }
     }
     loops
@@ -246,6 +311,132 @@ mod tests {
         (0..nx * ny)
             .map(|i| [(i % nx) as f64 * step, (i / nx) as f64 * step])
             .collect()
+    }
+
+    /// The alpha shape as spade's exact Delaunay triangulation gives it (the
+    /// reference for delaunator's): (undirected edges sorted, loops, triangles,
+    /// kept triangles, vertices).
+    fn spade_reference(points: &[Xy], alpha_m: f64) -> (Vec<[Xy; 2]>, usize, usize, usize, usize) {
+        use spade::{DelaunayTriangulation, Point2, Triangulation};
+        let vertices: Vec<Point2<f64>> = points.iter().map(|p| Point2::new(p[0], p[1])).collect();
+        let tri: DelaunayTriangulation<Point2<f64>> =
+            DelaunayTriangulation::bulk_load(vertices).expect("finite");
+        let mut kept = vec![false; tri.num_all_faces()];
+        for face in tri.inner_faces() {
+            let [a, b, c] = face.positions();
+            kept[face.fix().index()] = circumradius([a.x, a.y], [b.x, b.y], [c.x, c.y]) <= alpha_m;
+        }
+        let is_kept = |f: spade::handles::FaceHandle<'_, _, _, _, _, _>| {
+            f.as_inner().is_some_and(|f| kept[f.fix().index()])
+        };
+        let boundary = |e: spade::handles::DirectedEdgeHandle<'_, Point2<f64>, (), (), ()>| {
+            is_kept(e.face()) && !is_kept(e.rev().face())
+        };
+        let mut edges = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        let mut loops = 0;
+        for e in tri.directed_edges().filter(|&e| boundary(e)) {
+            let (p, q) = (e.from().position(), e.to().position());
+            edges.push([[p.x, p.y], [q.x, q.y]]);
+            if seen.contains(&e.fix()) {
+                continue;
+            }
+            // The chain through e, turning about each head outside the kept region.
+            loops += 1;
+            let mut h = e;
+            while seen.insert(h.fix()) {
+                h = h.rev().prev().rev();
+                while !boundary(h) {
+                    h = h.prev().rev();
+                }
+            }
+        }
+        let num_kept = kept.iter().filter(|&&k| k).count();
+        (
+            undirected(&edges),
+            loops,
+            tri.num_inner_faces(),
+            num_kept,
+            tri.num_vertices(),
+        )
+    }
+
+    fn undirected(edges: &[[Xy; 2]]) -> Vec<[Xy; 2]> {
+        let mut out: Vec<[Xy; 2]> = edges
+            .iter()
+            .map(|&[a, b]| {
+                if (a[1], a[0]) <= (b[1], b[0]) {
+                    [a, b]
+                } else {
+                    [b, a]
+                }
+            })
+            .collect();
+        out.sort_by(|p, q| p.partial_cmp(q).expect("finite"));
+        out
+    }
+
+    #[test]
+    fn matches_spades_delaunay_alpha_shape() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2017);
+        let mut clouds: Vec<(Vec<Xy>, f64)> = Vec::new();
+        // Exact grids: every cell's four corners co-circular, hull edges collinear.
+        for (nx, ny, step) in [(11, 11, 0.004), (40, 7, 0.005), (3, 30, 0.001)] {
+            for alpha in [0.004, 0.01, step * 0.75] {
+                clouds.push((grid(nx, ny, step), alpha));
+            }
+        }
+        // A grid with duplicates, in shuffled order, and one shifted half a cell.
+        let mut dup = grid(9, 9, 0.005);
+        dup.extend(grid(9, 9, 0.005).iter().step_by(4));
+        dup.reverse();
+        clouds.push((dup, 0.01));
+        let mut mixed = grid(12, 12, 0.005);
+        mixed.extend(
+            grid(11, 11, 0.005)
+                .iter()
+                .map(|p| [p[0] + 0.0025, p[1] + 0.0025]),
+        );
+        clouds.push((mixed, 0.004));
+        // Noisy blobs with holes and notches, raw and thinned as step 4 thins them.
+        for k in 0..12 {
+            let n = 300 + 400 * k;
+            let pts: Vec<Xy> = (0..n)
+                .map(|_| {
+                    loop {
+                        let p: Xy = [rng.random_range(-0.05..0.05), rng.random_range(-0.1..0.1)];
+                        let hole = (p[0] - 0.01).powi(2) + p[1].powi(2) < 0.015f64.powi(2);
+                        let notch = p[0] > 0.02 && p[1].abs() < 0.01;
+                        if !hole && !notch {
+                            break p;
+                        }
+                    }
+                })
+                .collect();
+            let alpha = [0.004, 0.01, 0.02][k % 3];
+            clouds.push((thin_projection(&pts, 0.005), alpha));
+            clouds.push((pts, alpha));
+        }
+        for (i, (pts, alpha)) in clouds.iter().enumerate() {
+            let (edges, loops, tris, kept, verts) = spade_reference(pts, *alpha);
+            match alpha_shape(pts, *alpha) {
+                Ok(h) => {
+                    assert_eq!(undirected(&h.edges), edges, "cloud {i}");
+                    assert_eq!(
+                        (
+                            h.num_loops,
+                            h.num_triangles,
+                            h.num_kept_triangles,
+                            h.num_vertices
+                        ),
+                        (loops, tris, kept, verts),
+                        "cloud {i}"
+                    );
+                }
+                Err(e) => panic!("cloud {i}: {e} where spade keeps {kept} triangles"),
+            }
+        }
     }
 
     #[test]
@@ -298,6 +489,13 @@ mod tests {
             alpha_shape(&[[1e9, 1e9]; 5], 0.01),
             Err(HullFailure::NoArea)
         );
+        for bad in [f64::NAN, f64::INFINITY, 1e61] {
+            let pts = [[0.0, 0.0], [0.01, 0.0], [0.0, bad]];
+            assert!(matches!(
+                alpha_shape(&pts, 0.01),
+                Err(HullFailure::Triangulation(_))
+            ));
+        }
     }
 
     #[test]
