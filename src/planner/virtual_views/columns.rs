@@ -154,62 +154,73 @@ impl ViewColumns {
         // of a zero, whose cell and offset are the same) nor the grid.
         let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
         for &x in xs {
-            min = min.min(x);
-            max = max.max(x);
+            // The points are finite (`check_points`): plain comparisons, no NaN case.
+            if x < min {
+                min = x;
+            }
+            if x > max {
+                max = x;
+            }
         }
         let nx = ((max - min) / rows.cell_m).floor() + 1.0;
         if !(nx * rows.ny <= (4 * n + 4096) as f64) {
             return all();
         }
         let nx = nx as usize;
+        let last_ix = nx as i64 - 1;
         let inv = 1.0 / rows.cell_m;
-        let mut keep = vec![false; n];
-        // Per cell of the current row: the kept point (position k), its d² and x.
-        let mut best: Vec<usize> = vec![usize::MAX; nx];
-        let mut best_key: Vec<(f64, f64)> = vec![(f64::INFINITY, 0.0); nx];
+        // Per cell of the current row: the kept point (position k), its d² and x; the cells
+        // the row occupies; the row's kept positions.
+        let mut best: Vec<(usize, f64, f64)> = vec![(usize::MAX, 0.0, 0.0); nx];
+        let mut occupied: Vec<usize> = Vec::with_capacity(nx);
+        let mut kept: Vec<usize> = Vec::with_capacity(nx + 2);
+        let mut out: Vec<Xy> = Vec::new();
         for run in rows.row_start.windows(2) {
             let (start, end) = (run[0], run[1]);
             if start == end {
                 continue;
             }
-            best.fill(usize::MAX);
             // The row's points come in ascending y, then input order, so of two with equal x
             // (equal d² and x in a cell) the first has the smaller (x, y), or equal ones and
             // the earlier index: the strict comparisons below keep the point that
             // `thin_projection`'s keys (d², x, y), (x, y) and (x, −y) keep.
             let (mut row_min, mut row_max) = (start, start);
+            let (mut x_min, mut x_max) = (xs[start], xs[start]);
             for k in start..end {
                 let x = xs[k];
                 let fx = (x - min) * inv;
-                let ix = (fx as i64).min(nx as i64 - 1) as usize;
+                let ix = (fx as i64).min(last_ix) as usize;
                 let dx = fx - ix as f64 - 0.5;
                 let d2 = dx * dx + rows.dy2[k];
-                let (best_d2, best_x) = best_key[ix];
-                if best[ix] == usize::MAX || d2 < best_d2 || (d2 == best_d2 && x < best_x) {
-                    best[ix] = k;
-                    best_key[ix] = (d2, x);
+                let cell = &mut best[ix];
+                if cell.0 == usize::MAX {
+                    occupied.push(ix);
+                    *cell = (k, d2, x);
+                } else if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
+                    *cell = (k, d2, x);
                 }
-                if x < xs[row_min] {
-                    row_min = k;
+                if x < x_min {
+                    (row_min, x_min) = (k, x);
                 }
-                if x > xs[row_max] {
-                    row_max = k;
-                }
-            }
-            for &k in &best {
-                if k != usize::MAX {
-                    keep[k] = true;
+                if x > x_max {
+                    (row_max, x_max) = (k, x);
                 }
             }
-            keep[row_min] = true;
-            keep[row_max] = true;
+            // The row's kept points in position order (ascending y, then input order).
+            kept.clear();
+            for &ix in &occupied {
+                kept.push(best[ix].0);
+                best[ix].0 = usize::MAX;
+            }
+            occupied.clear();
+            kept.push(row_min);
+            kept.push(row_max);
+            kept.sort_unstable();
+            kept.dedup();
+            out.extend(kept.iter().map(|&k| [xs[k], self.ys[k]]));
         }
         // Already in y order; `thin_projection` sorts by (y, x) with `total_cmp`: order each
         // run of equal y (as numbers: −0 and +0 together) that way.
-        let mut out: Vec<Xy> = (0..n)
-            .filter(|&k| keep[k])
-            .map(|k| [xs[k], self.ys[k]])
-            .collect();
         let mut start = 0;
         while start < out.len() {
             let y = out[start][1];
