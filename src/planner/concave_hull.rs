@@ -154,16 +154,16 @@ pub fn circumradius(a: Xy, b: Xy, c: Xy) -> f64 {
     ab * bc * ca / (2.0 * area2)
 }
 
-/// Largest coordinate magnitude accepted, metres (2^201, as spade's limit
-/// was): beyond it the in-circle determinant of the triangulation can
-/// overflow.
+/// Largest coordinate magnitude accepted, metres (2^201, spade's limit): the
+/// fourth powers of coordinate differences in the triangulation's in-circle
+/// test stay finite.
 const MAX_COORDINATE: f64 = 3.2138760885179806e60;
 
 /// Step 4: the alpha shape of `points` (object-frame XOY, metres) with
 /// circumradius limit `alpha_m`.
 ///
 /// The triangulation is `delaunator`'s sweep-hull (exact orientation tests,
-/// a floating-point in-circle test), ~4× fewer instructions than spade's
+/// a floating-point in-circle test): about half the instructions of spade's
 /// exact bulk load on the thinned projections (README "Two cameras and
 /// virtual viewpoints", speed). The two triangulations can differ only where
 /// four or more points are co-circular (to within rounding): every

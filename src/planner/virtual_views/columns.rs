@@ -186,12 +186,13 @@ impl ViewColumns {
             // `thin_projection`'s keys (d², x, y), (x, y) and (x, −y) keep.
             let (mut row_min, mut row_max) = (start, start);
             let (mut x_min, mut x_max) = (xs[start], xs[start]);
-            for k in start..end {
-                let x = xs[k];
+            for (k, (&x, &dy2)) in
+                (start..end).zip(xs[start..end].iter().zip(&rows.dy2[start..end]))
+            {
                 let fx = (x - min) * inv;
                 let ix = (fx as i64).min(last_ix) as usize;
                 let dx = fx - ix as f64 - 0.5;
-                let d2 = dx * dx + rows.dy2[k];
+                let d2 = dx * dx + dy2;
                 let cell = &mut best[ix];
                 if cell.0 == usize::MAX {
                     occupied.push(ix);
