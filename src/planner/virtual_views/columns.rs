@@ -186,13 +186,15 @@ impl ViewColumns {
             // `thin_projection`'s keys (d², x, y), (x, y) and (x, −y) keep.
             let (mut row_min, mut row_max) = (start, start);
             let (mut x_min, mut x_max) = (xs[start], xs[start]);
-            for (k, (&x, &dy2)) in
-                (start..end).zip(xs[start..end].iter().zip(&rows.dy2[start..end]))
-            {
+            // Indexed by position k (the cells keep it): in this build ~10 % fewer
+            // instructions than zipped or enumerated slices (callgrind).
+            #[allow(clippy::needless_range_loop)]
+            for k in start..end {
+                let x = xs[k];
                 let fx = (x - min) * inv;
                 let ix = (fx as i64).min(last_ix) as usize;
                 let dx = fx - ix as f64 - 0.5;
-                let d2 = dx * dx + dy2;
+                let d2 = dx * dx + rows.dy2[k];
                 let cell = &mut best[ix];
                 if cell.0 == usize::MAX {
                     occupied.push(ix);
