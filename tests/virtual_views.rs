@@ -283,14 +283,14 @@ fn check_robust_final(out: &DualPlanOutcome, params: &PlannerParams) {
     );
     let key = |v: &pcagrasp::planner::virtual_views::VirtualView| {
         (
-            v.missed_preferences,
             v.candidate.as_ref().map_or(f64::INFINITY, |c| c.xoz_dz),
+            v.missed_preferences,
         )
     };
     for v in out.views.iter().filter(|v| v.failure.is_none()) {
-        let (m, dz) = key(v);
+        let (dz, m) = key(v);
         assert!(
-            (m, dz) >= key(chosen),
+            (dz, m) >= key(chosen),
             "view θ = {} beats the chosen one: {m} missed, ΔZ {dz}",
             v.viewpoint.theta_rad
         );

@@ -436,8 +436,10 @@ fn plan_fused_checked(
         ),
     ));
     // Step 7 over G (eq. 9–10, Fig. 27): the smallest ΔZ. The robust selection takes the
-    // views whose robust choice passed (limits, table, `plan_view`), fewest missed
-    // preferences first, then the smallest ΔZ.
+    // views whose robust choice passed (limits, table, `plan_view`) and, among them, also
+    // the smallest ΔZ, the fewest missed preferences breaking ties: the preferences already
+    // chose each view's g_i, and across views ΔZ is what predicts a hold (README "Two
+    // cameras": preferences first had held 2 of 13 grasps at ΔZ 10–20 mm).
     let t = Instant::now();
     let chosen = views
         .iter()
@@ -452,8 +454,9 @@ fn plan_fused_checked(
             in_g.then_some((i, c, v.missed_preferences))
         })
         .min_by(|(i, a, ma), (j, b, mb)| {
-            ma.cmp(mb)
-                .then(a.xoz_dz.total_cmp(&b.xoz_dz))
+            a.xoz_dz
+                .total_cmp(&b.xoz_dz)
+                .then(ma.cmp(mb))
                 .then(a.xoy_angle.total_cmp(&b.xoy_angle))
                 .then(i.cmp(j))
         })
