@@ -71,8 +71,8 @@ pub struct RobustParams {
     /// metres (default 0.005): a finger that grazes the object on the way in pushes
     /// it out of the hand.
     pub min_side_clearance_m: f64,
-    /// Preferred: the width at least this, metres (default 0.015: below ~10 % of
-    /// the stroke a closed parallel gripper cannot tell a held stem from nothing).
+    /// Preferred: the width at least this, metres (default 0.015: set when the trial's
+    /// success rule could not tell a held stem from nothing; README "Grasp selection").
     pub min_width_m: f64,
     /// Extra opening beyond `width` at the pre-grasp, total, metres (default 0.02;
     /// capped at the gripper range).
