@@ -4,7 +4,9 @@
 use super::error::PlanError;
 use super::select::{RobustParams, Selection};
 use super::viewpoint_change::ViewpointParams;
-use crate::cloud::filter::FilterParams;
+use std::borrow::Cow;
+
+use crate::cloud::filter::{FilterOrder, FilterParams};
 
 /// Tuning of the single-view planner (paper Sec. II, steps 3–7).
 ///
@@ -101,9 +103,10 @@ pub struct PlannerParams {
     pub robust: RobustParams,
     /// Step 1 filtering ([`plan`](super::plan) only;
     /// [`plan_object`](super::plan_object) takes isolated points): range gate, voxel grid, table removal, object cluster. In a
-    /// TOML file these are the tables `[filter.distance]`, `[filter.voxel]`,
+    /// TOML file these are `filter.order` and the tables `[filter.distance]`, `[filter.voxel]`,
     /// `[filter.plane]`, `[filter.cluster]`; on the command line
-    /// `--param filter.voxel.voxel_size_m=0.004`.
+    /// `--param filter.voxel.voxel_size_m=0.004` or `--param filter.order=paper`. The
+    /// planner runs [`Self::filter_params`] (the paper's order under `selection = "paper"`).
     pub filter: FilterParams,
     /// The viewpoint change after a failed view (paper Sec. II.C, [`next_viewpoint`](super::next_viewpoint)):
     /// the `next_view` of [`plan`](super::plan) and the closed loop's moves (the TOML table
@@ -170,6 +173,23 @@ impl PlannerParams {
             self.view_turn_max_rad
         } else {
             0.0
+        }
+    }
+
+    /// The step 1 parameters as [`plan`](super::plan) and [`plan_dual`](super::plan_dual)
+    /// run them: [`Self::filter`], whose `order` is
+    /// [`FilterOrder::PlaneFirst`] by default (support planes removed before the voxel
+    /// grid; Deviation from paper: see [`FilterOrder::PlaneFirst`]), under the robust
+    /// selection; under `selection = "paper"` always [`FilterOrder::Paper`], the paper's
+    /// step 1 exactly (voxel grid, then RANSAC on the voxels).
+    pub fn filter_params(&self) -> Cow<'_, FilterParams> {
+        if self.selection == Selection::Robust || self.filter.order == FilterOrder::Paper {
+            Cow::Borrowed(&self.filter)
+        } else {
+            Cow::Owned(FilterParams {
+                order: FilterOrder::Paper,
+                ..self.filter.clone()
+            })
         }
     }
 

@@ -82,7 +82,7 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
         &camera_in_world,
         &view_axis_in_world,
         Some(&cloud.up_in_world),
-        &params.filter,
+        &params.filter_params(),
     );
     // The range gate keeps finite points only: when it kept them all, no
     // point is non-finite, and the 200 000 points need no second read.

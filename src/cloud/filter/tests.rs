@@ -108,13 +108,41 @@ fn box_on_a_big_table_loses_only_the_table() {
         names,
         [
             "distance_filter",
+            "ransac_plane",
+            "plane_removal",
+            "voxel_grid",
+            "clustering"
+        ]
+    );
+    assert_eq!(out.stages[4].count, out.object.len());
+    // The paper's order: the same table and object, stages in its order.
+    let paper = FilterParams {
+        order: FilterOrder::Paper,
+        ..FilterParams::default()
+    };
+    let in_order = filter_scene(&points, &camera, &axis, None, &paper);
+    let names: Vec<&str> = in_order.stages.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "distance_filter",
             "voxel_grid",
             "ransac_plane",
             "plane_removal",
             "clustering"
         ]
     );
-    assert_eq!(out.stages[4].count, out.object.len());
+    let table = in_order.plane.expect("the table is removed").plane;
+    assert!(
+        table.normal.angle(&plane.normal) < 1e-3,
+        "{table:?} vs {plane:?}"
+    );
+    assert!(
+        (table.offset_m - plane.offset_m).abs() < 2e-4,
+        "{table:?} vs {plane:?}"
+    );
+    let (n, m) = (in_order.object.len() as f64, out.object.len() as f64);
+    assert!((n - m).abs() < 0.02 * n, "{n} vs {m} object voxels");
 }
 
 #[test]
@@ -131,7 +159,7 @@ fn a_box_alone_seen_obliquely_keeps_all_its_faces() {
     let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
     let out = filter_scene(&object, &camera, &axis, None, &FilterParams::default());
     let face = out.rejected_planes[0];
-    assert!(face.num_inliers as f64 > 0.2 * out.remaining.len() as f64);
+    assert!(face.num_inliers as f64 > 0.2 * out.num_plane_search_points as f64);
     assert!(out.plane.is_none());
     let voxels = voxel_grid(&object, &VoxelGridParams::default()).len();
     assert!(out.object.len() as f64 > 0.99 * voxels as f64);
@@ -376,9 +404,11 @@ proptest! {
         scale in prop_oneof![Just(1.0), Just(0.01), Just(1e9)],
         voxel in prop_oneof![Just(0.0), Just(0.005), Just(0.2)],
         seed in 0u64..4,
+        order in prop_oneof![Just(FilterOrder::Paper), Just(FilterOrder::PlaneFirst)],
     ) {
         let points: Vec<Point3> = raw.iter().map(|&(x, y, z)| Point3::new(x, y, z) * scale).collect();
         let params = FilterParams {
+            order,
             distance: DistanceFilterParams { min_range_m: 0.0, max_range_m: f64::INFINITY },
             voxel: VoxelGridParams { voxel_size_m: voxel * scale },
             plane: PlaneParams { seed, ..Default::default() },

@@ -401,6 +401,27 @@ fn bucket_sort<'p, K: Key>(
     }
 }
 
+/// The grid corner for points whose box starts at `lo`, on the grid [`voxel_grid`]
+/// anchors at `grid_lo` (≤ `lo`): `grid_lo` plus whole voxels, at most `lo`, so that a
+/// subset of the points falls into the same voxels as the whole set (up to rounding).
+/// `lo` when the stage is disabled.
+pub(crate) fn grid_anchor(grid_lo: &Point3, lo: &Point3, params: &VoxelGridParams) -> Point3 {
+    let size = params.voxel_size_m;
+    if !(size > 0.0 && size.is_finite()) {
+        return *lo;
+    }
+    Point3::from(std::array::from_fn::<f64, 3, _>(|a| {
+        let whole = ((lo[a] - grid_lo[a]) / size).floor();
+        let corner = grid_lo[a] + whole * size;
+        // Rounding may not put the corner past the points (a negative offset).
+        if corner.is_finite() && corner <= lo[a] {
+            corner
+        } else {
+            lo[a]
+        }
+    }))
+}
+
 /// Axis-aligned bounding box `(min, max)` of some points, `None` when empty.
 pub(crate) fn bounding_box<'a>(
     points: impl Iterator<Item = &'a Point3>,

@@ -98,7 +98,7 @@ pub fn plan_dual(
             &cloud.camera_in_world(),
             &(world_from_camera * Vector3::z()),
             Some(&cloud.up_in_world),
-            &params.filter,
+            &params.filter_params(),
         )
     };
     let (head_filter, hand_filter) = rayon::join(|| filter_one(head), || filter_one(hand));

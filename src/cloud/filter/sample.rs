@@ -1,0 +1,286 @@
+//! The plane search's points in [`FilterOrder::PlaneFirst`](super::FilterOrder): one
+//! raw point in each of a random-looking fixed share of the voxel grid's occupied voxels.
+//!
+//! Why voxels, and a share of them, not every k-th point: a depth camera samples a near
+//! surface more densely than a far one (a pixel covers 1.75 mm at 1 m, 3.5 mm at 2 m),
+//! and the plane search's shares (`min_inlier_fraction`, the support test's far-side
+//! share) are per voxel in the paper's order. Taking the voxels of that same grid
+//! (same size, same anchor), each kept or not by a hash of its index, gives every
+//! surface the share of the sample it has of the voxels, in expectation, grid effects
+//! included (a noisy plane that straddles a voxel boundary fills two layers in both).
+//! A coarser grid of its own would have its own such effects: a wall on one of its
+//! boundaries counted twice, the table behind it once, and the wall found first.
+
+use crate::geom::Point3;
+
+/// An empty slot of [`CellTable`]: no packed key reaches it (63 bits at most).
+const EMPTY: u64 = u64::MAX;
+
+/// Bits per axis of a packed voxel key; a box of more voxels per axis (4 km at 2 mm)
+/// gives no sample, and the caller runs the paper's order.
+const AXIS_BITS: u32 = 21;
+const MAX_AXIS_VOXELS: f64 = (1u64 << AXIS_BITS) as f64;
+
+/// Tables of more slots than this (16 MB) are not kept for the next call.
+const MAX_RETAINED_SLOTS: usize = 1 << 20;
+
+/// A cell of [`CellTable`]: its packed voxel key and its sample so far, as the top half
+/// of the point's [`rank`] above its index in the input.
+#[derive(Clone, Copy)]
+struct Slot {
+    key: u64,
+    value: u64,
+}
+
+const EMPTY_SLOT: Slot = Slot {
+    key: EMPTY,
+    value: EMPTY,
+};
+
+thread_local! {
+    /// The cell table's slots, kept between calls on this thread (no fresh pages per plan).
+    static SLOTS: std::cell::Cell<Vec<Slot>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// The splitmix64 finaliser: a voxel key to 64 well-mixed bits, so that the kept voxels
+/// form no pattern on a regular surface.
+#[inline(always)]
+fn mix(mut h: u64) -> u64 {
+    h = (h ^ (h >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    h = (h ^ (h >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    h ^ (h >> 31)
+}
+
+/// Which point of a voxel is its sample: the smallest rank, a hash of the coordinates'
+/// bits, so the choice depends on the voxel's point set, not on the input order, and
+/// falls anywhere in the voxel.
+#[inline(always)]
+fn rank(p: &Point3) -> u64 {
+    mix(mix(mix(p.x.to_bits()) ^ p.y.to_bits()) ^ p.z.to_bits())
+}
+
+/// `a` before `b` as a voxel's sample: smaller [`rank`], then the total order of the
+/// coordinates (x, y, z); false for equal points.
+fn before(a: &Point3, b: &Point3) -> bool {
+    rank(a).cmp(&rank(b)).then(
+        a.x.total_cmp(&b.x)
+            .then(a.y.total_cmp(&b.y))
+            .then(a.z.total_cmp(&b.z)),
+    ) == std::cmp::Ordering::Less
+}
+
+/// Open addressing (linear probing, load at most 1/2) from a voxel key to its sample.
+struct CellTable {
+    slots: Vec<Slot>,
+    len: usize,
+}
+
+impl CellTable {
+    fn new(mut slots: Vec<Slot>) -> CellTable {
+        // 2^14 slots (256 KB) hold 8 192 voxels; more grow the table (and stay for the
+        // next call).
+        let len = slots.len().max(1 << 14);
+        slots.clear();
+        slots.resize(len, EMPTY_SLOT);
+        CellTable { slots, len: 0 }
+    }
+
+    /// A voxel's first slot, from the low bits of its hash (the chosen voxels' top bits
+    /// are all small: they are below the share's threshold).
+    #[inline(always)]
+    fn home(&self, hash: u64) -> usize {
+        hash as usize & (self.slots.len() - 1)
+    }
+
+    /// Offers point `index` of `points` to the voxel `key` (with hash `hash`).
+    fn offer(&mut self, key: u64, hash: u64, index: u32, points: &[Point3]) {
+        let p = &points[index as usize];
+        // The rank's top half, then the index: a plain minimum picks the smallest rank;
+        // only equal top halves (about 1 in 2^32 pairs) need the full comparison.
+        let value = (rank(p) >> 32) << 32 | u64::from(index);
+        let mask = self.slots.len() - 1;
+        let mut i = self.home(hash);
+        loop {
+            let slot = &mut self.slots[i];
+            if slot.key == key {
+                let current = slot.value;
+                if (value ^ current) >> 32 == 0 {
+                    if before(p, &points[(current & 0xFFFF_FFFF) as usize]) {
+                        slot.value = value;
+                    }
+                } else {
+                    slot.value = value.min(current);
+                }
+                return;
+            }
+            if slot.key == EMPTY {
+                *slot = Slot { key, value };
+                self.len += 1;
+                if 2 * self.len > self.slots.len() {
+                    self.grow();
+                }
+                return;
+            }
+            i = (i + 1) & mask;
+        }
+    }
+
+    /// Doubles the table.
+    fn grow(&mut self) {
+        let doubled = vec![EMPTY_SLOT; 2 * self.slots.len()];
+        let old = std::mem::replace(&mut self.slots, doubled);
+        let mask = self.slots.len() - 1;
+        for s in old.into_iter().filter(|s| s.key != EMPTY) {
+            let mut i = self.home(mix(s.key));
+            while self.slots[i].key != EMPTY {
+                i = (i + 1) & mask;
+            }
+            self.slots[i] = s;
+        }
+    }
+}
+
+/// The plane search's sample: of the voxels of edge `voxel_m` anchored at `bounds`'s
+/// minimum corner (the paper order's grid, [`super::voxel_grid`]) that hold points
+/// `keep` keeps (finite ones in `bounds`), those whose mixed index falls below
+/// `share` of the hash range (a fixed pseudo-random choice of voxels, `share` of them in
+/// expectation), and of each one point, in ascending voxel key (lexicographic `(i, j,
+/// k)`).
+///
+/// The sample depends only on the set of kept points, not on their order. `None` when
+/// `voxel_m` is not positive and finite, the box spans 2^21 voxels or more on an axis,
+/// or there are 2^32 points or more: the caller runs the paper's order.
+///
+/// Only the chosen voxels are stored, so a point of another voxel costs its index and
+/// one hash (no table look-up, no memory written).
+pub(crate) fn plane_sample(
+    points: &[Point3],
+    keep: impl Fn(&Point3) -> bool,
+    bounds: (Point3, Point3),
+    voxel_m: f64,
+    share: f64,
+) -> Option<Vec<Point3>> {
+    if !(voxel_m > 0.0 && voxel_m.is_finite()) || u32::try_from(points.len()).is_err() {
+        return None;
+    }
+    let (min, max) = bounds;
+    // The same index as the voxel grid's: floor((p − min) / size).
+    let inverse = 1.0 / voxel_m;
+    let extent = (max - min) * inverse;
+    if !extent.iter().all(|e| *e < MAX_AXIS_VOXELS) {
+        return None; // also for NaN
+    }
+    // share × 2^64 (saturating; a NaN share keeps nothing).
+    let threshold = (share.clamp(0.0, 1.0) * 18_446_744_073_709_551_616.0) as u64;
+    let mut table = CellTable::new(SLOTS.take());
+    for (index, p) in points.iter().enumerate() {
+        if !keep(p) {
+            continue;
+        }
+        let mut key = 0u64;
+        for a in 0..3 {
+            // 0 ≤ q < 2^21: truncation is the floor, and through i64 a single
+            // instruction (unlike u64).
+            let i = ((p[a] - min[a]) * inverse) as i64 as u64;
+            key = key << AXIS_BITS | i;
+        }
+        let hash = mix(key);
+        if hash < threshold {
+            table.offer(key, hash, index as u32, points);
+        }
+    }
+    let mut cells: Vec<(u64, u32)> = table
+        .slots
+        .iter()
+        .filter(|s| s.key != EMPTY)
+        .map(|s| (s.key, (s.value & 0xFFFF_FFFF) as u32))
+        .collect();
+    // Keys are unique: the order is the key order whatever the input's.
+    cells.sort_unstable_by_key(|c| c.0);
+    let sample = cells.iter().map(|&(_, i)| points[i as usize]).collect();
+    if table.slots.len() <= MAX_RETAINED_SLOTS {
+        SLOTS.set(table.slots);
+    }
+    Some(sample)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand::seq::SliceRandom;
+
+    fn sample_of(points: &[Point3], voxel_m: f64, share: f64) -> Vec<Point3> {
+        let bounds = super::super::voxel::bounding_box(points.iter()).expect("points");
+        plane_sample(points, |_| true, bounds, voxel_m, share).expect("a small box")
+    }
+
+    /// The voxel `(i, j, k)` of `p` on the grid anchored at `min`.
+    fn voxel_of(p: &Point3, min: &Point3, voxel_m: f64) -> [i64; 3] {
+        std::array::from_fn(|a| ((p[a] - min[a]) / voxel_m).floor() as i64)
+    }
+
+    #[test]
+    fn one_point_in_about_a_share_of_the_voxels_whatever_the_order() {
+        // A 40 × 40 cm patch sampled every 1 mm: 200 × 200 voxels of 2 mm.
+        let mut points: Vec<Point3> = (0..400)
+            .flat_map(|i| (0..400).map(move |j| (i, j)))
+            .map(|(i, j)| Point3::new(-0.2 + i as f64 * 0.001, -0.2 + j as f64 * 0.001, 0.0005))
+            .collect();
+        let min = points[0];
+        let mut voxels: Vec<[i64; 3]> = points.iter().map(|p| voxel_of(p, &min, 0.002)).collect();
+        voxels.sort_unstable();
+        voxels.dedup();
+        let sample = sample_of(&points, 0.002, 0.04);
+        // 4 % of the voxels, within 4 binomial standard deviations.
+        let expected = 0.04 * voxels.len() as f64;
+        let sd = (expected * 0.96).sqrt();
+        assert!(
+            (sample.len() as f64 - expected).abs() < 4.0 * sd,
+            "{} of {}",
+            sample.len(),
+            voxels.len()
+        );
+        let mut seen: Vec<[i64; 3]> = sample.iter().map(|p| voxel_of(p, &min, 0.002)).collect();
+        assert!(
+            seen.windows(2).all(|w| w[0] < w[1]),
+            "one per voxel, in key order"
+        );
+        seen.dedup();
+        assert_eq!(seen.len(), sample.len());
+        points.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(3));
+        assert_eq!(sample_of(&points, 0.002, 0.04), sample);
+        // The whole share: every voxel.
+        assert_eq!(sample_of(&points, 0.002, 1.0).len(), voxels.len());
+    }
+
+    #[test]
+    fn kept_points_only_a_growing_table_and_boxes_too_wide() {
+        // 100 000 points on a 1 cm lattice, at voxel centres: every point its own voxel.
+        let points: Vec<Point3> = (0..100_000)
+            .map(|i| {
+                Point3::new(
+                    (i % 100) as f64 * 0.01,
+                    (i / 100 % 100) as f64 * 0.01,
+                    (i / 10_000) as f64 * 0.01,
+                )
+            })
+            .collect();
+        let near = |p: &Point3| p.coords.norm() <= 0.6;
+        let bounds = (
+            Point3::new(-0.005, -0.005, -0.005),
+            Point3::new(1.0, 1.0, 0.1),
+        );
+        let sample = plane_sample(&points, near, bounds, 0.01, 1.0).expect("a small box");
+        assert_eq!(sample.len(), points.iter().filter(|p| near(p)).count());
+        assert!(sample.iter().all(near));
+        let far = (Point3::origin(), Point3::new(1e5, 1.0, 1.0));
+        assert!(plane_sample(&points, near, far, 0.01, 1.0).is_none());
+        assert!(plane_sample(&points, near, bounds, 0.0, 1.0).is_none());
+        assert!(plane_sample(&points, near, bounds, f64::NAN, 1.0).is_none());
+        assert_eq!(
+            plane_sample(&points, near, bounds, 0.01, f64::NAN),
+            Some(Vec::new())
+        );
+    }
+}
