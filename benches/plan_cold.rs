@@ -24,6 +24,7 @@ mod scene;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use pcagrasp::cloud::filter::{FilterOrder, FilterParams};
 use pcagrasp::cloud::io::{PcdEncoding, Scalar, write_pcd_with};
 use pcagrasp::planner::repeat::median;
 
@@ -74,7 +75,12 @@ fn main() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("plan_cold");
     std::fs::create_dir_all(&dir).expect("scene folder");
     let params = scene::planner_params();
-    let scenes = scene::scenes(&params.filter);
+    // The scenes are sized (object scale) under the paper's step 1 order, so that every
+    // build, whatever its default order, plans the same clouds.
+    let scenes = scene::scenes(&FilterParams {
+        order: FilterOrder::Paper,
+        ..params.filter.clone()
+    });
     eprintln!(
         "{runs} processes per scene and binary; binary {}{}",
         bin.display(),

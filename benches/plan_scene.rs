@@ -15,11 +15,17 @@ mod scene;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use pcagrasp::cloud::filter::{FilterOrder, FilterParams};
 use pcagrasp::planner::{plan, plan_object};
 
 fn bench(c: &mut Criterion) {
     let params = scene::planner_params();
-    let scenes = scene::scenes(&params.filter);
+    // The scenes are sized (object scale) under the paper's step 1 order, so that every
+    // build, whatever its default order, plans the same clouds.
+    let scenes = scene::scenes(&FilterParams {
+        order: FilterOrder::Paper,
+        ..params.filter.clone()
+    });
     // The isolated object's points and the pipeline's "up" (the table normal).
     let objects: Vec<_> = scenes
         .iter()

@@ -86,16 +86,15 @@ pub enum FilterOrder {
     /// (`PlannerParams::filter_params`).
     Paper,
     /// The support planes are found and removed before the voxel grid (the default):
-    /// after the range gate, one pass takes one gated raw point in each of a fixed
-    /// pseudo-random share of the voxels (of the paper order's grid), (voxel size /
+    /// the range gate's pass also takes one gated raw point in each of a fixed
+    /// pseudo-random share of the voxels (of the voxel size, on the world's lattice), (voxel size /
     /// `plane.distance_threshold_m`)², i.e. about one per square centimetre of surface
     /// (4 % of the voxels at 2 mm, 25 % at the default 5 mm); RANSAC, the refit, the
     /// support and level tests run on those points as they do on the voxels (shares of
     /// them, so in expectation the voxels' shares); one more pass drops the removed
     /// planes' raw points (within each one's removal margin, and all below it); and
     /// only the survivors are voxelised, on the paper order's grid (anchored at the
-    /// gated points' box). With the voxel grid off, or a box of 2^21 voxels on an axis,
-    /// the paper's order runs.
+    /// gated points' box). With the voxel grid off the paper's order runs.
     /// Deviation from paper: on a table scene nine tenths of the raw points are table,
     /// which the paper's order voxelises only to throw away; the voxel grid is then most
     /// of the plan's time (README "Speed"). The removal margin's noise is then the raw
@@ -180,54 +179,63 @@ pub fn filter_scene(
             detail,
         });
     };
-    // Stage 1, and the box of the kept points for the voxel grid (and the sample's grid).
+    // Stage 1, the box of the kept points (the voxel grid's anchor) and, in the
+    // plane-first order, the plane search's sample, in one pass.
     let started = Instant::now();
     let keep = distance::in_range(camera_in_world, &params.distance);
-    let (num_near, bounds) =
-        distance::gate_and_bounds(points_in_world, camera_in_world, &params.distance);
-    report(
-        "distance_filter",
-        started.elapsed(),
-        num_near,
-        format!(
-            "kept {} of {} within {:.3}..{:.3} m",
-            num_near,
-            points_in_world.len(),
-            params.distance.min_range_m,
-            params.distance.max_range_m
-        ),
-    );
-
-    // The plane-first order's sample; `None` runs the paper's order (also when the box
-    // is too wide for the sample's grid, see `sample::plane_sample`).
-    let started = Instant::now();
     let voxel_m = params.voxel.voxel_size_m;
     // About one voxel per square of the RANSAC band's side (1 cm) on a surface.
-    let share = (voxel_m / params.plane.distance_threshold_m)
-        .powi(2)
-        .min(1.0);
+    let share = (voxel_m / params.plane.distance_threshold_m).powi(2).min(1.0);
     let plane_first = params.order == FilterOrder::PlaneFirst
         && params.plane.enabled
         && params.plane.max_planes > 0;
-    let sample = bounds
-        .filter(|_| plane_first)
-        .and_then(|b| sample::plane_sample(points_in_world, keep, b, voxel_m, share));
+    let fused = if plane_first {
+        sample::gate_bounds_and_sample(
+            points_in_world,
+            camera_in_world,
+            &params.distance,
+            voxel_m,
+            share,
+        )
+    } else {
+        None
+    };
+    // `None`: the paper's order (also when the sample cannot be taken).
+    let (num_near, bounds, sample) = match fused {
+        Some((num_near, bounds, sample)) => (num_near, bounds, Some(sample)),
+        None => {
+            let (num_near, bounds) =
+                distance::gate_and_bounds(points_in_world, camera_in_world, &params.distance);
+            (num_near, bounds, None)
+        }
+    };
+    let mut detail = format!(
+        "kept {} of {} within {:.3}..{:.3} m",
+        num_near,
+        points_in_world.len(),
+        params.distance.min_range_m,
+        params.distance.max_range_m
+    );
+    if let Some(sample) = &sample {
+        detail += &format!(
+            "; {} for the plane search (one in {:.1} % of the voxels)",
+            sample.len(),
+            100.0 * share
+        );
+    }
+    report("distance_filter", started.elapsed(), num_near, detail);
 
     let (search, remaining) = if let Some(sample) = sample {
+        let started = Instant::now();
         let search = find_planes(&sample, camera_in_world, up_in_world, &params.plane);
-        // The sample and its own removals are part of the search.
+        drop(sample);
+        // On the sample, its own removals are part of the search.
         report(
             "ransac_plane",
             started.elapsed(),
             search.num_inliers(),
-            format!(
-                "on {} points, one in {:.1} % of the voxels: {}",
-                sample.len(),
-                100.0 * share,
-                search.detail
-            ),
+            search.detail.clone(),
         );
-        drop(sample);
 
         // The removed planes' raw points go, in one more pass; the survivors are
         // voxelised on the grid of all the gated points.

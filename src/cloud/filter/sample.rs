@@ -1,5 +1,6 @@
 //! The plane search's points in [`FilterOrder::PlaneFirst`](super::FilterOrder): one
-//! raw point in each of a random-looking fixed share of the voxel grid's occupied voxels.
+//! raw point in each of a fixed pseudo-random share of the occupied voxels, taken in
+//! the range gate's pass.
 //!
 //! Why voxels, and a share of them, not every k-th point: a depth camera samples a near
 //! surface more densely than a far one (a pixel covers 1.75 mm at 1 m, 3.5 mm at 2 m),
@@ -7,19 +8,27 @@
 //! share) are per voxel in the paper's order. Taking the voxels of that same grid
 //! (same size, same anchor), each kept or not by a hash of its index, gives every
 //! surface the share of the sample it has of the voxels, in expectation, grid effects
-//! included (a noisy plane that straddles a voxel boundary fills two layers in both).
-//! A coarser grid of its own would have its own such effects: a wall on one of its
-//! boundaries counted twice, the table behind it once, and the wall found first.
+//! included (a noisy plane that straddles a voxel boundary fills two layers of either).
+//! A coarser grid of its own would weigh such effects differently: with 1 cm cubes, a
+//! wall on a cube boundary was counted twice, the table in front of it once, and the
+//! wall found first (`the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour`
+//! with one plane). The sample's grid is centred on the world's lattice (the gate's box,
+//! the voxel grid's anchor, is known only after the pass), so its boundaries are not the
+//! voxel grid's: same size, same statistics.
 
+use super::distance::{DistanceFilterParams, in_range};
 use crate::geom::Point3;
 
 /// An empty slot of [`CellTable`]: no packed key reaches it (63 bits at most).
 const EMPTY: u64 = u64::MAX;
 
-/// Bits per axis of a packed voxel key; a box of more voxels per axis (4 km at 2 mm)
-/// gives no sample, and the caller runs the paper's order.
+/// Bits per axis of a packed voxel key (the index modulo 2^21).
 const AXIS_BITS: u32 = 21;
-const MAX_AXIS_VOXELS: f64 = (1u64 << AXIS_BITS) as f64;
+const AXIS_MASK: u64 = (1 << AXIS_BITS) - 1;
+
+/// 1.5 · 2^52: added to a float below 2^51 in magnitude, it leaves the nearest integer
+/// (ties to even) in the low bits of the sum's mantissa.
+const ROUNDING: f64 = 6_755_399_441_055_744.0;
 
 /// Tables of more slots than this (16 MB) are not kept for the next call.
 const MAX_RETAINED_SLOTS: usize = 1 << 20;
@@ -140,49 +149,56 @@ impl CellTable {
     }
 }
 
-/// The plane search's sample: of the voxels of edge `voxel_m` anchored at `bounds`'s
-/// minimum corner (the paper order's grid, [`super::voxel_grid`]) that hold points
-/// `keep` keeps (finite ones in `bounds`), those whose mixed index falls below
-/// `share` of the hash range (a fixed pseudo-random choice of voxels, `share` of them in
-/// expectation), and of each one point, in ascending voxel key (lexicographic `(i, j,
-/// k)`).
+/// The range gate ([`super::distance_filter`]) and the plane search's sample in one read
+/// of `points`: the gate's count, the box of the points it keeps (`None` when none), and
+/// the sample: of the voxels of edge `voxel_m` (centred on the world's lattice: voxel
+/// `(i, j, k)` covers `[i − ½, i + ½) × [j − ½, j + ½) × [k − ½, k + ½) · voxel_m`, ties to
+/// even) that hold kept points,
+/// those whose mixed index falls below `share` of the hash range (a fixed pseudo-random
+/// choice, `share` of the voxels in expectation), and of each one kept point, in
+/// ascending packed voxel key.
 ///
-/// The sample depends only on the set of kept points, not on their order. `None` when
-/// `voxel_m` is not positive and finite, the box spans 2^21 voxels or more on an axis,
-/// or there are 2^32 points or more: the caller runs the paper's order.
+/// The sample depends only on the set of input points, not on their order. `None` when
+/// `voxel_m` is not positive and finite, or there are 2^32 points or more: the caller
+/// runs the paper's order. Voxels 2^21 apart on an axis (4 km at 2 mm) share a key,
+/// which only merges their samples.
 ///
 /// Only the chosen voxels are stored, so a point of another voxel costs its index and
 /// one hash (no table look-up, no memory written).
-pub(crate) fn plane_sample(
+pub(crate) fn gate_bounds_and_sample(
     points: &[Point3],
-    keep: impl Fn(&Point3) -> bool,
-    bounds: (Point3, Point3),
+    camera_in_world: &Point3,
+    params: &DistanceFilterParams,
     voxel_m: f64,
     share: f64,
-) -> Option<Vec<Point3>> {
+) -> Option<(usize, Option<(Point3, Point3)>, Vec<Point3>)> {
     if !(voxel_m > 0.0 && voxel_m.is_finite()) || u32::try_from(points.len()).is_err() {
         return None;
     }
-    let (min, max) = bounds;
-    // The same index as the voxel grid's: floor((p − min) / size).
+    let keep = in_range(camera_in_world, params);
     let inverse = 1.0 / voxel_m;
-    let extent = (max - min) * inverse;
-    if !extent.iter().all(|e| *e < MAX_AXIS_VOXELS) {
-        return None; // also for NaN
-    }
     // share × 2^64 (saturating; a NaN share keeps nothing).
     let threshold = (share.clamp(0.0, 1.0) * 18_446_744_073_709_551_616.0) as u64;
     let mut table = CellTable::new(SLOTS.take());
+    let mut count = 0usize;
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
     for (index, p) in points.iter().enumerate() {
         if !keep(p) {
             continue;
         }
+        count += 1;
         let mut key = 0u64;
         for a in 0..3 {
-            // 0 ≤ q < 2^21: truncation is the floor, and through i64 a single
-            // instruction (unlike u64).
-            let i = ((p[a] - min[a]) * inverse) as i64 as u64;
-            key = key << AXIS_BITS | i;
+            let v = p[a];
+            // Kept points are finite: plain comparisons give the box.
+            lo[a] = if v < lo[a] { v } else { lo[a] };
+            hi[a] = if v > hi[a] { v } else { hi[a] };
+            // The nearest integer to q, in the low bits of q + 1.5 · 2^52 (exact for
+            // |q| < 2^51; beyond, some bits of it: no panic, and still a function of the
+            // point), one add instead of a saturating float-to-integer conversion.
+            let cell = (v * inverse + ROUNDING).to_bits();
+            key = key << AXIS_BITS | (cell & AXIS_MASK);
         }
         let hash = mix(key);
         if hash < threshold {
@@ -201,7 +217,8 @@ pub(crate) fn plane_sample(
     if table.slots.len() <= MAX_RETAINED_SLOTS {
         SLOTS.set(table.slots);
     }
-    Some(sample)
+    let bounds = (count > 0).then(|| (Point3::from(lo), Point3::from(hi)));
+    Some((count, bounds, sample))
 }
 
 #[cfg(test)]
@@ -210,25 +227,36 @@ mod tests {
     use rand::SeedableRng;
     use rand::seq::SliceRandom;
 
-    fn sample_of(points: &[Point3], voxel_m: f64, share: f64) -> Vec<Point3> {
-        let bounds = super::super::voxel::bounding_box(points.iter()).expect("points");
-        plane_sample(points, |_| true, bounds, voxel_m, share).expect("a small box")
+    fn all() -> DistanceFilterParams {
+        DistanceFilterParams {
+            min_range_m: 0.0,
+            max_range_m: f64::INFINITY,
+        }
     }
 
-    /// The voxel `(i, j, k)` of `p` on the grid anchored at `min`.
-    fn voxel_of(p: &Point3, min: &Point3, voxel_m: f64) -> [i64; 3] {
-        std::array::from_fn(|a| ((p[a] - min[a]) / voxel_m).floor() as i64)
+    fn sample_of(points: &[Point3], voxel_m: f64, share: f64) -> Vec<Point3> {
+        gate_bounds_and_sample(points, &Point3::origin(), &all(), voxel_m, share)
+            .expect("a valid voxel")
+            .2
+    }
+
+    /// The voxel `(i, j, k)` of `p`, centred on the multiples of `voxel_m`.
+    fn voxel_of(p: &Point3, voxel_m: f64) -> [i64; 3] {
+        std::array::from_fn(|a| (p[a] / voxel_m).round_ties_even() as i64)
     }
 
     #[test]
     fn one_point_in_about_a_share_of_the_voxels_whatever_the_order() {
-        // A 40 × 40 cm patch sampled every 1 mm: 200 × 200 voxels of 2 mm.
+        // A 40 × 40 cm patch across the origin sampled every 1 mm: 200 × 200 voxels of 2 mm.
         let mut points: Vec<Point3> = (0..400)
             .flat_map(|i| (0..400).map(move |j| (i, j)))
-            .map(|(i, j)| Point3::new(-0.2 + i as f64 * 0.001, -0.2 + j as f64 * 0.001, 0.0005))
+            .map(|(i, j)| {
+                // A quarter millimetre off the voxel boundaries (no rounding ties).
+                let (x, y) = (i as f64 * 0.001, j as f64 * 0.001);
+                Point3::new(-0.19975 + x, -0.19975 + y, 0.0005)
+            })
             .collect();
-        let min = points[0];
-        let mut voxels: Vec<[i64; 3]> = points.iter().map(|p| voxel_of(p, &min, 0.002)).collect();
+        let mut voxels: Vec<[i64; 3]> = points.iter().map(|p| voxel_of(p, 0.002)).collect();
         voxels.sort_unstable();
         voxels.dedup();
         let sample = sample_of(&points, 0.002, 0.04);
@@ -241,13 +269,10 @@ mod tests {
             sample.len(),
             voxels.len()
         );
-        let mut seen: Vec<[i64; 3]> = sample.iter().map(|p| voxel_of(p, &min, 0.002)).collect();
-        assert!(
-            seen.windows(2).all(|w| w[0] < w[1]),
-            "one per voxel, in key order"
-        );
+        let mut seen: Vec<[i64; 3]> = sample.iter().map(|p| voxel_of(p, 0.002)).collect();
+        seen.sort_unstable();
         seen.dedup();
-        assert_eq!(seen.len(), sample.len());
+        assert_eq!(seen.len(), sample.len(), "one point per voxel");
         points.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(3));
         assert_eq!(sample_of(&points, 0.002, 0.04), sample);
         // The whole share: every voxel.
@@ -255,7 +280,7 @@ mod tests {
     }
 
     #[test]
-    fn kept_points_only_a_growing_table_and_boxes_too_wide() {
+    fn the_gate_applies_and_the_table_grows() {
         // 100 000 points on a 1 cm lattice, at voxel centres: every point its own voxel.
         let points: Vec<Point3> = (0..100_000)
             .map(|i| {
@@ -266,21 +291,26 @@ mod tests {
                 )
             })
             .collect();
+        let params = DistanceFilterParams {
+            min_range_m: 0.0,
+            max_range_m: 0.6,
+        };
         let near = |p: &Point3| p.coords.norm() <= 0.6;
-        let bounds = (
-            Point3::new(-0.005, -0.005, -0.005),
-            Point3::new(1.0, 1.0, 0.1),
-        );
-        let sample = plane_sample(&points, near, bounds, 0.01, 1.0).expect("a small box");
-        assert_eq!(sample.len(), points.iter().filter(|p| near(p)).count());
+        let (count, bounds, sample) =
+            gate_bounds_and_sample(&points, &Point3::origin(), &params, 0.01, 1.0)
+                .expect("a valid voxel");
+        let expected = points.iter().filter(|p| near(p)).count();
+        assert!(expected > 20_000, "{expected}: more than the table's first 2^14 slots hold");
+        assert_eq!((count, sample.len()), (expected, expected));
         assert!(sample.iter().all(near));
-        let far = (Point3::origin(), Point3::new(1e5, 1.0, 1.0));
-        assert!(plane_sample(&points, near, far, 0.01, 1.0).is_none());
-        assert!(plane_sample(&points, near, bounds, 0.0, 1.0).is_none());
-        assert!(plane_sample(&points, near, bounds, f64::NAN, 1.0).is_none());
-        assert_eq!(
-            plane_sample(&points, near, bounds, 0.01, f64::NAN),
-            Some(Vec::new())
-        );
+        assert_eq!(bounds.expect("kept").0, Point3::origin());
+        let origin = Point3::origin();
+        assert!(gate_bounds_and_sample(&points, &origin, &params, 0.0, 1.0).is_none());
+        assert!(gate_bounds_and_sample(&points, &origin, &params, f64::NAN, 1.0).is_none());
+        let none = gate_bounds_and_sample(&points, &origin, &params, 0.01, f64::NAN);
+        assert_eq!(none.expect("valid").2, Vec::new());
+        // Huge coordinates: no panic, one voxel each.
+        let far = [Point3::new(1e300, -1e300, 0.0), Point3::new(-1e18, 1e18, 5.0)];
+        assert_eq!(sample_of(&far, 0.01, 1.0).len(), 2);
     }
 }
