@@ -245,6 +245,13 @@ impl PlannerParams {
                     message,
                 })?
             }
+            // Not through `set_by_path`: the default is not written out (FilterParams).
+            "filter.order" => {
+                next.filter.order = value.parse().map_err(|message| PlanError::InvalidParam {
+                    key: key.to_string(),
+                    message,
+                })?
+            }
             _ => {
                 if let Some(path) = key.strip_prefix("filter.") {
                     next.filter = set_by_path(&next.filter, key, path, value)?
@@ -416,6 +423,15 @@ mod tests {
         assert_eq!(p.selection, Selection::Paper);
         assert!(matches!(
             p.set("selection", "best"),
+            Err(PlanError::InvalidParam { .. })
+        ));
+        assert_eq!(p.filter.order, FilterOrder::PlaneFirst);
+        p.set("filter.order", "paper").expect("valid");
+        assert_eq!(p.filter.order, FilterOrder::Paper);
+        p.set("filter.order", "plane_first").expect("valid");
+        assert_eq!(p.filter.order, FilterOrder::PlaneFirst);
+        assert!(matches!(
+            p.set("filter.order", "voxel_last"),
             Err(PlanError::InvalidParam { .. })
         ));
         p.set("robust.min_height_m", "0.04").expect("valid");

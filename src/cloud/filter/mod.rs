@@ -103,12 +103,36 @@ pub enum FilterOrder {
     PlaneFirst,
 }
 
+impl FilterOrder {
+    /// Whether this is [`FilterOrder::PlaneFirst`] (the default).
+    pub fn is_plane_first(&self) -> bool {
+        *self == FilterOrder::PlaneFirst
+    }
+}
+
+impl std::str::FromStr for FilterOrder {
+    type Err = String;
+
+    /// The config / CLI word: `paper` or `plane_first`.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.trim() {
+            "paper" => Ok(FilterOrder::Paper),
+            "plane_first" => Ok(FilterOrder::PlaneFirst),
+            other => Err(format!("unknown filter order {other:?} (paper or plane_first)")),
+        }
+    }
+}
+
 /// Parameters of all step 1 stages; in config files `order` and the nested
 /// tables `[distance]`, `[voxel]`, `[plane]`, `[cluster]`.
 #[derive(Debug, Clone, PartialEq, Default, serde::Deserialize, serde::Serialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct FilterParams {
-    /// The stages' order (default `plane_first`; `paper` is the paper's).
+    /// The stages' order (default `plane_first`; `paper` is the paper's). Written out
+    /// (results' metadata) only when not the default, so that the records of runs made
+    /// before it existed, all in the paper's order or under `selection = "paper"`, stay
+    /// byte for byte what they were.
+    #[serde(skip_serializing_if = "FilterOrder::is_plane_first")]
     pub order: FilterOrder,
     /// Range gate around the camera (stage 1).
     pub distance: DistanceFilterParams,
