@@ -118,7 +118,9 @@ impl std::str::FromStr for FilterOrder {
         match s.trim() {
             "paper" => Ok(FilterOrder::Paper),
             "plane_first" => Ok(FilterOrder::PlaneFirst),
-            other => Err(format!("unknown filter order {other:?} (paper or plane_first)")),
+            other => Err(format!(
+                "unknown filter order {other:?} (paper or plane_first)"
+            )),
         }
     }
 }
@@ -209,7 +211,9 @@ pub fn filter_scene(
     let keep = distance::in_range(camera_in_world, &params.distance);
     let voxel_m = params.voxel.voxel_size_m;
     // About one voxel per square of the RANSAC band's side (1 cm) on a surface.
-    let share = (voxel_m / params.plane.distance_threshold_m).powi(2).min(1.0);
+    let share = (voxel_m / params.plane.distance_threshold_m)
+        .powi(2)
+        .min(1.0);
     let plane_first = params.order == FilterOrder::PlaneFirst
         && params.plane.enabled
         && params.plane.max_planes > 0;
@@ -226,7 +230,7 @@ pub fn filter_scene(
     };
     // `None`: the paper's order (also when the sample cannot be taken).
     let (num_near, bounds, sample) = match fused {
-        Some((num_near, bounds, sample)) => (num_near, bounds, Some(sample)),
+        Some(fused) => (fused.num_in_range, fused.bounds, Some(fused.sample)),
         None => {
             let (num_near, bounds) =
                 distance::gate_and_bounds(points_in_world, camera_in_world, &params.distance);

@@ -171,7 +171,7 @@ pub(crate) fn gate_bounds_and_sample(
     params: &DistanceFilterParams,
     voxel_m: f64,
     share: f64,
-) -> Option<(usize, Option<(Point3, Point3)>, Vec<Point3>)> {
+) -> Option<GateAndSample> {
     if !(voxel_m > 0.0 && voxel_m.is_finite()) || u32::try_from(points.len()).is_err() {
         return None;
     }
@@ -217,8 +217,21 @@ pub(crate) fn gate_bounds_and_sample(
     if table.slots.len() <= MAX_RETAINED_SLOTS {
         SLOTS.set(table.slots);
     }
-    let bounds = (count > 0).then(|| (Point3::from(lo), Point3::from(hi)));
-    Some((count, bounds, sample))
+    Some(GateAndSample {
+        num_in_range: count,
+        bounds: (count > 0).then(|| (Point3::from(lo), Point3::from(hi))),
+        sample,
+    })
+}
+
+/// What [`gate_bounds_and_sample`] returns.
+pub(crate) struct GateAndSample {
+    /// Points the range gate kept.
+    pub num_in_range: usize,
+    /// Their bounding box, `None` when none.
+    pub bounds: Option<(Point3, Point3)>,
+    /// The plane search's points.
+    pub sample: Vec<Point3>,
 }
 
 #[cfg(test)]
@@ -237,7 +250,7 @@ mod tests {
     fn sample_of(points: &[Point3], voxel_m: f64, share: f64) -> Vec<Point3> {
         gate_bounds_and_sample(points, &Point3::origin(), &all(), voxel_m, share)
             .expect("a valid voxel")
-            .2
+            .sample
     }
 
     /// The voxel `(i, j, k)` of `p`, centred on the multiples of `voxel_m`.
@@ -296,11 +309,17 @@ mod tests {
             max_range_m: 0.6,
         };
         let near = |p: &Point3| p.coords.norm() <= 0.6;
-        let (count, bounds, sample) =
-            gate_bounds_and_sample(&points, &Point3::origin(), &params, 0.01, 1.0)
-                .expect("a valid voxel");
+        let GateAndSample {
+            num_in_range: count,
+            bounds,
+            sample,
+        } = gate_bounds_and_sample(&points, &Point3::origin(), &params, 0.01, 1.0)
+            .expect("a valid voxel");
         let expected = points.iter().filter(|p| near(p)).count();
-        assert!(expected > 20_000, "{expected}: more than the table's first 2^14 slots hold");
+        assert!(
+            expected > 20_000,
+            "{expected}: more than the table's first 2^14 slots hold"
+        );
         assert_eq!((count, sample.len()), (expected, expected));
         assert!(sample.iter().all(near));
         assert_eq!(bounds.expect("kept").0, Point3::origin());
@@ -308,9 +327,12 @@ mod tests {
         assert!(gate_bounds_and_sample(&points, &origin, &params, 0.0, 1.0).is_none());
         assert!(gate_bounds_and_sample(&points, &origin, &params, f64::NAN, 1.0).is_none());
         let none = gate_bounds_and_sample(&points, &origin, &params, 0.01, f64::NAN);
-        assert_eq!(none.expect("valid").2, Vec::new());
+        assert_eq!(none.expect("valid").sample, Vec::new());
         // Huge coordinates: no panic, one voxel each.
-        let far = [Point3::new(1e300, -1e300, 0.0), Point3::new(-1e18, 1e18, 5.0)];
+        let far = [
+            Point3::new(1e300, -1e300, 0.0),
+            Point3::new(-1e18, 1e18, 5.0),
+        ];
         assert_eq!(sample_of(&far, 0.01, 1.0).len(), 2);
     }
 }

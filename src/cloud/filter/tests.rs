@@ -579,10 +579,17 @@ fn params_read_from_nested_tables_and_reject_unknown_keys() {
     assert!(toml::from_str::<FilterParams>("[cluster]\nselection = \"nearest\"\n").is_err());
     // The order: the default is not written out, the paper's is, and both read back.
     assert_eq!(params.order, FilterOrder::PlaneFirst);
-    assert!(!toml::to_string(&params).expect("serialises").contains("order"));
+    assert!(
+        !toml::to_string(&params)
+            .expect("serialises")
+            .contains("order")
+    );
     let paper: FilterParams = toml::from_str("order = \"paper\"\n").expect("valid config");
     assert_eq!(paper.order, FilterOrder::Paper);
     let text = toml::to_string(&paper).expect("serialises");
-    assert_eq!(toml::from_str::<FilterParams>(&text).expect("parses"), paper);
+    assert_eq!(
+        toml::from_str::<FilterParams>(&text).expect("parses"),
+        paper
+    );
     assert!(toml::from_str::<FilterParams>("order = \"voxel_last\"\n").is_err());
 }
