@@ -249,6 +249,52 @@ fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
 }
 
 #[test]
+fn a_wall_without_a_table_is_kept_as_too_steep_in_both_orders() {
+    // A wall 1 × 0.8 m (its front at y = 0.3) and a box standing 15 cm in front of it, no
+    // table (the box's base is simply not seen): the wall is the dominant plane, but with
+    // up known it is no support, so it stays, as its own cluster; the box is chosen.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.1));
+    let wall = (Point3::new(-0.5, 0.3, -0.2), Point3::new(0.5, 0.31, 0.6));
+    let mut points = visible_box(&mut rng, wall.0, wall.1, &camera, 0.001);
+    let (lo, hi) = (Point3::new(-0.04, 0.1, 0.0), Point3::new(0.04, 0.15, 0.2));
+    points.extend(visible_box(&mut rng, lo, hi, &camera, 0.001));
+    for order in [FilterOrder::PlaneFirst, FilterOrder::Paper] {
+        let params = FilterParams {
+            order,
+            ..FilterParams::default()
+        };
+        let out = filter_scene(&points, &camera, &axis, Some(&Vector3::z()), &params);
+        assert!(out.removed_planes.is_empty(), "{order:?}: {:?}", out.stages);
+        let kept = out.rejected_planes.first().expect("the wall is found");
+        assert!(kept.plane.normal.y < -0.999, "{order:?}: {kept:?}");
+        assert!(
+            out.stages[if order == FilterOrder::Paper { 2 } else { 1 }]
+                .detail
+                .contains("too steep"),
+            "{order:?}: {:?}",
+            out.stages
+        );
+        assert!(out.plane.is_none());
+        assert_eq!(out.clusters.len(), 2, "{order:?}: {:?}", out.stages);
+        assert!(
+            out.object.iter().all(|p| inside(p, &lo, &hi, 0.005)),
+            "{order:?}: the box"
+        );
+        // Without up the wall passes the level test; it passes the support test too
+        // (the box stands in front of it, nothing behind), so it is removed.
+        let no_up = filter_scene(&points, &camera, &axis, None, &params);
+        assert_eq!(
+            no_up.removed_planes.len(),
+            1,
+            "{order:?}: {:?}",
+            no_up.stages
+        );
+        assert!(no_up.object.iter().all(|p| inside(p, &lo, &hi, 0.005)));
+    }
+}
+
+#[test]
 fn the_fused_range_gate_and_voxel_grid_match_the_separate_stages() {
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let camera = Point3::new(0.0, -0.7, 0.6);
