@@ -108,13 +108,41 @@ fn box_on_a_big_table_loses_only_the_table() {
         names,
         [
             "distance_filter",
+            "ransac_plane",
+            "plane_removal",
+            "voxel_grid",
+            "clustering"
+        ]
+    );
+    assert_eq!(out.stages[4].count, out.object.len());
+    // The paper's order: the same table and object, stages in its order.
+    let paper = FilterParams {
+        order: FilterOrder::Paper,
+        ..FilterParams::default()
+    };
+    let in_order = filter_scene(&points, &camera, &axis, None, &paper);
+    let names: Vec<&str> = in_order.stages.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "distance_filter",
             "voxel_grid",
             "ransac_plane",
             "plane_removal",
             "clustering"
         ]
     );
-    assert_eq!(out.stages[4].count, out.object.len());
+    let table = in_order.plane.expect("the table is removed").plane;
+    assert!(
+        table.normal.angle(&plane.normal) < 1e-3,
+        "{table:?} vs {plane:?}"
+    );
+    assert!(
+        (table.offset_m - plane.offset_m).abs() < 2e-4,
+        "{table:?} vs {plane:?}"
+    );
+    let (n, m) = (in_order.object.len() as f64, out.object.len() as f64);
+    assert!((n - m).abs() < 0.02 * n, "{n} vs {m} object voxels");
 }
 
 #[test]
@@ -131,7 +159,7 @@ fn a_box_alone_seen_obliquely_keeps_all_its_faces() {
     let object = visible_box(&mut rng, lo, hi, &camera, 0.001);
     let out = filter_scene(&object, &camera, &axis, None, &FilterParams::default());
     let face = out.rejected_planes[0];
-    assert!(face.num_inliers as f64 > 0.2 * out.remaining.len() as f64);
+    assert!(face.num_inliers as f64 > 0.2 * out.num_plane_search_points as f64);
     assert!(out.plane.is_none());
     let voxels = voxel_grid(&object, &VoxelGridParams::default()).len();
     assert!(out.object.len() as f64 > 0.99 * voxels as f64);
@@ -218,6 +246,52 @@ fn the_object_on_the_view_axis_is_chosen_not_the_wall_or_its_neighbour() {
     one_plane.cluster.selection = ClusterSelection::Largest;
     let out = filter_scene(&points, &camera, &axis, None, &one_plane);
     assert!(out.object.iter().all(|p| p.y > 0.395), "{:?}", out.stages);
+}
+
+#[test]
+fn a_wall_without_a_table_is_kept_as_too_steep_in_both_orders() {
+    // A wall 1 × 0.8 m (its front at y = 0.3) and a box standing 15 cm in front of it, no
+    // table (the box's base is simply not seen): the wall is the dominant plane, but with
+    // up known it is no support, so it stays, as its own cluster; the box is chosen.
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (camera, axis) = camera_looking_at(&Point3::new(0.0, 0.0, 0.1));
+    let wall = (Point3::new(-0.5, 0.3, -0.2), Point3::new(0.5, 0.31, 0.6));
+    let mut points = visible_box(&mut rng, wall.0, wall.1, &camera, 0.001);
+    let (lo, hi) = (Point3::new(-0.04, 0.1, 0.0), Point3::new(0.04, 0.15, 0.2));
+    points.extend(visible_box(&mut rng, lo, hi, &camera, 0.001));
+    for order in [FilterOrder::PlaneFirst, FilterOrder::Paper] {
+        let params = FilterParams {
+            order,
+            ..FilterParams::default()
+        };
+        let out = filter_scene(&points, &camera, &axis, Some(&Vector3::z()), &params);
+        assert!(out.removed_planes.is_empty(), "{order:?}: {:?}", out.stages);
+        let kept = out.rejected_planes.first().expect("the wall is found");
+        assert!(kept.plane.normal.y < -0.999, "{order:?}: {kept:?}");
+        assert!(
+            out.stages[if order == FilterOrder::Paper { 2 } else { 1 }]
+                .detail
+                .contains("too steep"),
+            "{order:?}: {:?}",
+            out.stages
+        );
+        assert!(out.plane.is_none());
+        assert_eq!(out.clusters.len(), 2, "{order:?}: {:?}", out.stages);
+        assert!(
+            out.object.iter().all(|p| inside(p, &lo, &hi, 0.005)),
+            "{order:?}: the box"
+        );
+        // Without up the wall passes the level test; it passes the support test too
+        // (the box stands in front of it, nothing behind), so it is removed.
+        let no_up = filter_scene(&points, &camera, &axis, None, &params);
+        assert_eq!(
+            no_up.removed_planes.len(),
+            1,
+            "{order:?}: {:?}",
+            no_up.stages
+        );
+        assert!(no_up.object.iter().all(|p| inside(p, &lo, &hi, 0.005)));
+    }
 }
 
 #[test]
@@ -376,9 +450,11 @@ proptest! {
         scale in prop_oneof![Just(1.0), Just(0.01), Just(1e9)],
         voxel in prop_oneof![Just(0.0), Just(0.005), Just(0.2)],
         seed in 0u64..4,
+        order in prop_oneof![Just(FilterOrder::Paper), Just(FilterOrder::PlaneFirst)],
     ) {
         let points: Vec<Point3> = raw.iter().map(|&(x, y, z)| Point3::new(x, y, z) * scale).collect();
         let params = FilterParams {
+            order,
             distance: DistanceFilterParams { min_range_m: 0.0, max_range_m: f64::INFINITY },
             voxel: VoxelGridParams { voxel_size_m: voxel * scale },
             plane: PlaneParams { seed, ..Default::default() },
@@ -547,4 +623,19 @@ fn params_read_from_nested_tables_and_reject_unknown_keys() {
     assert_eq!(round_trip, params);
     assert!(toml::from_str::<FilterParams>("[plane]\nmargin_m = 0.003\n").is_err());
     assert!(toml::from_str::<FilterParams>("[cluster]\nselection = \"nearest\"\n").is_err());
+    // The order: the default is not written out, the paper's is, and both read back.
+    assert_eq!(params.order, FilterOrder::PlaneFirst);
+    assert!(
+        !toml::to_string(&params)
+            .expect("serialises")
+            .contains("order")
+    );
+    let paper: FilterParams = toml::from_str("order = \"paper\"\n").expect("valid config");
+    assert_eq!(paper.order, FilterOrder::Paper);
+    let text = toml::to_string(&paper).expect("serialises");
+    assert_eq!(
+        toml::from_str::<FilterParams>(&text).expect("parses"),
+        paper
+    );
+    assert!(toml::from_str::<FilterParams>("order = \"voxel_last\"\n").is_err());
 }
