@@ -137,7 +137,12 @@ impl ViewColumns {
     /// point nearest the centre (ties: smaller x, then y), each row of cells its leftmost and
     /// rightmost points, output in (y, x) order; every point, in input order, when the grid
     /// would be too large.
-    pub(super) fn thin(&self, xs: &[f64]) -> Vec<Xy> {
+    ///
+    /// With `hull_alpha_m` > 0 it then leaves out the interior points that cannot change the
+    /// alpha shape of that radius ([`Lattice`]): `concave_hull::alpha_shape` of the result
+    /// has the same boundary edges (the same directed segments, in another order), which is
+    /// all the views use of it. `hull_alpha_m` = 0 leaves none out.
+    pub(super) fn thin(&self, xs: &[f64], hull_alpha_m: f64) -> Vec<Xy> {
         let n = xs.len();
         let all = || {
             let mut out = vec![[0.0; 2]; n];
@@ -167,15 +172,20 @@ impl ViewColumns {
             return all();
         }
         let nx = nx as usize;
+        let num_rows = rows.row_start.len() - 1;
         let last_ix = nx as i64 - 1;
         let inv = 1.0 / rows.cell_m;
+        let lattice = Lattice::new(rows.cell_m, hull_alpha_m, nx, num_rows);
+        let mut good = lattice.as_ref().map(|l| vec![false; l.cols * l.rows]);
         // Per cell of the current row: the kept point (position k), its d² and x; the cells
-        // the row occupies; the row's kept positions.
+        // the row occupies; the row's kept positions and their cells.
         let mut best: Vec<(usize, f64, f64)> = vec![(usize::MAX, 0.0, 0.0); nx];
         let mut occupied: Vec<usize> = Vec::with_capacity(nx);
-        let mut kept: Vec<usize> = Vec::with_capacity(nx + 2);
+        let mut kept: Vec<(usize, u32)> = Vec::with_capacity(nx + 2);
         let mut out: Vec<Xy> = Vec::new();
-        for run in rows.row_start.windows(2) {
+        // The cell (ix, iy) of each point of `out`, when points may be left out.
+        let mut cells: Vec<(u32, u32)> = Vec::new();
+        for (iy, run) in rows.row_start.windows(2).enumerate() {
             let (start, end) = (run[0], run[1]);
             if start == end {
                 continue;
@@ -184,17 +194,19 @@ impl ViewColumns {
             // (equal d² and x in a cell) the first has the smaller (x, y), or equal ones and
             // the earlier index: the strict comparisons below keep the point that
             // `thin_projection`'s keys (d², x, y), (x, y) and (x, −y) keep.
-            let (mut row_min, mut row_max) = (start, start);
-            let (mut x_min, mut x_max) = (xs[start], xs[start]);
+            let (mut row_min, mut row_max) = ((start, 0), (start, 0));
+            let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
             // Indexed by position k (the cells keep it): in this build ~10 % fewer
             // instructions than zipped or enumerated slices (callgrind).
             #[allow(clippy::needless_range_loop)]
             for k in start..end {
                 let x = xs[k];
                 let fx = (x - min) * inv;
-                let ix = (fx as i64).min(last_ix) as usize;
+                // fx ≥ 0: truncation is floor; through i64 (one instruction each way).
+                let ix = (fx as i64).min(last_ix);
                 let dx = fx - ix as f64 - 0.5;
                 let d2 = dx * dx + rows.dy2[k];
+                let ix = ix as usize;
                 let cell = &mut best[ix];
                 if cell.0 == usize::MAX {
                     occupied.push(ix);
@@ -203,16 +215,27 @@ impl ViewColumns {
                     *cell = (k, d2, x);
                 }
                 if x < x_min {
-                    (row_min, x_min) = (k, x);
+                    (row_min, x_min) = ((k, ix as u32), x);
                 }
                 if x > x_max {
-                    (row_max, x_max) = (k, x);
+                    (row_max, x_max) = ((k, ix as u32), x);
                 }
             }
             // The row's kept points in position order (ascending y, then input order).
             kept.clear();
             for &ix in &occupied {
-                kept.push(best[ix].0);
+                kept.push((best[ix].0, ix as u32));
+            }
+            if let (Some(l), Some(good)) = (&lattice, &mut good) {
+                if iy % 2 == 0 {
+                    for &ix in &occupied {
+                        if ix % 2 == 0 && best[ix].1 < l.max_d2 {
+                            good[(iy / 2) * l.cols + ix / 2] = true;
+                        }
+                    }
+                }
+            }
+            for &ix in &occupied {
                 best[ix].0 = usize::MAX;
             }
             occupied.clear();
@@ -220,7 +243,19 @@ impl ViewColumns {
             kept.push(row_max);
             kept.sort_unstable();
             kept.dedup();
-            out.extend(kept.iter().map(|&k| [xs[k], self.ys[k]]));
+            out.extend(kept.iter().map(|&(k, _)| [xs[k], self.ys[k]]));
+            if lattice.is_some() {
+                cells.extend(kept.iter().map(|&(_, ix)| (ix, iy as u32)));
+            }
+        }
+        if let (Some(l), Some(good)) = (&lattice, &good) {
+            let inside = l.interior(good);
+            let mut i = 0;
+            out.retain(|_| {
+                let (ix, iy) = cells[i];
+                i += 1;
+                !inside(ix as usize, iy as usize)
+            });
         }
         // Already in y order; `thin_projection` sorts by (y, x) with `total_cmp`: order each
         // run of equal y (as numbers: −0 and +0 together) that way.
@@ -252,9 +287,10 @@ impl ViewColumns {
         // A point's scanline is the one whose n is `((y − y_min) / Δy).round()`, a
         // non-decreasing function of y: each scanline's points are a run of the columns.
         let n_of = |y: f64| ((y - zone.y_min) / zone.step).round();
-        // (input index, position) of the contact points of one side of one scanline.
-        let mut left: Vec<(u32, u32)> = Vec::new();
-        let mut right: Vec<(u32, u32)> = Vec::new();
+        // (input index << 32 | position) of the contact points of one side of one scanline:
+        // sorted, they come in input order.
+        let mut left: Vec<u64> = Vec::new();
+        let mut right: Vec<u64> = Vec::new();
         for (slot, line) in zone.scanlines.iter().enumerate() {
             if !line.graspable {
                 continue;
@@ -267,9 +303,9 @@ impl ViewColumns {
             for (k, &x) in xs.iter().enumerate().take(hi).skip(lo) {
                 let (to_left, to_right) = ((x - line.left).abs(), (x - line.right).abs());
                 if to_left <= band_m && to_left < to_right {
-                    left.push((self.by_y[k], k as u32));
+                    left.push(u64::from(self.by_y[k]) << 32 | k as u64);
                 } else if to_right <= band_m && to_right < to_left {
-                    right.push((self.by_y[k], k as u32));
+                    right.push(u64::from(self.by_y[k]) << 32 | k as u64);
                 }
             }
             for (ids, num, sum) in [
@@ -278,12 +314,108 @@ impl ViewColumns {
             ] {
                 ids.sort_unstable();
                 *num = ids.len();
-                for &(_, k) in ids.iter() {
-                    *sum += z_in_world.dot(&self.offsets[k as usize]);
+                for &key in ids.iter() {
+                    *sum += z_in_world.dot(&self.offsets[key as u32 as usize]);
                 }
             }
         }
         s
+    }
+}
+
+/// Relative margin on the alpha radius and the lattice's reach: far above the rounding of the
+/// circumradii, the cell offsets and the grid (about 1e-15 relative), far below anything that
+/// changes which points are left out in practice.
+const LATTICE_MARGIN: f64 = 1e-6;
+
+/// Which points of a view's thinned projection the alpha shape of radius α cannot need
+/// (README "Two cameras and virtual viewpoints", speed).
+///
+/// Let P be the thinned points, Q ⊂ P those kept and r0 = α(1 − margin). If every disk of
+/// radius at least r0 whose closure holds a left-out point holds a point of Q inside, the
+/// Delaunay triangles of P and of Q with circumradius ≥ r0 are the same triangles (such a
+/// triangle of either has a circumdisk empty of P: a left-out point on or in it would put a
+/// point of Q inside), no left-out point is on the convex hull, and so the boundary edges of
+/// the alpha shape (edges between a kept triangle and one of circumradius > α, or the outside)
+/// are the same directed segments; every triangle of circumradius < r0 is kept in both.
+///
+/// The kept points that ensure it: the cells with even column and even row (ix, iy) form a
+/// lattice of pitch 2h (h the grid's cell), whose centres come within h√2 of any point. A
+/// lattice cell is *good* when its kept point lies within r0 − h√2 of the cell's centre, so
+/// within r0 of any point that centre covers. A point in a cell off the lattice is left out
+/// when every lattice cell within `reach` cells of its own is good and inside the grid: any
+/// disk of radius r0 touching it has its centre within h√2 of such a lattice centre. Lattice
+/// cells keep their points. Needs α > h√2 (default: h = 5 mm, α = 10 mm, reach 3 cells).
+struct Lattice {
+    /// Half-width of the window of lattice cells a left-out point needs, cells.
+    reach: usize,
+    /// Largest squared distance of a good lattice cell's point from its centre, cells².
+    max_d2: f64,
+    /// Lattice cells per lattice row and lattice rows.
+    cols: usize,
+    rows: usize,
+    /// The grid's columns and rows, cells.
+    nx: usize,
+    ny: usize,
+}
+
+impl Lattice {
+    /// The lattice of an `nx` × `ny` grid of `cell_m` for an alpha shape of `alpha_m`, metres;
+    /// `None` when α ≤ h√2 (nothing can be left out this way).
+    fn new(cell_m: f64, alpha_m: f64, nx: usize, ny: usize) -> Option<Lattice> {
+        let r0 = alpha_m * (1.0 - LATTICE_MARGIN);
+        let cover = cell_m * std::f64::consts::SQRT_2;
+        let slack = (r0 - cover) / cell_m * (1.0 - LATTICE_MARGIN);
+        if !(slack > 0.0) {
+            return None;
+        }
+        let reach = ((r0 + cover) / cell_m + 0.5 + LATTICE_MARGIN).floor();
+        if !(reach < (nx.max(ny)) as f64) {
+            return None;
+        }
+        Some(Lattice {
+            reach: reach as usize,
+            max_d2: slack * slack,
+            cols: nx.div_ceil(2),
+            rows: ny.div_ceil(2),
+            nx,
+            ny,
+        })
+    }
+
+    /// Whether the point in cell (ix, iy) can be left out, given which lattice cells are
+    /// good (`good[(iy / 2) · cols + ix / 2]` for even ix, iy).
+    fn interior(&self, good: &[bool]) -> impl Fn(usize, usize) -> bool {
+        // Summed-area table of the good lattice cells: `sum[b · (cols + 1) + a]` counts those
+        // in lattice columns < a and rows < b.
+        let w = self.cols + 1;
+        let mut sum = vec![0u32; w * (self.rows + 1)];
+        for b in 0..self.rows {
+            let mut row = 0;
+            for a in 0..self.cols {
+                row += u32::from(good[b * self.cols + a]);
+                sum[(b + 1) * w + a + 1] = sum[b * w + a + 1] + row;
+            }
+        }
+        let (reach, nx, ny) = (self.reach, self.nx, self.ny);
+        move |ix, iy| {
+            if (ix % 2 == 0 && iy % 2 == 0)
+                || ix < reach
+                || iy < reach
+                || ix + reach >= nx
+                || iy + reach >= ny
+            {
+                return false;
+            }
+            // Lattice columns a0..=a1 and rows b0..=b1 of the window.
+            let (a0, a1) = ((ix - reach).div_ceil(2), (ix + reach) / 2);
+            let (b0, b1) = ((iy - reach).div_ceil(2), (iy + reach) / 2);
+            let count = (a1 + 1 - a0) * (b1 + 1 - b0);
+            let found = sum[(b1 + 1) * w + a1 + 1] + sum[b0 * w + a0]
+                - sum[b0 * w + a1 + 1]
+                - sum[(b1 + 1) * w + a0];
+            found as usize == count
+        }
     }
 }
 
@@ -321,6 +453,13 @@ mod tests {
         pts
     }
 
+    /// Directed edges in a canonical order.
+    fn sorted(edges: &[[Xy; 2]]) -> Vec<[Xy; 2]> {
+        let mut e = edges.to_vec();
+        e.sort_by(|p, q| p.partial_cmp(q).expect("finite"));
+        e
+    }
+
     #[test]
     fn thinning_and_contact_sums_match_the_single_view_functions_bit_for_bit() {
         for seed in 0..3 {
@@ -343,10 +482,22 @@ mod tests {
                     let xs = cols.along(&frame.x_in_world);
                     let projection: Vec<Xy> = in_object.iter().map(|p| [p.x, p.y]).collect();
                     let thinned = thin_projection(&projection, cell);
-                    assert_eq!(cols.thin(&xs), thinned, "seed {seed} cell {cell} view {k}");
+                    assert_eq!(
+                        cols.thin(&xs, 0.0),
+                        thinned,
+                        "seed {seed} cell {cell} view {k}"
+                    );
                     let Ok(hull) = alpha_shape(&thinned, 0.01) else {
                         continue;
                     };
+                    // Without the interior points the lattice lets go: the same directed
+                    // boundary edges.
+                    let pruned = cols.thin(&xs, 0.01);
+                    let fewer = alpha_shape(&pruned, 0.01).expect("the same area");
+                    assert_eq!(sorted(&fewer.edges), sorted(&hull.edges));
+                    if cell == 0.005 {
+                        assert!(pruned.len() < thinned.len(), "seed {seed} view {k}");
+                    }
                     let zone = scan(&hull.edges, 0.005, 0.085).expect("small");
                     assert!(zone.num_graspable() > 0);
                     assert_eq!(

@@ -156,8 +156,10 @@ pub(super) fn plan_view(input: &SharedViewInput<'_>, viewpoint: &VirtualViewpoin
     // point and p − O_c are the shared columns'; this view adds x, and z where it is needed.
     debug_assert_eq!(frame.y_in_world, *input.columns.y_in_world());
     let xs = input.columns.along(&frame.x_in_world);
-    // Step 4 (`concave_hull::thin_projection` and `alpha_shape`).
-    let projected = input.columns.thin(&xs);
+    // Step 4 (`concave_hull::thin_projection` and `alpha_shape`): the alpha shape's
+    // boundary edges of the thinned projection, which the thinning gives without the
+    // interior points that cannot change them.
+    let projected = input.columns.thin(&xs, params.hull_alpha_m);
     let Ok(hull) = concave_hull::alpha_shape(&projected, params.hull_alpha_m) else {
         view.failure = Some(FailureReason::NoContour);
         return view;
