@@ -21,6 +21,8 @@ pub(super) struct ViewColumns {
     /// Point indices (input order) in ascending object-frame y (as numbers; ties: ascending
     /// index). Every column below is in this order.
     by_y: Vec<u32>,
+    /// The inverse of `by_y`: the position of each input index.
+    position: Vec<u32>,
     /// p − O_c per point, world frame, metres.
     offsets: Vec<Vector3>,
     /// Object-frame y = Y·(p − O_c) per point, metres: every view's y.
@@ -71,6 +73,10 @@ impl ViewColumns {
             .collect();
         keyed.sort_unstable();
         let by_y: Vec<u32> = keyed.into_iter().map(|(_, i)| i).collect();
+        let mut position = vec![0u32; by_y.len()];
+        for (k, &i) in by_y.iter().enumerate() {
+            position[i as usize] = k as u32;
+        }
         let offsets: Vec<Vector3> = by_y
             .iter()
             .map(|&i| points_in_world[i as usize] - origin_in_world)
@@ -114,6 +120,7 @@ impl ViewColumns {
         ViewColumns {
             y_in_world: *y_in_world,
             by_y,
+            position,
             offsets,
             ys,
             rows,
@@ -177,11 +184,14 @@ impl ViewColumns {
         let inv = 1.0 / rows.cell_m;
         let lattice = Lattice::new(rows.cell_m, hull_alpha_m, nx, num_rows);
         let mut good = lattice.as_ref().map(|l| vec![false; l.cols * l.rows]);
+        // fx ≥ 0: truncation is floor; through i64 (one instruction each way).
+        let cell_of = |x: f64| (((x - min) * inv) as i64).min(last_ix);
         // Per cell of the current row: the kept point (position k), its d² and x; the cells
-        // the row occupies; the row's kept positions and their cells.
+        // the row occupies; the row's kept positions as bits (from the row's start).
         let mut best: Vec<(usize, f64, f64)> = vec![(usize::MAX, 0.0, 0.0); nx];
         let mut occupied: Vec<usize> = Vec::with_capacity(nx);
-        let mut kept: Vec<(usize, u32)> = Vec::with_capacity(nx + 2);
+        let longest = rows.row_start.windows(2).map(|r| r[1] - r[0]).max();
+        let mut marks = vec![0u64; longest.unwrap_or(0).div_ceil(64)];
         let mut out: Vec<Xy> = Vec::new();
         // The cell (ix, iy) of each point of `out`, when points may be left out.
         let mut cells: Vec<(u32, u32)> = Vec::new();
@@ -192,19 +202,17 @@ impl ViewColumns {
             }
             // The row's points come in ascending y, then input order, so of two with equal x
             // (equal d² and x in a cell) the first has the smaller (x, y), or equal ones and
-            // the earlier index: the strict comparisons below keep the point that
-            // `thin_projection`'s keys (d², x, y), (x, y) and (x, −y) keep.
-            let (mut row_min, mut row_max) = ((start, 0), (start, 0));
+            // the earlier index: the strict comparisons below, and the first of the row's
+            // smallest and largest x, keep the point that `thin_projection`'s keys (d², x, y),
+            // (x, y) and (x, −y) keep.
             let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
             // Indexed by position k (the cells keep it): in this build ~10 % fewer
             // instructions than zipped or enumerated slices (callgrind).
             #[allow(clippy::needless_range_loop)]
             for k in start..end {
                 let x = xs[k];
-                let fx = (x - min) * inv;
-                // fx ≥ 0: truncation is floor; through i64 (one instruction each way).
-                let ix = (fx as i64).min(last_ix);
-                let dx = fx - ix as f64 - 0.5;
+                let ix = cell_of(x);
+                let dx = (x - min) * inv - ix as f64 - 0.5;
                 let d2 = dx * dx + rows.dy2[k];
                 let ix = ix as usize;
                 let cell = &mut best[ix];
@@ -214,17 +222,18 @@ impl ViewColumns {
                 } else if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
                     *cell = (k, d2, x);
                 }
-                if x < x_min {
-                    (row_min, x_min) = ((k, ix as u32), x);
-                }
-                if x > x_max {
-                    (row_max, x_max) = ((k, ix as u32), x);
-                }
+                x_min = if x < x_min { x } else { x_min };
+                x_max = if x > x_max { x } else { x_max };
             }
-            // The row's kept points in position order (ascending y, then input order).
-            kept.clear();
+            let row = &xs[start..end];
+            let first = |v: f64| row.iter().position(|&x| x == v).unwrap_or(0);
+            for k in [first(x_min), first(x_max)] {
+                marks[k / 64] |= 1 << (k % 64);
+            }
             for &ix in &occupied {
-                kept.push((best[ix].0, ix as u32));
+                let k = best[ix].0 - start;
+                marks[k / 64] |= 1 << (k % 64);
+                best[ix].0 = usize::MAX;
             }
             if let (Some(l), Some(good)) = (&lattice, &mut good) {
                 if iy % 2 == 0 {
@@ -235,17 +244,18 @@ impl ViewColumns {
                     }
                 }
             }
-            for &ix in &occupied {
-                best[ix].0 = usize::MAX;
-            }
             occupied.clear();
-            kept.push(row_min);
-            kept.push(row_max);
-            kept.sort_unstable();
-            kept.dedup();
-            out.extend(kept.iter().map(|&(k, _)| [xs[k], self.ys[k]]));
-            if lattice.is_some() {
-                cells.extend(kept.iter().map(|&(_, ix)| (ix, iy as u32)));
+            // The row's kept points in position order (ascending y, then input order).
+            for (w, word) in marks.iter_mut().enumerate().take((end - start).div_ceil(64)) {
+                let mut bits = std::mem::take(word);
+                while bits != 0 {
+                    let k = start + w * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    out.push([xs[k], self.ys[k]]);
+                    if lattice.is_some() {
+                        cells.push((cell_of(xs[k]) as u32, iy as u32));
+                    }
+                }
             }
         }
         if let (Some(l), Some(good)) = (&lattice, &good) {
@@ -287,10 +297,10 @@ impl ViewColumns {
         // A point's scanline is the one whose n is `((y − y_min) / Δy).round()`, a
         // non-decreasing function of y: each scanline's points are a run of the columns.
         let n_of = |y: f64| ((y - zone.y_min) / zone.step).round();
-        // (input index << 32 | position) of the contact points of one side of one scanline:
-        // sorted, they come in input order.
-        let mut left: Vec<u64> = Vec::new();
-        let mut right: Vec<u64> = Vec::new();
+        // The contact points of one side of one scanline as bits by input index, so that they
+        // are summed in input order; the range of words set.
+        let mut left = InputBits::new(xs.len());
+        let mut right = InputBits::new(xs.len());
         for (slot, line) in zone.scanlines.iter().enumerate() {
             if !line.graspable {
                 continue;
@@ -298,28 +308,63 @@ impl ViewColumns {
             let n = line.n as f64;
             let lo = self.ys.partition_point(|&y| n_of(y) < n);
             let hi = lo + self.ys[lo..].partition_point(|&y| n_of(y) <= n);
-            left.clear();
-            right.clear();
             for (k, &x) in xs.iter().enumerate().take(hi).skip(lo) {
                 let (to_left, to_right) = ((x - line.left).abs(), (x - line.right).abs());
                 if to_left <= band_m && to_left < to_right {
-                    left.push(u64::from(self.by_y[k]) << 32 | k as u64);
+                    left.insert(self.by_y[k]);
                 } else if to_right <= band_m && to_right < to_left {
-                    right.push(u64::from(self.by_y[k]) << 32 | k as u64);
+                    right.insert(self.by_y[k]);
                 }
             }
             for (ids, num, sum) in [
                 (&mut left, &mut s.num_left[slot], &mut s.sum_z_left[slot]),
                 (&mut right, &mut s.num_right[slot], &mut s.sum_z_right[slot]),
             ] {
-                ids.sort_unstable();
-                *num = ids.len();
-                for &key in ids.iter() {
-                    *sum += z_in_world.dot(&self.offsets[key as u32 as usize]);
-                }
+                ids.drain(|i| {
+                    *num += 1;
+                    *sum += z_in_world.dot(&self.offsets[self.position[i as usize] as usize]);
+                });
             }
         }
         s
+    }
+}
+
+/// A set of point indices below a bound, as bits; taken out in ascending order.
+struct InputBits {
+    words: Vec<u64>,
+    /// Words `lo..hi` may hold bits.
+    lo: usize,
+    hi: usize,
+}
+
+impl InputBits {
+    /// The empty set of indices below `n`.
+    fn new(n: usize) -> InputBits {
+        InputBits {
+            words: vec![0; n.div_ceil(64)],
+            lo: usize::MAX,
+            hi: 0,
+        }
+    }
+
+    fn insert(&mut self, i: u32) {
+        let w = i as usize / 64;
+        self.words[w] |= 1 << (i % 64);
+        self.lo = self.lo.min(w);
+        self.hi = self.hi.max(w + 1);
+    }
+
+    /// Calls `f` on every index in ascending order and empties the set.
+    fn drain(&mut self, mut f: impl FnMut(u32)) {
+        for w in self.lo..self.hi {
+            let mut bits = std::mem::take(&mut self.words[w]);
+            while bits != 0 {
+                f((w * 64) as u32 + bits.trailing_zeros());
+                bits &= bits - 1;
+            }
+        }
+        (self.lo, self.hi) = (usize::MAX, 0);
     }
 }
 
