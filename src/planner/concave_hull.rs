@@ -172,55 +172,91 @@ const MAX_COORDINATE: f64 = 3.2138760885179806e60;
 /// same (the test `matches_spades_delaunay_alpha_shape` checks it against
 /// spade on grids and on noisy clouds). Exact duplicates are merged first.
 pub fn alpha_shape(points: &[Xy], alpha_m: f64) -> Result<ConcaveHull, HullFailure> {
-    if let Some(v) = points
-        .iter()
-        .flatten()
-        .find(|v| !(v.abs() <= MAX_COORDINATE))
-    {
-        return Err(HullFailure::Triangulation(format!(
-            "coordinate {v} is not finite or beyond ±{MAX_COORDINATE:e} m"
-        )));
-    }
-    let vertices = distinct(points);
-    let tri = delaunator::triangulate(&vertices);
-    let num_faces = tri.len();
-    let corner = |e: usize| {
-        let p = &vertices[tri.triangles[e]];
-        [p.x, p.y]
-    };
-    let kept: Vec<bool> = (0..num_faces)
-        .map(|t| circumradius(corner(3 * t), corner(3 * t + 1), corner(3 * t + 2)) <= alpha_m)
-        .collect();
-    let num_kept = kept.iter().filter(|&&k| k).count();
-    if num_kept == 0 {
-        return Err(HullFailure::NoArea);
-    }
-    // Boundary: half-edges of kept triangles whose twin's triangle is not kept
-    // (or that lie on the convex hull). Half-edge e runs from vertex
-    // `triangles[e]` to the next corner of its triangle.
-    let boundary: Vec<bool> = (0..3 * num_faces)
-        .map(|e| {
-            let twin = tri.halfedges[e];
-            kept[e / 3] && (twin == delaunator::EMPTY || !kept[twin / 3])
-        })
-        .collect();
-    let edges: Vec<[Xy; 2]> = (0..3 * num_faces)
-        .filter(|&e| boundary[e])
-        .map(|e| [corner(e), corner(delaunator::next_halfedge(e))])
-        .collect();
+    let shape = Boundary::new(points, alpha_m)?;
     // Every vertex delaunator kept is a corner of some triangle.
-    let mut used = vec![false; vertices.len()];
-    for &v in &tri.triangles {
+    let mut used = vec![false; shape.vertices.len()];
+    for &v in &shape.tri.triangles {
         used[v] = true;
     }
-    let num_loops = count_loops(&tri, &boundary, vertices.len());
     Ok(ConcaveHull {
-        edges,
-        num_loops,
-        num_triangles: num_faces,
-        num_kept_triangles: num_kept,
+        edges: shape.edges(),
+        num_loops: count_loops(&shape.tri, &shape.boundary, shape.vertices.len()),
+        num_triangles: shape.tri.len(),
+        num_kept_triangles: shape.num_kept,
         num_vertices: used.iter().filter(|&&u| u).count(),
     })
+}
+
+/// The boundary edges of [`alpha_shape`] alone (the same edges in the same order), for
+/// callers that need neither the counts nor the loops (the virtual views).
+///
+/// # Errors
+/// As [`alpha_shape`].
+pub fn alpha_edges(points: &[Xy], alpha_m: f64) -> Result<Vec<[Xy; 2]>, HullFailure> {
+    Ok(Boundary::new(points, alpha_m)?.edges())
+}
+
+/// The triangulation of an alpha shape and which half-edges bound it.
+struct Boundary {
+    vertices: Vec<delaunator::Point>,
+    tri: delaunator::Triangulation,
+    /// Half-edges of kept triangles whose twin's triangle is not kept (or that lie on the
+    /// convex hull). Half-edge e runs from vertex `triangles[e]` to the next corner of its
+    /// triangle.
+    boundary: Vec<bool>,
+    /// Triangles kept (circumradius ≤ alpha).
+    num_kept: usize,
+}
+
+impl Boundary {
+    fn new(points: &[Xy], alpha_m: f64) -> Result<Boundary, HullFailure> {
+        if let Some(v) = points
+            .iter()
+            .flatten()
+            .find(|v| !(v.abs() <= MAX_COORDINATE))
+        {
+            return Err(HullFailure::Triangulation(format!(
+                "coordinate {v} is not finite or beyond ±{MAX_COORDINATE:e} m"
+            )));
+        }
+        let vertices = distinct(points);
+        let tri = delaunator::triangulate(&vertices);
+        let corner = |e: usize| {
+            let p = &vertices[tri.triangles[e]];
+            [p.x, p.y]
+        };
+        let kept: Vec<bool> = (0..tri.len())
+            .map(|t| circumradius(corner(3 * t), corner(3 * t + 1), corner(3 * t + 2)) <= alpha_m)
+            .collect();
+        let num_kept = kept.iter().filter(|&&k| k).count();
+        if num_kept == 0 {
+            return Err(HullFailure::NoArea);
+        }
+        let boundary: Vec<bool> = (0..tri.halfedges.len())
+            .map(|e| {
+                let twin = tri.halfedges[e];
+                kept[e / 3] && (twin == delaunator::EMPTY || !kept[twin / 3])
+            })
+            .collect();
+        Ok(Boundary {
+            vertices,
+            tri,
+            boundary,
+            num_kept,
+        })
+    }
+
+    /// The boundary half-edges as segments, in half-edge order.
+    fn edges(&self) -> Vec<[Xy; 2]> {
+        let corner = |e: usize| {
+            let p = &self.vertices[self.tri.triangles[e]];
+            [p.x, p.y]
+        };
+        (0..self.boundary.len())
+            .filter(|&e| self.boundary[e])
+            .map(|e| [corner(e), corner(delaunator::next_halfedge(e))])
+            .collect()
+    }
 }
 
 /// `points` without exact duplicates (−0 equal to +0), first occurrences in

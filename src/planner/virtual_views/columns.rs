@@ -23,8 +23,9 @@ pub(super) struct ViewColumns {
     by_y: Vec<u32>,
     /// The inverse of `by_y`: the position of each input index.
     position: Vec<u32>,
-    /// p − O_c per point, world frame, metres.
-    offsets: Vec<Vector3>,
+    /// p − O_c per point, world frame, metres: its x, y and z components, each a column (so
+    /// that a view's coordinates are computed two points an instruction).
+    offsets: [Vec<f64>; 3],
     /// Object-frame y = Y·(p − O_c) per point, metres: every view's y.
     ys: Vec<f64>,
     /// The thinning's rows, when the thinning runs (`Some` unless its cell is not positive or
@@ -77,10 +78,11 @@ impl ViewColumns {
         for (k, &i) in by_y.iter().enumerate() {
             position[i as usize] = k as u32;
         }
-        let offsets: Vec<Vector3> = by_y
-            .iter()
-            .map(|&i| points_in_world[i as usize] - origin_in_world)
-            .collect();
+        let offsets = [0, 1, 2].map(|c| {
+            by_y.iter()
+                .map(|&i| points_in_world[i as usize][c] - origin_in_world[c])
+                .collect::<Vec<f64>>()
+        });
         let ys: Vec<f64> = by_y.iter().map(|&i| ys_in_input[i as usize]).collect();
         let rows = (hull_grid_m > 0.0 && ys.len() >= 64).then(|| {
             // `thin_projection`'s y extent, in its order of evaluation (input order).
@@ -134,9 +136,21 @@ impl ViewColumns {
 
     /// The object-frame coordinate along `axis_in_world` (a view's X or Z) of every point,
     /// metres, in the columns' order (ascending y): `axis · (p − O_c)`, as
-    /// `ObjectFrame::to_object`.
+    /// `ObjectFrame::to_object` (nalgebra's `dot`: a·d = (a_x d_x + a_y d_y) + a_z d_z).
     pub(super) fn along(&self, axis_in_world: &Vector3) -> Vec<f64> {
-        self.offsets.iter().map(|d| axis_in_world.dot(d)).collect()
+        let [dx, dy, dz] = &self.offsets;
+        let a = axis_in_world;
+        dx.iter()
+            .zip(dy)
+            .zip(dz)
+            .map(|((x, y), z)| a.x * x + a.y * y + a.z * z)
+            .collect()
+    }
+
+    /// `axis · (p − O_c)` of the point at position `k`, as [`along`](Self::along).
+    fn along_at(&self, axis_in_world: &Vector3, k: usize) -> f64 {
+        let a = axis_in_world;
+        a.x * self.offsets[0][k] + a.y * self.offsets[1][k] + a.z * self.offsets[2][k]
     }
 
     /// `concave_hull::thin_projection` of the view's projection (x = `xs` from
@@ -246,7 +260,11 @@ impl ViewColumns {
             }
             occupied.clear();
             // The row's kept points in position order (ascending y, then input order).
-            for (w, word) in marks.iter_mut().enumerate().take((end - start).div_ceil(64)) {
+            for (w, word) in marks
+                .iter_mut()
+                .enumerate()
+                .take((end - start).div_ceil(64))
+            {
                 let mut bits = std::mem::take(word);
                 while bits != 0 {
                     let k = start + w * 64 + bits.trailing_zeros() as usize;
@@ -322,7 +340,7 @@ impl ViewColumns {
             ] {
                 ids.drain(|i| {
                     *num += 1;
-                    *sum += z_in_world.dot(&self.offsets[self.position[i as usize] as usize]);
+                    *sum += self.along_at(z_in_world, self.position[i as usize] as usize);
                 });
             }
         }

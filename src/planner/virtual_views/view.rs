@@ -160,13 +160,12 @@ pub(super) fn plan_view(input: &SharedViewInput<'_>, viewpoint: &VirtualViewpoin
     // boundary edges of the thinned projection, which the thinning gives without the
     // interior points that cannot change them.
     let projected = input.columns.thin(&xs, params.hull_alpha_m);
-    let Ok(hull) = concave_hull::alpha_shape(&projected, params.hull_alpha_m) else {
+    let Ok(edges) = concave_hull::alpha_edges(&projected, params.hull_alpha_m) else {
         view.failure = Some(FailureReason::NoContour);
         return view;
     };
     // Step 5, eq. (4).
-    let Ok(zone) = graspable_zone::scan(&hull.edges, params.scan_step_m, params.gripper_range_m)
-    else {
+    let Ok(zone) = graspable_zone::scan(&edges, params.scan_step_m, params.gripper_range_m) else {
         view.failure = Some(FailureReason::TooWide);
         return view;
     };
