@@ -249,12 +249,12 @@ impl ViewColumns {
                 marks[k / 64] |= 1 << (k % 64);
                 best[ix].0 = usize::MAX;
             }
-            if let (Some(l), Some(good)) = (&lattice, &mut good) {
-                if iy % 2 == 0 {
-                    for &ix in &occupied {
-                        if ix % 2 == 0 && best[ix].1 < l.max_d2 {
-                            good[(iy / 2) * l.cols + ix / 2] = true;
-                        }
+            if let (Some(l), Some(good)) = (&lattice, &mut good)
+                && iy % 2 == 0
+            {
+                for &ix in &occupied {
+                    if ix % 2 == 0 && best[ix].1 < l.max_d2 {
+                        good[(iy / 2) * l.cols + ix / 2] = true;
                     }
                 }
             }
