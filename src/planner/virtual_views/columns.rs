@@ -63,17 +63,16 @@ impl ViewColumns {
             .map(|p| y_in_world.dot(&(p - origin_in_world)))
             .collect();
         // Ascending (y, index), y compared as numbers (−0 = +0, as `thin_projection`'s keys
-        // compare them): the integer key of `total_cmp` of y + 0 (which is +0 for −0).
-        let mut keyed: Vec<(i64, u32)> = ys_in_input
+        // compare them): the integer key of `total_cmp` of y + 0 (which is +0 for −0), its
+        // sign bit flipped so that unsigned order is that signed order.
+        let keys: Vec<u64> = ys_in_input
             .iter()
-            .enumerate()
-            .map(|(i, y)| {
+            .map(|y| {
                 let b = (y + 0.0).to_bits() as i64;
-                (b ^ ((((b >> 63) as u64) >> 1) as i64), i as u32)
+                ((b ^ ((((b >> 63) as u64) >> 1) as i64)) as u64) ^ (1 << 63)
             })
             .collect();
-        keyed.sort_unstable();
-        let by_y: Vec<u32> = keyed.into_iter().map(|(_, i)| i).collect();
+        let by_y = order_by_key(&keys);
         let mut position = vec![0u32; by_y.len()];
         for (k, &i) in by_y.iter().enumerate() {
             position[i as usize] = k as u32;
@@ -348,6 +347,35 @@ impl ViewColumns {
     }
 }
 
+/// The indices of `keys` in ascending order of key, equal keys in ascending index: a stable
+/// least-significant-digit radix sort, a byte a pass (a pass whose byte is the same in every
+/// key is skipped).
+fn order_by_key(keys: &[u64]) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..keys.len() as u32).collect();
+    let mut next = vec![0u32; keys.len()];
+    for shift in (0..64).step_by(8) {
+        let byte = |i: u32| (keys[i as usize] >> shift) as usize & 255;
+        let mut start = [0usize; 256];
+        for &i in &order {
+            start[byte(i)] += 1;
+        }
+        if start.contains(&keys.len()) {
+            continue;
+        }
+        let mut sum = 0;
+        for c in start.iter_mut() {
+            (*c, sum) = (sum, sum + *c);
+        }
+        for &i in &order {
+            let b = byte(i);
+            next[start[b]] = i;
+            start[b] += 1;
+        }
+        std::mem::swap(&mut order, &mut next);
+    }
+    order
+}
+
 /// A set of point indices below a bound, as bits; taken out in ascending order.
 struct InputBits {
     words: Vec<u64>,
@@ -521,6 +549,20 @@ mod tests {
         let mut e = edges.to_vec();
         e.sort_by(|p, q| p.partial_cmp(q).expect("finite"));
         e
+    }
+
+    #[test]
+    fn radix_order_is_the_sorted_order() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        // Few distinct high bytes (skipped passes), ties, and the extremes.
+        let mut keys: Vec<u64> = (0..5000)
+            .map(|_| (1 << 63) | rng.random_range(0..1u64 << 20) << 3)
+            .collect();
+        keys.extend([0, u64::MAX, 1 << 63, 0, u64::MAX]);
+        let mut expected: Vec<u32> = (0..keys.len() as u32).collect();
+        expected.sort_by_key(|&i| (keys[i as usize], i));
+        assert_eq!(order_by_key(&keys), expected);
+        assert_eq!(order_by_key(&[]), Vec::<u32>::new());
     }
 
     #[test]
