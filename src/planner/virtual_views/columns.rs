@@ -7,7 +7,9 @@
 //! [`ViewColumns::thin`] and [`ViewColumns::contact_sums`] give, bit for bit, what
 //! `concave_hull::thin_projection` and `ContactSums::new` give on the view's object-frame
 //! points (the tests below check both against them): the same arithmetic on the same values,
-//! only with the view-invariant part done once and the points visited in order of y.
+//! only with the view-invariant part done once and the points visited in order of y. The
+//! thinning then leaves out the interior points that cannot change the view's alpha shape
+//! ([`Lattice`]; the test checks the boundary edges are the same).
 
 use crate::geom::{Point3, Vector3};
 use crate::planner::concave_hull::Xy;
