@@ -7,7 +7,9 @@
 //! [`ViewColumns::thin`] and [`ViewColumns::contact_sums`] give, bit for bit, what
 //! `concave_hull::thin_projection` and `ContactSums::new` give on the view's object-frame
 //! points (the tests below check both against them): the same arithmetic on the same values,
-//! only with the view-invariant part done once and the points visited in order of y.
+//! only with the view-invariant part done once and the points visited in order of y. The
+//! thinning then leaves out the interior points that cannot change the view's alpha shape
+//! ([`Lattice`]; the test checks the boundary edges are the same).
 
 use crate::geom::{Point3, Vector3};
 use crate::planner::concave_hull::Xy;
@@ -21,8 +23,11 @@ pub(super) struct ViewColumns {
     /// Point indices (input order) in ascending object-frame y (as numbers; ties: ascending
     /// index). Every column below is in this order.
     by_y: Vec<u32>,
-    /// p − O_c per point, world frame, metres.
-    offsets: Vec<Vector3>,
+    /// The inverse of `by_y`: the position of each input index.
+    position: Vec<u32>,
+    /// p − O_c per point, world frame, metres: its x, y and z components, each a column (so
+    /// that a view's coordinates are computed two points an instruction).
+    offsets: [Vec<f64>; 3],
     /// Object-frame y = Y·(p − O_c) per point, metres: every view's y.
     ys: Vec<f64>,
     /// The thinning's rows, when the thinning runs (`Some` unless its cell is not positive or
@@ -60,21 +65,25 @@ impl ViewColumns {
             .map(|p| y_in_world.dot(&(p - origin_in_world)))
             .collect();
         // Ascending (y, index), y compared as numbers (−0 = +0, as `thin_projection`'s keys
-        // compare them): the integer key of `total_cmp` of y + 0 (which is +0 for −0).
-        let mut keyed: Vec<(i64, u32)> = ys_in_input
+        // compare them): the integer key of `total_cmp` of y + 0 (which is +0 for −0), its
+        // sign bit flipped so that unsigned order is that signed order.
+        let keys: Vec<u64> = ys_in_input
             .iter()
-            .enumerate()
-            .map(|(i, y)| {
+            .map(|y| {
                 let b = (y + 0.0).to_bits() as i64;
-                (b ^ ((((b >> 63) as u64) >> 1) as i64), i as u32)
+                ((b ^ ((((b >> 63) as u64) >> 1) as i64)) as u64) ^ (1 << 63)
             })
             .collect();
-        keyed.sort_unstable();
-        let by_y: Vec<u32> = keyed.into_iter().map(|(_, i)| i).collect();
-        let offsets: Vec<Vector3> = by_y
-            .iter()
-            .map(|&i| points_in_world[i as usize] - origin_in_world)
-            .collect();
+        let by_y = order_by_key(&keys);
+        let mut position = vec![0u32; by_y.len()];
+        for (k, &i) in by_y.iter().enumerate() {
+            position[i as usize] = k as u32;
+        }
+        let offsets = [0, 1, 2].map(|c| {
+            by_y.iter()
+                .map(|&i| points_in_world[i as usize][c] - origin_in_world[c])
+                .collect::<Vec<f64>>()
+        });
         let ys: Vec<f64> = by_y.iter().map(|&i| ys_in_input[i as usize]).collect();
         let rows = (hull_grid_m > 0.0 && ys.len() >= 64).then(|| {
             // `thin_projection`'s y extent, in its order of evaluation (input order).
@@ -114,6 +123,7 @@ impl ViewColumns {
         ViewColumns {
             y_in_world: *y_in_world,
             by_y,
+            position,
             offsets,
             ys,
             rows,
@@ -127,9 +137,21 @@ impl ViewColumns {
 
     /// The object-frame coordinate along `axis_in_world` (a view's X or Z) of every point,
     /// metres, in the columns' order (ascending y): `axis · (p − O_c)`, as
-    /// `ObjectFrame::to_object`.
+    /// `ObjectFrame::to_object` (nalgebra's `dot`: a·d = (a_x d_x + a_y d_y) + a_z d_z).
     pub(super) fn along(&self, axis_in_world: &Vector3) -> Vec<f64> {
-        self.offsets.iter().map(|d| axis_in_world.dot(d)).collect()
+        let [dx, dy, dz] = &self.offsets;
+        let a = axis_in_world;
+        dx.iter()
+            .zip(dy)
+            .zip(dz)
+            .map(|((x, y), z)| a.x * x + a.y * y + a.z * z)
+            .collect()
+    }
+
+    /// `axis · (p − O_c)` of the point at position `k`, as [`along`](Self::along).
+    fn along_at(&self, axis_in_world: &Vector3, k: usize) -> f64 {
+        let a = axis_in_world;
+        a.x * self.offsets[0][k] + a.y * self.offsets[1][k] + a.z * self.offsets[2][k]
     }
 
     /// `concave_hull::thin_projection` of the view's projection (x = `xs` from
@@ -137,7 +159,12 @@ impl ViewColumns {
     /// point nearest the centre (ties: smaller x, then y), each row of cells its leftmost and
     /// rightmost points, output in (y, x) order; every point, in input order, when the grid
     /// would be too large.
-    pub(super) fn thin(&self, xs: &[f64]) -> Vec<Xy> {
+    ///
+    /// With `hull_alpha_m` > 0 it then leaves out the interior points that cannot change the
+    /// alpha shape of that radius ([`Lattice`]): `concave_hull::alpha_shape` of the result
+    /// has the same boundary edges (the same directed segments, in another order), which is
+    /// all the views use of it. `hull_alpha_m` = 0 leaves none out.
+    pub(super) fn thin(&self, xs: &[f64], hull_alpha_m: f64) -> Vec<Xy> {
         let n = xs.len();
         let all = || {
             let mut out = vec![[0.0; 2]; n];
@@ -167,34 +194,42 @@ impl ViewColumns {
             return all();
         }
         let nx = nx as usize;
+        let num_rows = rows.row_start.len() - 1;
         let last_ix = nx as i64 - 1;
         let inv = 1.0 / rows.cell_m;
+        let lattice = Lattice::new(rows.cell_m, hull_alpha_m, nx, num_rows);
+        let mut good = lattice.as_ref().map(|l| vec![false; l.cols * l.rows]);
+        // fx ≥ 0: truncation is floor; through i64 (one instruction each way).
+        let cell_of = |x: f64| (((x - min) * inv) as i64).min(last_ix);
         // Per cell of the current row: the kept point (position k), its d² and x; the cells
-        // the row occupies; the row's kept positions.
+        // the row occupies; the row's kept positions as bits (from the row's start).
         let mut best: Vec<(usize, f64, f64)> = vec![(usize::MAX, 0.0, 0.0); nx];
         let mut occupied: Vec<usize> = Vec::with_capacity(nx);
-        let mut kept: Vec<usize> = Vec::with_capacity(nx + 2);
+        let longest = rows.row_start.windows(2).map(|r| r[1] - r[0]).max();
+        let mut marks = vec![0u64; longest.unwrap_or(0).div_ceil(64)];
         let mut out: Vec<Xy> = Vec::new();
-        for run in rows.row_start.windows(2) {
+        // The cell (ix, iy) of each point of `out`, when points may be left out.
+        let mut cells: Vec<(u32, u32)> = Vec::new();
+        for (iy, run) in rows.row_start.windows(2).enumerate() {
             let (start, end) = (run[0], run[1]);
             if start == end {
                 continue;
             }
             // The row's points come in ascending y, then input order, so of two with equal x
             // (equal d² and x in a cell) the first has the smaller (x, y), or equal ones and
-            // the earlier index: the strict comparisons below keep the point that
-            // `thin_projection`'s keys (d², x, y), (x, y) and (x, −y) keep.
-            let (mut row_min, mut row_max) = (start, start);
-            let (mut x_min, mut x_max) = (xs[start], xs[start]);
+            // the earlier index: the strict comparisons below, and the first of the row's
+            // smallest and largest x, keep the point that `thin_projection`'s keys (d², x, y),
+            // (x, y) and (x, −y) keep.
+            let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
             // Indexed by position k (the cells keep it): in this build ~10 % fewer
             // instructions than zipped or enumerated slices (callgrind).
             #[allow(clippy::needless_range_loop)]
             for k in start..end {
                 let x = xs[k];
-                let fx = (x - min) * inv;
-                let ix = (fx as i64).min(last_ix) as usize;
-                let dx = fx - ix as f64 - 0.5;
+                let ix = cell_of(x);
+                let dx = (x - min) * inv - ix as f64 - 0.5;
                 let d2 = dx * dx + rows.dy2[k];
+                let ix = ix as usize;
                 let cell = &mut best[ix];
                 if cell.0 == usize::MAX {
                     occupied.push(ix);
@@ -202,25 +237,54 @@ impl ViewColumns {
                 } else if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
                     *cell = (k, d2, x);
                 }
-                if x < x_min {
-                    (row_min, x_min) = (k, x);
-                }
-                if x > x_max {
-                    (row_max, x_max) = (k, x);
-                }
+                x_min = if x < x_min { x } else { x_min };
+                x_max = if x > x_max { x } else { x_max };
             }
-            // The row's kept points in position order (ascending y, then input order).
-            kept.clear();
+            let row = &xs[start..end];
+            let first = |v: f64| row.iter().position(|&x| x == v).unwrap_or(0);
+            for k in [first(x_min), first(x_max)] {
+                marks[k / 64] |= 1 << (k % 64);
+            }
             for &ix in &occupied {
-                kept.push(best[ix].0);
+                let k = best[ix].0 - start;
+                marks[k / 64] |= 1 << (k % 64);
                 best[ix].0 = usize::MAX;
             }
+            if let (Some(l), Some(good)) = (&lattice, &mut good)
+                && iy % 2 == 0
+            {
+                for &ix in &occupied {
+                    if ix % 2 == 0 && best[ix].1 < l.max_d2 {
+                        good[(iy / 2) * l.cols + ix / 2] = true;
+                    }
+                }
+            }
             occupied.clear();
-            kept.push(row_min);
-            kept.push(row_max);
-            kept.sort_unstable();
-            kept.dedup();
-            out.extend(kept.iter().map(|&k| [xs[k], self.ys[k]]));
+            // The row's kept points in position order (ascending y, then input order).
+            for (w, word) in marks
+                .iter_mut()
+                .enumerate()
+                .take((end - start).div_ceil(64))
+            {
+                let mut bits = std::mem::take(word);
+                while bits != 0 {
+                    let k = start + w * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    out.push([xs[k], self.ys[k]]);
+                    if lattice.is_some() {
+                        cells.push((cell_of(xs[k]) as u32, iy as u32));
+                    }
+                }
+            }
+        }
+        if let (Some(l), Some(good)) = (&lattice, &good) {
+            let inside = l.interior(good);
+            let mut i = 0;
+            out.retain(|_| {
+                let (ix, iy) = cells[i];
+                i += 1;
+                !inside(ix as usize, iy as usize)
+            });
         }
         // Already in y order; `thin_projection` sorts by (y, x) with `total_cmp`: order each
         // run of equal y (as numbers: −0 and +0 together) that way.
@@ -252,9 +316,10 @@ impl ViewColumns {
         // A point's scanline is the one whose n is `((y − y_min) / Δy).round()`, a
         // non-decreasing function of y: each scanline's points are a run of the columns.
         let n_of = |y: f64| ((y - zone.y_min) / zone.step).round();
-        // (input index, position) of the contact points of one side of one scanline.
-        let mut left: Vec<(u32, u32)> = Vec::new();
-        let mut right: Vec<(u32, u32)> = Vec::new();
+        // The contact points of one side of one scanline as bits by input index, so that they
+        // are summed in input order; the range of words set.
+        let mut left = InputBits::new(xs.len());
+        let mut right = InputBits::new(xs.len());
         for (slot, line) in zone.scanlines.iter().enumerate() {
             if !line.graspable {
                 continue;
@@ -262,28 +327,188 @@ impl ViewColumns {
             let n = line.n as f64;
             let lo = self.ys.partition_point(|&y| n_of(y) < n);
             let hi = lo + self.ys[lo..].partition_point(|&y| n_of(y) <= n);
-            left.clear();
-            right.clear();
             for (k, &x) in xs.iter().enumerate().take(hi).skip(lo) {
                 let (to_left, to_right) = ((x - line.left).abs(), (x - line.right).abs());
                 if to_left <= band_m && to_left < to_right {
-                    left.push((self.by_y[k], k as u32));
+                    left.insert(self.by_y[k]);
                 } else if to_right <= band_m && to_right < to_left {
-                    right.push((self.by_y[k], k as u32));
+                    right.insert(self.by_y[k]);
                 }
             }
             for (ids, num, sum) in [
                 (&mut left, &mut s.num_left[slot], &mut s.sum_z_left[slot]),
                 (&mut right, &mut s.num_right[slot], &mut s.sum_z_right[slot]),
             ] {
-                ids.sort_unstable();
-                *num = ids.len();
-                for &(_, k) in ids.iter() {
-                    *sum += z_in_world.dot(&self.offsets[k as usize]);
-                }
+                ids.drain(|i| {
+                    *num += 1;
+                    *sum += self.along_at(z_in_world, self.position[i as usize] as usize);
+                });
             }
         }
         s
+    }
+}
+
+/// The indices of `keys` in ascending order of key, equal keys in ascending index: a stable
+/// least-significant-digit radix sort, a byte a pass (a pass whose byte is the same in every
+/// key is skipped).
+fn order_by_key(keys: &[u64]) -> Vec<u32> {
+    let mut order: Vec<u32> = (0..keys.len() as u32).collect();
+    let mut next = vec![0u32; keys.len()];
+    for shift in (0..64).step_by(8) {
+        let byte = |i: u32| (keys[i as usize] >> shift) as usize & 255;
+        let mut start = [0usize; 256];
+        for &i in &order {
+            start[byte(i)] += 1;
+        }
+        if start.contains(&keys.len()) {
+            continue;
+        }
+        let mut sum = 0;
+        for c in start.iter_mut() {
+            (*c, sum) = (sum, sum + *c);
+        }
+        for &i in &order {
+            let b = byte(i);
+            next[start[b]] = i;
+            start[b] += 1;
+        }
+        std::mem::swap(&mut order, &mut next);
+    }
+    order
+}
+
+/// A set of point indices below a bound, as bits; taken out in ascending order.
+struct InputBits {
+    words: Vec<u64>,
+    /// Words `lo..hi` may hold bits.
+    lo: usize,
+    hi: usize,
+}
+
+impl InputBits {
+    /// The empty set of indices below `n`.
+    fn new(n: usize) -> InputBits {
+        InputBits {
+            words: vec![0; n.div_ceil(64)],
+            lo: usize::MAX,
+            hi: 0,
+        }
+    }
+
+    fn insert(&mut self, i: u32) {
+        let w = i as usize / 64;
+        self.words[w] |= 1 << (i % 64);
+        self.lo = self.lo.min(w);
+        self.hi = self.hi.max(w + 1);
+    }
+
+    /// Calls `f` on every index in ascending order and empties the set.
+    fn drain(&mut self, mut f: impl FnMut(u32)) {
+        for w in self.lo..self.hi {
+            let mut bits = std::mem::take(&mut self.words[w]);
+            while bits != 0 {
+                f((w * 64) as u32 + bits.trailing_zeros());
+                bits &= bits - 1;
+            }
+        }
+        (self.lo, self.hi) = (usize::MAX, 0);
+    }
+}
+
+/// Relative margin on the alpha radius and the lattice's reach: far above the rounding of the
+/// circumradii, the cell offsets and the grid (about 1e-15 relative), far below anything that
+/// changes which points are left out in practice.
+const LATTICE_MARGIN: f64 = 1e-6;
+
+/// Which points of a view's thinned projection the alpha shape of radius α cannot need
+/// (README "Two cameras and virtual viewpoints", speed).
+///
+/// Let P be the thinned points, Q ⊂ P those kept and r0 = α(1 − margin). If every disk of
+/// radius at least r0 whose closure holds a left-out point holds a point of Q inside, the
+/// Delaunay triangles of P and of Q with circumradius ≥ r0 are the same triangles (such a
+/// triangle of either has a circumdisk empty of P: a left-out point on or in it would put a
+/// point of Q inside), no left-out point is on the convex hull, and so the boundary edges of
+/// the alpha shape (edges between a kept triangle and one of circumradius > α, or the outside)
+/// are the same directed segments; every triangle of circumradius < r0 is kept in both.
+///
+/// The kept points that ensure it: the cells with even column and even row (ix, iy) form a
+/// lattice of pitch 2h (h the grid's cell), whose centres come within h√2 of any point. A
+/// lattice cell is *good* when its kept point lies within r0 − h√2 of the cell's centre, so
+/// within r0 of any point that centre covers. A point in a cell off the lattice is left out
+/// when every lattice cell within `reach` cells of its own is good and inside the grid: any
+/// disk of radius r0 touching it has its centre within h√2 of such a lattice centre. Lattice
+/// cells keep their points. Needs α > h√2 (default: h = 5 mm, α = 10 mm, reach 3 cells).
+struct Lattice {
+    /// Half-width of the window of lattice cells a left-out point needs, cells.
+    reach: usize,
+    /// Largest squared distance of a good lattice cell's point from its centre, cells².
+    max_d2: f64,
+    /// Lattice cells per lattice row and lattice rows.
+    cols: usize,
+    rows: usize,
+    /// The grid's columns and rows, cells.
+    nx: usize,
+    ny: usize,
+}
+
+impl Lattice {
+    /// The lattice of an `nx` × `ny` grid of `cell_m` for an alpha shape of `alpha_m`, metres;
+    /// `None` when α ≤ h√2 (nothing can be left out this way).
+    fn new(cell_m: f64, alpha_m: f64, nx: usize, ny: usize) -> Option<Lattice> {
+        let r0 = alpha_m * (1.0 - LATTICE_MARGIN);
+        let cover = cell_m * std::f64::consts::SQRT_2;
+        let slack = (r0 - cover) / cell_m * (1.0 - LATTICE_MARGIN);
+        if !(slack > 0.0) {
+            return None;
+        }
+        let reach = ((r0 + cover) / cell_m + 0.5 + LATTICE_MARGIN).floor();
+        if !(reach < (nx.max(ny)) as f64) {
+            return None;
+        }
+        Some(Lattice {
+            reach: reach as usize,
+            max_d2: slack * slack,
+            cols: nx.div_ceil(2),
+            rows: ny.div_ceil(2),
+            nx,
+            ny,
+        })
+    }
+
+    /// Whether the point in cell (ix, iy) can be left out, given which lattice cells are
+    /// good (`good[(iy / 2) · cols + ix / 2]` for even ix, iy).
+    fn interior(&self, good: &[bool]) -> impl Fn(usize, usize) -> bool {
+        // Summed-area table of the good lattice cells: `sum[b · (cols + 1) + a]` counts those
+        // in lattice columns < a and rows < b.
+        let w = self.cols + 1;
+        let mut sum = vec![0u32; w * (self.rows + 1)];
+        for b in 0..self.rows {
+            let mut row = 0;
+            for a in 0..self.cols {
+                row += u32::from(good[b * self.cols + a]);
+                sum[(b + 1) * w + a + 1] = sum[b * w + a + 1] + row;
+            }
+        }
+        let (reach, nx, ny) = (self.reach, self.nx, self.ny);
+        move |ix, iy| {
+            if (ix % 2 == 0 && iy % 2 == 0)
+                || ix < reach
+                || iy < reach
+                || ix + reach >= nx
+                || iy + reach >= ny
+            {
+                return false;
+            }
+            // Lattice columns a0..=a1 and rows b0..=b1 of the window.
+            let (a0, a1) = ((ix - reach).div_ceil(2), (ix + reach) / 2);
+            let (b0, b1) = ((iy - reach).div_ceil(2), (iy + reach) / 2);
+            let count = (a1 + 1 - a0) * (b1 + 1 - b0);
+            let found = sum[(b1 + 1) * w + a1 + 1] + sum[b0 * w + a0]
+                - sum[b0 * w + a1 + 1]
+                - sum[(b1 + 1) * w + a0];
+            found as usize == count
+        }
     }
 }
 
@@ -321,6 +546,27 @@ mod tests {
         pts
     }
 
+    /// Directed edges in a canonical order.
+    fn sorted(edges: &[[Xy; 2]]) -> Vec<[Xy; 2]> {
+        let mut e = edges.to_vec();
+        e.sort_by(|p, q| p.partial_cmp(q).expect("finite"));
+        e
+    }
+
+    #[test]
+    fn radix_order_is_the_sorted_order() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        // Few distinct high bytes (skipped passes), ties, and the extremes.
+        let mut keys: Vec<u64> = (0..5000)
+            .map(|_| (1 << 63) | rng.random_range(0..1u64 << 20) << 3)
+            .collect();
+        keys.extend([0, u64::MAX, 1 << 63, 0, u64::MAX]);
+        let mut expected: Vec<u32> = (0..keys.len() as u32).collect();
+        expected.sort_by_key(|&i| (keys[i as usize], i));
+        assert_eq!(order_by_key(&keys), expected);
+        assert_eq!(order_by_key(&[]), Vec::<u32>::new());
+    }
+
     #[test]
     fn thinning_and_contact_sums_match_the_single_view_functions_bit_for_bit() {
         for seed in 0..3 {
@@ -343,10 +589,22 @@ mod tests {
                     let xs = cols.along(&frame.x_in_world);
                     let projection: Vec<Xy> = in_object.iter().map(|p| [p.x, p.y]).collect();
                     let thinned = thin_projection(&projection, cell);
-                    assert_eq!(cols.thin(&xs), thinned, "seed {seed} cell {cell} view {k}");
+                    assert_eq!(
+                        cols.thin(&xs, 0.0),
+                        thinned,
+                        "seed {seed} cell {cell} view {k}"
+                    );
                     let Ok(hull) = alpha_shape(&thinned, 0.01) else {
                         continue;
                     };
+                    // Without the interior points the lattice lets go: the same directed
+                    // boundary edges.
+                    let pruned = cols.thin(&xs, 0.01);
+                    let fewer = alpha_shape(&pruned, 0.01).expect("the same area");
+                    assert_eq!(sorted(&fewer.edges), sorted(&hull.edges));
+                    if cell == 0.005 {
+                        assert!(pruned.len() < thinned.len(), "seed {seed} view {k}");
+                    }
                     let zone = scan(&hull.edges, 0.005, 0.085).expect("small");
                     assert!(zone.num_graspable() > 0);
                     assert_eq!(
