@@ -7,7 +7,7 @@
 //! of each (the separating-axis theorem). Every candidate axis gives an upper bound, and
 //! the least over them all is the exact depth, with no iteration and no tolerance. Of the
 //! edge pairs only those whose arcs cross on the Gauss map can give the least
-//! ([`is_minkowski_face`]); trying only those is what keeps the measure cheap. parry merges
+//! ([`minkowski_pair`]); trying only those is what keeps the measure cheap. parry merges
 //! nearly coplanar triangles of a hull into one face with one normal, so across such a face
 //! the Gauss map is approximate and the pruned least can lie a little above the least over
 //! every edge pair: on `experiments/physics_validation.toml` 5 of 560 trials read up to
@@ -20,11 +20,20 @@
 //! separating-axis depth is 0, a point sample of the finger finds no point inside the hull,
 //! and the same query with the two shapes swapped says they are 1.5 mm apart;
 //! `sim::tests::the_depth_of_a_finger_beside_a_wall_piece_is_zero`).
+//!
+//! Cost: a trial asks for the depth of every pair whose manifold is deeper than 0.5 mm, each
+//! step, and a YCB scan's hull has hundreds of vertices and faces. [`DepthCache`] converts
+//! each hull once and places its polytope once per pose; [`Overlap::try_axis`] leaves an
+//! axis as soon as a few vertices prove it cannot lower the least. Both give the bits of
+//! projecting everything (`tests::the_cached_depth_is_the_reference_depth_bit_for_bit`); on
+//! the ten soup-can trials of `physics_validation.toml` (single rig, paper selection) they
+//! cut the trials' instructions from 33.7 to 7.9 billion (callgrind, README "Speed").
 
+#[cfg(test)]
 use rapier3d::parry::shape::Shape;
 use rapier3d::prelude::*;
 
-use crate::geom::{Point3, Vector3};
+use crate::geom::{Isometry3, Point3, Vector3};
 use crate::sim::world::{from_pose, to_vec};
 
 /// An edge of a polytope, world frame: its direction and the outward normals of its two
@@ -33,9 +42,85 @@ use crate::sim::world::{from_pose, to_vec};
 struct Edge {
     dir: Vector3,
     normals: [Vector3; 2],
+    /// `normals[1] × normals[0]`, the normal of the arc's plane ([`minkowski_pair`]).
+    arc: Vector3,
+}
+
+impl Edge {
+    fn new(dir: Vector3, normals: [Vector3; 2]) -> Edge {
+        Edge {
+            dir,
+            normals,
+            arc: normals[1].cross(&normals[0]),
+        }
+    }
+}
+
+/// A convex polyhedron's own frame data as `f64`, built once per collider: its vertices
+/// (the extreme ones first, [`spread_first`]), face normals, and the edges between two
+/// different faces (direction, face indices). parry keeps the edges between coplanar triangles of one face
+/// (both sides name that face): they are no edges of the solid, and their zero-length arc is
+/// never a Minkowski face, so they are left out of `edges`; so is an edge naming a face that
+/// does not exist. A cuboid has none of this (its polytope is built from its half extents).
+#[derive(Default)]
+struct LocalHull {
+    vertices: Vec<Vector3>,
+    normals: Vec<Vector3>,
+    edges: Vec<(Vector3, [usize; 2])>,
+}
+
+impl LocalHull {
+    fn of(c: &rapier3d::parry::shape::ConvexPolyhedron) -> LocalHull {
+        let faces = c.faces().len();
+        LocalHull {
+            vertices: spread_first(c.points().iter().map(|&v| to_vec(v)).collect()),
+            normals: c.faces().iter().map(|f| to_vec(f.normal)).collect(),
+            edges: c
+                .edges()
+                .iter()
+                .map(|e| (e.faces[0] as usize, e.faces[1] as usize, e.dir))
+                .filter(|&(f0, f1, _)| f0 != f1 && f0 < faces && f1 < faces)
+                .map(|(f0, f1, dir)| (to_vec(dir), [f0, f1]))
+                .collect(),
+        }
+    }
+}
+
+/// `vertices` with the extreme ones along the 26 directions of a cube's faces, edges and
+/// corners first (each once), then the others in their order. The early exit of
+/// [`Overlap::try_axis`] needs a high and a low vertex along each axis among the first it
+/// projects; a hull's vertices come in the mesh's order, often a patch at a time. The order
+/// changes no extent (a minimum and a maximum are the same in any order).
+fn spread_first(vertices: Vec<Vector3>) -> Vec<Vector3> {
+    let mut first = Vec::new();
+    for i in -1i8..=1 {
+        for j in -1i8..=1 {
+            for k in -1i8..=1 {
+                let d = Vector3::new(i.into(), j.into(), k.into());
+                if d == Vector3::zeros() {
+                    continue;
+                }
+                let top = (0..vertices.len())
+                    .max_by(|&a, &b| vertices[a].dot(&d).total_cmp(&vertices[b].dot(&d)));
+                if let Some(top) = top
+                    && !first.contains(&top)
+                {
+                    first.push(top);
+                }
+            }
+        }
+    }
+    let rest = (0..vertices.len()).filter(|i| !first.contains(i));
+    first
+        .iter()
+        .copied()
+        .chain(rest)
+        .map(|i| vertices[i])
+        .collect()
 }
 
 /// A convex polytope in the world frame, `f64`: its vertices, face normals and edges.
+#[derive(Default)]
 struct Polytope {
     vertices: Vec<Point3>,
     normals: Vec<Vector3>,
@@ -45,62 +130,63 @@ struct Polytope {
 impl Polytope {
     /// `shape` at `pose` when it is a convex polyhedron or a cuboid (every collider of a
     /// trial is one), else `None`.
+    #[cfg(test)]
     fn of(pose: &Pose, shape: &dyn Shape) -> Option<Polytope> {
-        let iso = from_pose(pose);
-        let world = |v: Vector| iso * Point3::from(to_vec(v));
-        let turn = |v: Vector| iso.rotation * to_vec(v);
+        let mut p = Polytope::default();
         if let Some(c) = shape.as_convex_polyhedron() {
-            let normals: Vec<Vector3> = c.faces().iter().map(|f| turn(f.normal)).collect();
-            // parry keeps the edges between coplanar triangles of one face (both sides name
-            // that face): they are no edges of the solid, and their zero-length arc is
-            // never a Minkowski face, so they are left out here.
-            let edges = c
-                .edges()
-                .iter()
-                .filter(|e| e.faces[0] != e.faces[1])
-                .filter_map(|e| {
-                    let n = |f: u32| normals.get(f as usize).copied();
-                    Some(Edge {
-                        dir: turn(e.dir).try_normalize(1e-12)?,
-                        normals: [n(e.faces[0])?, n(e.faces[1])?],
-                    })
-                })
-                .collect();
-            return Some(Polytope {
-                vertices: c.points().iter().map(|&v| world(v)).collect(),
-                normals,
-                edges,
-            });
+            p.place_hull(&LocalHull::of(c), &from_pose(pose));
+        } else {
+            p.place_cuboid(shape.as_cuboid()?, &from_pose(pose));
         }
-        let b = shape.as_cuboid()?;
+        Some(p)
+    }
+
+    /// Refills `self` with `hull` placed at `iso` (reusing the allocations).
+    fn place_hull(&mut self, hull: &LocalHull, iso: &Isometry3) {
+        self.vertices.clear();
+        self.vertices
+            .extend(hull.vertices.iter().map(|&v| iso * Point3::from(v)));
+        self.normals.clear();
+        self.normals
+            .extend(hull.normals.iter().map(|&n| iso.rotation * n));
+        let normals = &self.normals;
+        self.edges.clear();
+        self.edges
+            .extend(hull.edges.iter().filter_map(|&(dir, [f0, f1])| {
+                Some(Edge::new(
+                    (iso.rotation * dir).try_normalize(1e-12)?,
+                    [normals[f0], normals[f1]],
+                ))
+            }));
+    }
+
+    /// Refills `self` with the box `b` placed at `iso`: 8 vertices, its 3 axes as the face
+    /// normals (a box's extent along `-n` is that along `n`), its 12 edges.
+    fn place_cuboid(&mut self, b: &Cuboid, iso: &Isometry3) {
         let h = b.half_extents;
-        let mut vertices = Vec::with_capacity(8);
+        self.vertices.clear();
         for sx in [-1.0, 1.0] {
             for sy in [-1.0, 1.0] {
                 for sz in [-1.0, 1.0] {
-                    vertices.push(world(Vector::new(sx * h.x, sy * h.y, sz * h.z)));
+                    let v = to_vec(Vector::new(sx * h.x, sy * h.y, sz * h.z));
+                    self.vertices.push(iso * Point3::from(v));
                 }
             }
         }
-        let axes = [Vector::X, Vector::Y, Vector::Z].map(turn);
+        let axes = [Vector::X, Vector::Y, Vector::Z].map(|v| iso.rotation * to_vec(v));
         // The 12 edges: 4 along each axis, between the faces ±(next axis) and ±(last axis).
-        let mut edges = Vec::with_capacity(12);
+        self.edges.clear();
         for i in 0..3 {
             let (j, k) = ((i + 1) % 3, (i + 2) % 3);
             for sj in [-1.0, 1.0] {
                 for sk in [-1.0, 1.0] {
-                    edges.push(Edge {
-                        dir: axes[i],
-                        normals: [axes[j] * sj, axes[k] * sk],
-                    });
+                    self.edges
+                        .push(Edge::new(axes[i], [axes[j] * sj, axes[k] * sk]));
                 }
             }
         }
-        Some(Polytope {
-            vertices,
-            normals: axes.to_vec(),
-            edges,
-        })
+        self.normals.clear();
+        self.normals.extend(axes);
     }
 
     /// The interval of the vertices' projections on `d`.
@@ -114,54 +200,137 @@ impl Polytope {
     }
 }
 
-/// Whether the arcs `a`–`b` and `c`–`d` of the Gauss map cross: then the two edges' cross
-/// product is the normal of a face of the Minkowski difference, and only those edge pairs
-/// can give the least overlap (D. Gregorius, "The Separating Axis Test between Convex
-/// Polyhedra", GDC 2013). `c`, `d` are the second edge's face normals already negated.
-fn is_minkowski_face(a: &Vector3, b: &Vector3, c: &Vector3, d: &Vector3) -> bool {
-    let bxa = b.cross(a);
-    let dxc = d.cross(c);
-    let cba = c.dot(&bxa);
-    let dba = d.dot(&bxa);
-    let adc = a.dot(&dxc);
-    let bdc = b.dot(&dxc);
-    cba * dba < 0.0 && adc * bdc < 0.0 && cba * bdc > 0.0
+/// Whether the arc of edge `ea` and the arc of edge `eb` negated cross on the Gauss map:
+/// then the two edges' cross product is the normal of a face of the Minkowski difference,
+/// and only those edge pairs can give the least overlap (D. Gregorius, "The Separating Axis
+/// Test between Convex Polyhedra", GDC 2013).
+///
+/// With `a`, `b` the normals of `ea`, and `c`, `d` those of `eb` negated, the arcs cross when
+/// `(c·(b×a)) (d·(b×a)) < 0`, `(a·(d×c)) (b·(d×c)) < 0` and `(c·(b×a)) (b·(d×c)) > 0`. Here
+/// `b×a` and `d×c` are the edges' `arc`s (`(−m₁)×(−m₀) = m₁×m₀` exactly), and the negations
+/// of `c` and `d` are taken out of the products (exact in floating point), so each pair
+/// costs four dot products.
+fn minkowski_pair(ea: &Edge, eb: &Edge) -> bool {
+    let [a, b] = &ea.normals;
+    let [m0, m1] = &eb.normals;
+    // c·(b×a) = −m0·(b×a), d·(b×a) = −m1·(b×a): their product is m0·(b×a) m1·(b×a).
+    let m0a = m0.dot(&ea.arc);
+    let m1a = m1.dot(&ea.arc);
+    // The second edge's dot products only when the first test passes.
+    m0a * m1a < 0.0 && {
+        let adc = a.dot(&eb.arc);
+        let bdc = b.dot(&eb.arc);
+        // (c·(b×a)) (b·(d×c)) > 0 ⇔ (m0·(b×a)) (b·(d×c)) < 0.
+        adc * bdc < 0.0 && m0a * bdc < 0.0
+    }
 }
 
-/// The least overlap of `a` and `b` over the candidate axes: the face normals of either,
-/// and the cross products of the edge pairs `pair` accepts; 0 when some axis separates.
-fn least_overlap(a: &Polytope, b: &Polytope, pair: impl Fn(&Edge, &Edge) -> bool) -> f64 {
-    let mut least = f64::INFINITY;
-    let mut try_axis = |d: Vector3| {
+/// Vertices of the larger polytope projected between two checks of the early exit of
+/// [`Overlap::try_axis`].
+const EXIT_CHECK_EVERY: usize = 8;
+
+/// The least overlap over the axes tried so far (the state of [`least_overlap`]).
+struct Overlap<'a> {
+    a: &'a Polytope,
+    b: &'a Polytope,
+    /// Whether `a` has fewer vertices than `b`: its extent is computed whole, and the
+    /// other's vertices are projected with the early exit.
+    a_small: bool,
+    least: f64,
+}
+
+impl Overlap<'_> {
+    /// Lowers `least` to the overlap of `a` and `b` along `d` when that is smaller.
+    ///
+    /// Exact, and cheaper than projecting both polytopes whole: the smaller one's extent is
+    /// computed first, then the larger one's vertices are projected in turn, the extreme
+    /// ones first ([`spread_first`]). Its interval so far lies inside its whole extent, so
+    /// the overlap computed from it bounds the axis's overlap from below; once that bound
+    /// reaches `least`, the axis cannot lower it and is left. An axis that does lower it is
+    /// projected whole, so `least` is the same number, bit for bit, as with every axis
+    /// projected whole.
+    fn try_axis(&mut self, d: Vector3) {
         let n = d.norm();
         if n < 1e-9 {
             // Parallel edges: no axis.
             return;
         }
         let d = d / n;
-        let (a_lo, a_hi) = a.extent(&d);
-        let (b_lo, b_hi) = b.extent(&d);
-        least = least.min((a_hi - b_lo).min(b_hi - a_lo));
+        let (small, large) = if self.a_small {
+            (self.a, self.b)
+        } else {
+            (self.b, self.a)
+        };
+        let (s_lo, s_hi) = small.extent(&d);
+        // The overlap `(a_hi - b_lo).min(b_hi - a_lo)`, in that order.
+        let overlap = |l_lo: f64, l_hi: f64| {
+            if self.a_small {
+                (s_hi - l_lo).min(l_hi - s_lo)
+            } else {
+                (l_hi - s_lo).min(s_hi - l_lo)
+            }
+        };
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for chunk in large.vertices.chunks(EXIT_CHECK_EVERY) {
+            for v in chunk {
+                let x = v.coords.dot(&d);
+                lo = lo.min(x);
+                hi = hi.max(x);
+            }
+            if overlap(lo, hi) >= self.least {
+                return;
+            }
+        }
+        self.least = self.least.min(overlap(lo, hi));
+    }
+
+    /// Whether an axis tried so far separates the two: the depth is 0 then, whatever the
+    /// other axes give.
+    fn separated(&self) -> bool {
+        self.least < 0.0
+    }
+}
+
+/// The least overlap of `a` and `b` over the candidate axes: the face normals of either,
+/// and the cross products of the edge pairs `pair` accepts; 0 when some axis separates.
+/// The smaller polytope's face normals come first (a finger pad's or the table's normal is
+/// usually the least), which makes the early exit of [`Overlap::try_axis`] take most of the
+/// other axes.
+fn least_overlap(a: &Polytope, b: &Polytope, pair: impl Fn(&Edge, &Edge) -> bool) -> f64 {
+    let a_small = a.vertices.len() < b.vertices.len();
+    let mut o = Overlap {
+        a,
+        b,
+        a_small,
+        least: f64::INFINITY,
     };
-    for &d in a.normals.iter().chain(&b.normals) {
-        try_axis(d);
+    let (first, second) = if a_small { (a, b) } else { (b, a) };
+    for &d in first.normals.iter().chain(&second.normals) {
+        o.try_axis(d);
+        if o.separated() {
+            return 0.0;
+        }
     }
     for ea in &a.edges {
         for eb in &b.edges {
             if pair(ea, eb) {
-                try_axis(ea.dir.cross(&eb.dir));
+                o.try_axis(ea.dir.cross(&eb.dir));
+                if o.separated() {
+                    return 0.0;
+                }
             }
         }
     }
-    least.max(0.0)
+    o.least.max(0.0)
 }
 
 /// Interpenetration depth of two shapes at their poses, metres (0 when they are apart or
 /// touch): the separating-axis depth (module docs) for two polytopes, `None` for any other
-/// pair of shapes. Only the edge pairs that form a face of the Minkowski difference are
-/// tried ([`is_minkowski_face`]): the others cannot give the least overlap, and trying
-/// every pair costs a few hundred thousand axes a step for a YCB hull on the table.
-pub(super) fn penetration_depth(
+/// pair of shapes. Only the edge pairs that form a face of the Minkowski difference are tried
+/// ([`minkowski_pair`]): the others cannot give the least overlap, and trying every pair
+/// costs a few hundred thousand axes a step for a YCB hull on the table.
+#[cfg(test)]
+fn penetration_depth(
     pose_a: &Pose,
     shape_a: &dyn Shape,
     pose_b: &Pose,
@@ -169,14 +338,87 @@ pub(super) fn penetration_depth(
 ) -> Option<f64> {
     let a = Polytope::of(pose_a, shape_a)?;
     let b = Polytope::of(pose_b, shape_b)?;
-    Some(least_overlap(&a, &b, |ea, eb| {
-        is_minkowski_face(
-            &ea.normals[0],
-            &ea.normals[1],
-            &-eb.normals[0],
-            &-eb.normals[1],
-        )
-    }))
+    Some(least_overlap(&a, &b, minkowski_pair))
+}
+
+/// One collider's polytope for [`DepthCache`]: its own frame data (hulls only), and the
+/// world-frame polytope at the last pose it was placed at.
+struct Placed {
+    collider: ColliderHandle,
+    local: LocalHull,
+    /// The bits of the pose `world` is at ([`pose_bits`]).
+    pose: Option<[u32; 7]>,
+    world: Polytope,
+}
+
+/// The bits of a pose's quaternion and translation: equal bits give the same `f64` polytope
+/// (`==` on floats would take −0 for 0).
+fn pose_bits(p: &Pose) -> [u32; 7] {
+    let [qx, qy, qz, qw] = p.rotation.to_array();
+    let [x, y, z] = p.translation.to_array();
+    [qx, qy, qz, qw, x, y, z].map(f32::to_bits)
+}
+
+/// [`penetration_depth`] for the colliders of one world, the same numbers with less work:
+/// each hull's own-frame data is converted once, and each collider's world-frame polytope
+/// is placed once per pose (an object piece that touches the table and both fingers in a
+/// step is placed once, not three times), into reused buffers.
+#[derive(Default)]
+pub(super) struct DepthCache {
+    placed: Vec<Placed>,
+}
+
+impl DepthCache {
+    /// [`penetration_depth`] of colliders `a` and `b` of `colliders`.
+    pub(super) fn depth(
+        &mut self,
+        colliders: &ColliderSet,
+        a: ColliderHandle,
+        b: ColliderHandle,
+    ) -> Option<f64> {
+        let ia = self.place(colliders, a)?;
+        let ib = self.place(colliders, b)?;
+        Some(least_overlap(
+            &self.placed[ia].world,
+            &self.placed[ib].world,
+            minkowski_pair,
+        ))
+    }
+
+    /// The index in `placed` of collider `h` placed at its current pose, `None` when it is
+    /// neither a convex polyhedron nor a cuboid.
+    fn place(&mut self, colliders: &ColliderSet, h: ColliderHandle) -> Option<usize> {
+        let c = &colliders[h];
+        let shape = c.shape();
+        let hull = shape.as_convex_polyhedron();
+        let cuboid = shape.as_cuboid();
+        if hull.is_none() && cuboid.is_none() {
+            return None;
+        }
+        let i = match self.placed.iter().position(|p| p.collider == h) {
+            Some(i) => i,
+            None => {
+                self.placed.push(Placed {
+                    collider: h,
+                    local: hull.map(LocalHull::of).unwrap_or_default(),
+                    pose: None,
+                    world: Polytope::default(),
+                });
+                self.placed.len() - 1
+            }
+        };
+        let p = &mut self.placed[i];
+        let bits = pose_bits(c.position());
+        if p.pose != Some(bits) {
+            let iso = from_pose(c.position());
+            match cuboid {
+                Some(b) => p.world.place_cuboid(b, &iso),
+                None => p.world.place_hull(&p.local, &iso),
+            }
+            p.pose = Some(bits);
+        }
+        Some(i)
+    }
 }
 
 #[cfg(test)]
@@ -184,7 +426,46 @@ pub(super) mod tests {
     use rapier3d::parry::shape::{ConvexPolyhedron, Cuboid};
     use rapier3d::prelude::*;
 
-    use super::{Polytope, least_overlap, penetration_depth};
+    use super::{DepthCache, Polytope, least_overlap, penetration_depth};
+    use crate::geom::Vector3;
+
+    /// The depth as first written, the reference of the faster paths: every face normal
+    /// and every accepted edge pair's axis, both polytopes projected whole on each, and the
+    /// Gauss-map test with the second edge's normals negated and every product formed.
+    fn whole_depth(a: &Polytope, b: &Polytope) -> f64 {
+        let crosses = |a: &Vector3, b: &Vector3, c: &Vector3, d: &Vector3| {
+            let bxa = b.cross(a);
+            let dxc = d.cross(c);
+            let cba = c.dot(&bxa);
+            let dba = d.dot(&bxa);
+            let adc = a.dot(&dxc);
+            let bdc = b.dot(&dxc);
+            cba * dba < 0.0 && adc * bdc < 0.0 && cba * bdc > 0.0
+        };
+        let mut least = f64::INFINITY;
+        let mut try_axis = |d: Vector3| {
+            let n = d.norm();
+            if n < 1e-9 {
+                return;
+            }
+            let d = d / n;
+            let (a_lo, a_hi) = a.extent(&d);
+            let (b_lo, b_hi) = b.extent(&d);
+            least = least.min((a_hi - b_lo).min(b_hi - a_lo));
+        };
+        for &d in a.normals.iter().chain(&b.normals) {
+            try_axis(d);
+        }
+        for ea in &a.edges {
+            for eb in &b.edges {
+                let [m0, m1] = eb.normals;
+                if crosses(&ea.normals[0], &ea.normals[1], &-m0, &-m1) {
+                    try_axis(ea.dir.cross(&eb.dir));
+                }
+            }
+        }
+        least.max(0.0)
+    }
 
     /// A finger pad (the parallel jaw's 20 × 8 × 20 mm box) beside a wall piece of the wine
     /// glass (10 points 0.17–0.19 m above the body origin), poses from step 150 of
@@ -314,5 +595,81 @@ pub(super) mod tests {
         }
         // The cases must include real overlaps, or the comparison proves little.
         assert!(overlapping > 100, "only {overlapping} overlapping cases");
+    }
+
+    /// [`DepthCache`] (each polytope placed once per pose, the early exit of
+    /// `Overlap::try_axis`, the precomputed arcs) gives the reference depth bit for bit: random
+    /// hulls, pads and a table-sized box moving over steps, some pairs overlapping by a
+    /// millimetre (the table's top through a hull's bottom), some apart, some deep; each
+    /// step queried twice (the second time from the placed polytopes).
+    #[test]
+    fn the_cached_depth_is_the_reference_depth_bit_for_bit() {
+        let mut state = 0x2017_2018_dead_beefu64;
+        let mut rnd = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut set = ColliderSet::new();
+        let mut hulls = Vec::new();
+        for i in 0..6 {
+            let pts: Vec<Vector> = (0..(8 + 30 * i))
+                .map(|_| Vector::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.08)
+                .collect();
+            hulls.push(set.insert(ColliderBuilder::convex_hull(&pts).expect("a solid hull")));
+        }
+        let pads: Vec<ColliderHandle> = (0..2)
+            .map(|_| set.insert(ColliderBuilder::cuboid(0.01, 0.004, 0.01)))
+            .collect();
+        let table = set.insert(ColliderBuilder::cuboid(1.0, 1.0, 0.05));
+        let mut cache = DepthCache::default();
+        let (mut overlapping, mut apart) = (0, 0);
+        for step in 0..40 {
+            for &h in hulls.iter().chain(&pads) {
+                let pose = Pose::from_parts(
+                    Vector::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 0.06,
+                    Rotation::from_scaled_axis(Vector::new(rnd(), rnd(), rnd()) * 3.0),
+                );
+                set[h].set_position(pose);
+            }
+            // The table's top 0–2 mm above the lowest point of hull 0, as under an object
+            // that sinks into it.
+            let bottom = set[hulls[0]].compute_aabb().mins.z;
+            let top = bottom + 0.002 * rnd();
+            set[table].set_position(Pose::from_translation(Vector::new(0.0, 0.0, top - 0.05)));
+            let mut pairs: Vec<(ColliderHandle, ColliderHandle)> = Vec::new();
+            for (i, &a) in hulls.iter().enumerate() {
+                pairs.push((a, table));
+                pairs.push((table, a));
+                for &b in pads.iter().chain(&hulls[i + 1..]) {
+                    pairs.push((a, b));
+                    pairs.push((b, a));
+                }
+            }
+            for _ in 0..2 {
+                for &(a, b) in &pairs {
+                    let polytope = |h: ColliderHandle| {
+                        Polytope::of(set[h].position(), set[h].shape()).expect("a polytope")
+                    };
+                    let reference = whole_depth(&polytope(a), &polytope(b));
+                    let cached = cache.depth(&set, a, b).expect("two polytopes");
+                    assert_eq!(
+                        cached.to_bits(),
+                        reference.to_bits(),
+                        "step {step}: cached {cached} m, reference {reference} m"
+                    );
+                    if reference > 1e-4 {
+                        overlapping += 1;
+                    } else if reference == 0.0 {
+                        apart += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            overlapping > 500 && apart > 500,
+            "{overlapping} overlapping, {apart} apart"
+        );
     }
 }

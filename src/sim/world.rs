@@ -9,7 +9,7 @@ use rapier3d::prelude::*;
 
 use crate::geom::{Isometry3, UnitQuaternion, Vector3};
 use crate::objects::ObjectModel;
-use crate::sim::depth::penetration_depth;
+use crate::sim::depth::DepthCache;
 use crate::sim::error::SimError;
 use crate::sim::hand::{Grip, Hand};
 use crate::sim::outcome::Phase;
@@ -84,6 +84,8 @@ pub(super) struct Sim {
     pub(super) max_body_distance_m: f64,
     /// Lowest any body's origin got so far, world z, metres.
     pub(super) min_body_z_m: f64,
+    /// The colliders' polytopes for [`Sim::exact_depth`].
+    depth_cache: DepthCache,
 }
 
 // Per-finger loops index parallel arrays at once.
@@ -216,6 +218,7 @@ impl Sim {
             extra_bodies: Vec::new(),
             max_body_distance_m: 0.0,
             min_body_z_m: f64::INFINITY,
+            depth_cache: DepthCache::default(),
         })
     }
 
@@ -391,6 +394,7 @@ impl Sim {
         let mut deepest_contact = self.max_contact_depth_m;
         let closing = self.closing_directions(hand);
         let mut finger_force = [0.0f64; 2];
+        let mut cache = std::mem::take(&mut self.depth_cache);
         for (pair, other) in self.object_contacts() {
             let finger = hand
                 .finger_colliders
@@ -415,7 +419,7 @@ impl Sim {
                 .fold(0.0, f64::max);
             deepest_contact = deepest_contact.max(manifold_depth);
             let depth = if manifold_depth > EXACT_DEPTH_FROM_M {
-                self.exact_depth(pair.collider1, pair.collider2)
+                self.exact_depth(&mut cache, pair.collider1, pair.collider2)
             } else {
                 manifold_depth
             };
@@ -424,6 +428,7 @@ impl Sim {
                 deepest_finger = deepest_finger.max(depth);
             }
         }
+        self.depth_cache = cache;
         if deepest > self.max_penetration_m {
             self.max_penetration_phase = Some(phase);
         }
@@ -454,11 +459,11 @@ impl Sim {
     /// they do not overlap): the separating-axis depth of [`depth`](super::depth) (every
     /// collider of a trial is a convex polyhedron or a cuboid), parry's `contact` query for
     /// any other shape.
-    pub(super) fn exact_depth(&self, a: ColliderHandle, b: ColliderHandle) -> f64 {
-        let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);
-        if let Some(d) = penetration_depth(ca.position(), ca.shape(), cb.position(), cb.shape()) {
+    fn exact_depth(&self, cache: &mut DepthCache, a: ColliderHandle, b: ColliderHandle) -> f64 {
+        if let Some(d) = cache.depth(&self.world.colliders, a, b) {
             return d;
         }
+        let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);
         match rapier3d::parry::query::contact(
             ca.position(),
             ca.shape(),
