@@ -1,12 +1,22 @@
 //! One full physics trial (README "Physics trial protocol"): the centred side grasp of a
 //! 6 x 6 x 12 cm, 0.3 kg box with our URDF gripper and the default protocol (about 5.5 s
-//! simulated). Target: under 30 ms of wall time on the 2-core machine.
+//! simulated). Target: under 15 ms on the 2-core machine (not met: README "Speed").
+//!
+//! And one trial on a scanned hull: the YCB tomato soup can (one convex hull of its 16k
+//! scan) with the grasp planned at viewpoint 8 of `experiments/physics_validation.toml`
+//! restricted to it (single rig, paper selection), where the fingers press into the hull and
+//! the exact depth (`sim::depth`) runs on most steps; the slowest trials of the soak are
+//! like it (README "Speed").
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use std::path::Path;
+
+use pcagrasp::experiment::{Experiment, RawExperiment, run_experiment};
 use pcagrasp::geom::Isometry3;
+use pcagrasp::objects::load_object;
 use pcagrasp::sim::fixtures::box_object;
 use pcagrasp::sim::{Gripper, TrialParams, TrialStatus, run_trial};
 
@@ -85,9 +95,69 @@ fn bench_trial(c: &mut Criterion) {
     });
 }
 
+/// `experiments/physics_validation.toml` on the soup can alone, one arm: its viewpoint 8
+/// is the deep-contact trial of [`bench_soup_can`].
+const SOUP_CAN_EXPERIMENT: &str = r#"
+name = "soup_can_bench"
+objects = ["../objects/tomato_soup_can.toml"]
+viewpoints_per_object = 10
+seed = 2017
+rigs = ["single"]
+selections = ["paper"]
+noise = true
+gripper_urdf = "../objects/grippers/parallel_jaw.urdf"
+[viewpoints]
+min_distance_m = 0.5
+max_distance_m = 0.8
+min_elevation_deg = 20
+max_elevation_deg = 60
+"#;
+
+fn bench_soup_can(c: &mut Criterion) {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/soup_can.toml");
+    let raw = RawExperiment::from_toml_str(SOUP_CAN_EXPERIMENT, &file).expect("config parses");
+    let exp = Experiment::try_from(raw).expect("config is valid");
+    let results = run_experiment(&exp).expect("experiment runs");
+    let record = results
+        .records
+        .iter()
+        .find(|r| r.viewpoint == 8)
+        .expect("viewpoint 8");
+    let object = load_object(&exp.objects[0]).expect("the soup can loads");
+    let gripper = Gripper::from_urdf(&exp.gripper_urdf).expect("our gripper loads");
+    let out = &record.outcome;
+    eprintln!(
+        "soup can, viewpoint 8: {:?}, {} steps, penetration {:.5} m, manifold depth {:.5} m",
+        out.status,
+        out.steps,
+        out.max_penetration_m.unwrap_or(f64::NAN),
+        out.max_contact_depth_m.unwrap_or(f64::NAN)
+    );
+    let run = || {
+        run_trial(
+            &object,
+            &Isometry3::identity(),
+            &record.grasp,
+            &gripper,
+            &exp.trial,
+        )
+        .expect("trial runs")
+    };
+    let (wall, cpu) = cpu_and_wall_ms(3, || {
+        run();
+    });
+    eprintln!("soup can: {wall:.1} ms wall, {cpu:.1?} ms on-CPU per trial");
+    c.bench_function("trial_soup_can_deep", |b| b.iter(run));
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
     targets = bench_trial
 }
-criterion_main!(benches);
+criterion_group! {
+    name = soup_can;
+    config = Criterion::default().sample_size(10);
+    targets = bench_soup_can
+}
+criterion_main!(benches, soup_can);
