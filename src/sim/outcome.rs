@@ -190,6 +190,8 @@ pub(super) struct EndOfShake {
     pub(super) gap_m: f64,
     /// Rise of the centre of mass from rest, metres.
     pub(super) rise_m: f64,
+    /// No finger touched the object at the end of closing.
+    pub(super) untouched_at_close: bool,
     /// Slip of the centre of mass relative to the palm since the end of closing, metres.
     pub(super) slip_m: f64,
     /// Rotation relative to the palm since the end of closing, radians.
@@ -246,6 +248,13 @@ impl TrialOutcome {
         } else {
             self.status = TrialStatus::Dropped;
             self.reason = why.join(", ");
+            if end.fell && end.untouched_at_close {
+                self.reason = format!(
+                    "no finger touched the object at the end of closing, the trial ended in \
+                     the lift: {}",
+                    self.reason
+                );
+            }
             if let Some((t, phase)) = end.fall_off {
                 self.fall_off_time_s = Some(t);
                 self.fall_off_phase = Some(phase);
@@ -337,6 +346,7 @@ mod tests {
             touching,
             gap_m,
             rise_m: 0.1,
+            untouched_at_close: false,
             slip_m: 0.005,
             slip_angle_rad: 0.05,
             fall_off: None,

@@ -333,3 +333,39 @@ fn a_light_object_squeezed_at_the_effort_stays_within_a_millimetre() {
     });
     assert!(old > 0.002, "120 Hz x 4: {old} m");
 }
+
+/// A grasp whose fingers close on nothing (beside a box) ends in the lift as `dropped`, once
+/// the palm has risen `max_slip_m` without the object: it cannot be held after that. Before,
+/// such a trial lifted, held and shook the empty hand to the end, and in `pcagrasp soak`
+/// (trials 8212 and 8697) a wine glass knocked over by the open fingers rolled meanwhile
+/// 1 m to the edge of the 2 × 2 m table and fell off it.
+#[test]
+fn fingers_closed_on_nothing_end_the_trial_in_the_lift() {
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
+    let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+    // A top grasp 12 cm beside the box, 10 cm above the table.
+    let g = grasp_at([0.12, 0.0, 0.1], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0], 0.04);
+    let p = TrialParams::default();
+    let out = run_trial(&object, &Isometry3::identity(), &g, &gripper, &p).expect("runs");
+    assert_eq!(
+        out.status,
+        crate::sim::TrialStatus::Dropped,
+        "{}",
+        out.reason
+    );
+    assert!(
+        out.reason.contains("no finger touched the object"),
+        "{}",
+        out.reason
+    );
+    // Settle, approach, close, and at most the lift: never the hold or the shake.
+    let lift_end_s = out.settle_time_s
+        + p.pregrasp_distance_m / p.approach_speed_m_s
+        + out.close_time_s.expect("closed")
+        + p.lift_height_m / p.lift_speed_m_s;
+    assert!(
+        out.simulated_time_s < lift_end_s,
+        "simulated {:.3} s, the lift ends at {lift_end_s:.3} s",
+        out.simulated_time_s
+    );
+}

@@ -31,9 +31,9 @@
 //!    the amplitude ramped in and out over a quarter period at each end (a real arm cannot
 //!    jump to full speed). The trial ends early, as `dropped`, once the object has fallen
 //!    out of the grip: after a step with no finger touching it and its centre of mass at
-//!    least `max_slip_m` from where it was held at the end of closing (palm frame). It can
-//!    no longer succeed then, and its fall (its landing on the table) is no part of the
-//!    grasp.
+//!    least `max_slip_m` from where it was at the end of closing (palm frame), also when no
+//!    finger touched it then (fingers closed on nothing). It can no longer succeed then,
+//!    and its fall (its landing on the table) is no part of the grasp.
 //! 6. **Judge** at the end of the shake (or at the fall-off): success if both fingers touch the object, the
 //!    fingers are not at their closed stop (gap over 1 mm), the object has risen ≥ 8 cm, and its slip
 //!    relative to the palm since the end of closing is < 2 cm and < 20°. Not held → `dropped`;
@@ -138,7 +138,6 @@ pub fn run_trial(
         grip,
         lift_start_s: sim.time_s,
         com_in_palm_closed: closed.com_in_palm,
-        watch_fall: closed.touched,
         max_slip_m: setup.p.max_slip_m,
         lost_at: None,
         fell: false,

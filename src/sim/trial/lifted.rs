@@ -12,8 +12,6 @@ pub(super) struct Carry {
     pub(super) lift_start_s: f64,
     /// Object centre of mass in the palm frame at the end of closing, metres.
     pub(super) com_in_palm_closed: Vector3,
-    /// Whether a fall can happen: the object was touched at the end of closing.
-    pub(super) watch_fall: bool,
     /// `TrialParams::max_slip_m`: how far from where it was held the object must be to
     /// count as out of the grip, metres.
     pub(super) max_slip_m: f64,
@@ -29,10 +27,14 @@ impl Carry {
     /// One step of lift, hold or shake: the mocap toward `world_from_palm`, the grip
     /// squeezing, the contact watched. The object has fallen out of the grip when, after a
     /// step, no finger touches it and its centre of mass is at least `max_slip_m` from
-    /// where the fingers held it at the end of closing (palm frame): untouched and outside
-    /// the slip tolerance, it can no longer end as a success, and whatever it hits on its
-    /// way down is not part of the grasp. A contact flicker of a held object keeps it
-    /// within the tolerance and does not count.
+    /// where it was at the end of closing (palm frame): untouched and outside the slip
+    /// tolerance, it can no longer end as a success, and whatever it hits on its way down is
+    /// not part of the grasp. A contact flicker of a held object keeps it within the
+    /// tolerance and does not count. The same holds for an object no finger touched at the
+    /// end of closing: it ends once the palm has risen `max_slip_m` without it, as it cannot
+    /// be held by then either (before, such trials lifted, held and shook an empty hand for
+    /// 4.5 s while an object knocked over in the approach rolled off the 2 m table, README
+    /// "Soak").
     fn step(
         &mut self,
         sim: &mut Sim,
@@ -49,7 +51,7 @@ impl Carry {
                 self.lost_at = Some((sim.time_s - self.lift_start_s, phase));
             }
             let away = (sim.com_in_palm(hand) - self.com_in_palm_closed).norm();
-            self.fell = self.watch_fall && away >= self.max_slip_m;
+            self.fell = away >= self.max_slip_m;
         }
         Ok(())
     }
@@ -207,6 +209,7 @@ pub(super) fn judge(
             None
         },
         fell: carry.fell,
+        untouched_at_close: !closed.touched,
     };
     out.judge(&end, s.p);
     out.check_validity(
