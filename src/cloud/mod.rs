@@ -8,6 +8,8 @@ pub mod synthetic;
 
 pub use io::CloudError;
 
+use std::borrow::Cow;
+
 use crate::geom::{Isometry3, Point3, Vector3};
 
 /// The frame a [`Cloud`]'s points are expressed in.
@@ -163,11 +165,17 @@ impl Cloud {
 
     /// The points in the world frame (paper step 2).
     pub fn points_in_world(&self) -> Vec<Point3> {
+        self.world_points().into_owned()
+    }
+
+    /// The points in the world frame, metres, borrowed when they are already
+    /// in it (no copy of a 200 000-point cloud), transformed otherwise.
+    pub fn world_points(&self) -> Cow<'_, [Point3]> {
         match self.frame {
-            CloudFrame::World => self.points.clone(),
+            CloudFrame::World => Cow::Borrowed(&self.points),
             CloudFrame::Camera => {
                 let world_from_camera = self.world_from_camera_or_identity();
-                self.points.iter().map(|p| world_from_camera * p).collect()
+                Cow::Owned(self.points.iter().map(|p| world_from_camera * p).collect())
             }
         }
     }

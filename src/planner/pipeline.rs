@@ -2,7 +2,6 @@
 //! ([`crate::cloud::filter`]), step 2 (to the world frame) and steps 3–7
 //! ([`plan_object`](super::plan_object)).
 
-use std::borrow::Cow;
 use std::time::Instant;
 
 use super::error::PlanError;
@@ -12,7 +11,7 @@ use super::steps::{check_camera, check_points, check_up, plan_checked};
 use super::trace::PlanOutcome;
 use super::viewpoint_change::next_viewpoint;
 use crate::cloud::filter::{FilterOutput, filter_scene};
-use crate::cloud::{Cloud, CloudFrame, UpSource};
+use crate::cloud::{Cloud, UpSource};
 use crate::geom::{Point3, Vector3};
 use crate::report::millis_since;
 
@@ -71,10 +70,7 @@ pub fn plan(cloud: &Cloud, params: &PlannerParams) -> Result<PlanOutcome, PlanEr
         up_ok?;
     }
     // Step 2; a world-frame cloud is used in place, not copied.
-    let points_in_world: Cow<'_, [Point3]> = match cloud.frame {
-        CloudFrame::World => Cow::Borrowed(&cloud.points),
-        CloudFrame::Camera => Cow::Owned(cloud.points_in_world()),
-    };
+    let points_in_world = cloud.world_points();
     let camera_in_world = cloud.camera_in_world();
     let view_axis_in_world = world_from_camera * Vector3::z();
     let filtered = filter_scene(

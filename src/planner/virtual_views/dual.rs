@@ -92,7 +92,7 @@ pub fn plan_dual(
     // cameras are independent, so they run side by side.
     let filter_one = |cloud: &Cloud| {
         let world_from_camera = cloud.world_from_camera_or_identity();
-        let points = cloud.points_in_world();
+        let points = cloud.world_points();
         filter_scene(
             &points,
             &cloud.camera_in_world(),
