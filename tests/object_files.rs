@@ -6,18 +6,10 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{objects_dir, run_pcagrasp};
+use common::{all_objects, objects_dir, run_pcagrasp};
 use pcagrasp::geom::Point3;
 use pcagrasp::objects::revolution::signed_volume;
 use pcagrasp::objects::{ObjectModel, load_object, load_objects_dir, write_obj};
-
-fn all() -> Vec<(PathBuf, ObjectModel)> {
-    load_objects_dir(&objects_dir())
-        .expect("every object file loads")
-        .into_iter()
-        .map(|e| (e.file, e.model))
-        .collect()
-}
 
 fn model(name: &str) -> ObjectModel {
     load_object(&common::object_file(name)).expect("loads")
@@ -247,7 +239,7 @@ fn export_writes_an_obj_that_reads_back() {
 /// the thread, and equal models export to the same OBJ bytes.
 #[test]
 fn loading_and_export_are_deterministic() {
-    let a = all();
+    let a = all_objects();
     // The same files loaded one by one, last first, on another thread.
     let files: Vec<PathBuf> = a.iter().rev().map(|(file, _)| file.clone()).collect();
     let mut b: Vec<(PathBuf, ObjectModel)> = std::thread::spawn(move || {

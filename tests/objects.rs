@@ -6,23 +6,15 @@
 mod common;
 
 use std::f64::consts::PI;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use common::objects_dir;
+use common::{all_objects, objects_dir};
 use pcagrasp::geom::Point3;
 use pcagrasp::objects::revolution::{count_bad_edges, distance_to_polyline, signed_volume};
 use pcagrasp::objects::{
     MAX_TESSELLATION_ERROR_M, ObjectKind, ObjectModel, ObjectSpec, PartShape, SurfacePart,
-    load_object, load_objects_dir,
+    load_object,
 };
-
-fn all() -> Vec<(PathBuf, ObjectModel)> {
-    load_objects_dir(&objects_dir())
-        .expect("every object file loads")
-        .into_iter()
-        .map(|e| (e.file, e.model))
-        .collect()
-}
 
 /// Frustum-sum volume of a radius profile, m³ (written again here, apart
 /// from the library, so that the check is independent).
@@ -91,7 +83,7 @@ fn spec_of(file: &Path) -> ObjectSpec {
 
 #[test]
 fn every_object_file_loads_with_the_paper_objects_and_four_scans() {
-    let objects = all();
+    let objects = all_objects();
     let names: Vec<&str> = objects.iter().map(|(_, m)| m.name.as_str()).collect();
     for expected in [
         "spray_bottle",
@@ -140,7 +132,7 @@ fn every_object_file_loads_with_the_paper_objects_and_four_scans() {
 
 #[test]
 fn objects_stand_on_the_table_centred_on_the_origin() {
-    for (file, m) in all() {
+    for (file, m) in all_objects() {
         let (lo, hi) = m.bounding_box();
         assert!(lo.z.abs() < 1e-9, "{file:?}: min z {}", lo.z);
         assert!(
@@ -168,7 +160,7 @@ fn objects_stand_on_the_table_centred_on_the_origin() {
 
 #[test]
 fn paper_object_sizes_are_the_real_products() {
-    let objects = all();
+    let objects = all_objects();
     let size = |name: &str| {
         objects
             .iter()
@@ -196,7 +188,7 @@ fn paper_object_sizes_are_the_real_products() {
 #[test]
 fn revolution_tessellation_within_half_a_millimetre() {
     let mut checked = 0;
-    for (file, m) in all() {
+    for (file, m) in all_objects() {
         let spec = spec_of(&file);
         if spec.kind != ObjectKind::Revolution {
             continue;
@@ -250,7 +242,7 @@ fn revolution_tessellation_within_half_a_millimetre() {
 
 #[test]
 fn surfaces_closed_outward_with_analytic_volume() {
-    for (file, m) in all() {
+    for (file, m) in all_objects() {
         let spec = spec_of(&file);
         for part in &m.surface {
             let (v, t) = part.triangle_mesh();
@@ -412,7 +404,7 @@ fn vhacd_pieces_cover_the_scan() {
 /// add a little wall; V-HACD pieces overlap and approximate the scan).
 #[test]
 fn colliders_keep_the_mass_distribution_of_the_surface() {
-    for (_, m) in all() {
+    for (_, m) in all_objects() {
         let real = m.surface_mass_properties();
         let coll = m.collider_mass_properties();
         let dcom = (coll.com_m - real.com_m).norm();

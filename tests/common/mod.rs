@@ -25,6 +25,15 @@ pub fn objects_dir() -> PathBuf {
     repo_path("objects")
 }
 
+/// Every object file of `objects/`, loaded, with its path.
+pub fn all_objects() -> Vec<(PathBuf, pcagrasp::objects::ObjectModel)> {
+    pcagrasp::objects::load_objects_dir(&objects_dir())
+        .expect("every object file loads")
+        .into_iter()
+        .map(|e| (e.file, e.model))
+        .collect()
+}
+
 /// `objects/NAME.toml`.
 pub fn object_file(name: &str) -> PathBuf {
     objects_dir().join(format!("{name}.toml"))
