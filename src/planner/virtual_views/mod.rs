@@ -55,6 +55,7 @@
 
 mod columns;
 mod dual;
+mod lattice;
 mod thin;
 mod view;
 mod viewpoints;
