@@ -202,10 +202,11 @@ impl ViewColumns {
         let mut good = lattice.as_ref().map(|l| vec![false; l.cols * l.rows]);
         // fx ≥ 0: truncation is floor; through i64 (one instruction each way).
         let cell_of = |x: f64| (((x - min) * inv) as i64).min(last_ix);
-        // Per cell of the current row: the kept point (position k), its d² and x; the cells
-        // the row occupies; the row's kept positions as bits (from the row's start).
-        let mut best: Vec<(usize, f64, f64)> = vec![(usize::MAX, 0.0, 0.0); nx];
-        let mut occupied: Vec<usize> = Vec::with_capacity(nx);
+        // Per cell of the current row: the kept point (position k), its d² and x, an empty
+        // cell holding d² = ∞ (so that its first point, of finite d², always takes it); the
+        // row's kept positions as bits (from the row's start).
+        const EMPTY: (usize, f64, f64) = (usize::MAX, f64::INFINITY, f64::INFINITY);
+        let mut best: Vec<(usize, f64, f64)> = vec![EMPTY; nx];
         let longest = rows.row_start.windows(2).map(|r| r[1] - r[0]).max();
         let mut marks = vec![0u64; longest.unwrap_or(0).div_ceil(64)];
         let mut out: Vec<Xy> = Vec::new();
@@ -232,10 +233,7 @@ impl ViewColumns {
                 let d2 = dx * dx + rows.dy2[k];
                 let ix = ix as usize;
                 let cell = &mut best[ix];
-                if cell.0 == usize::MAX {
-                    occupied.push(ix);
-                    *cell = (k, d2, x);
-                } else if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
+                if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
                     *cell = (k, d2, x);
                 }
                 x_min = if x < x_min { x } else { x_min };
@@ -246,21 +244,25 @@ impl ViewColumns {
             for k in [first(x_min), first(x_max)] {
                 marks[k / 64] |= 1 << (k % 64);
             }
-            for &ix in &occupied {
-                let k = best[ix].0 - start;
-                marks[k / 64] |= 1 << (k % 64);
-                best[ix].0 = usize::MAX;
+            // The row's occupied cells lie between the cells of its extremes (cells are
+            // non-decreasing in x); an empty one's d² = ∞ is never below `max_d2`.
+            let occupied = cell_of(x_min) as usize..=cell_of(x_max) as usize;
+            for cell in &best[occupied.clone()] {
+                if cell.0 != usize::MAX {
+                    let k = cell.0 - start;
+                    marks[k / 64] |= 1 << (k % 64);
+                }
             }
             if let (Some(l), Some(good)) = (&lattice, &mut good)
                 && iy % 2 == 0
             {
-                for &ix in &occupied {
-                    if ix % 2 == 0 && best[ix].1 < l.max_d2 {
+                for ix in occupied.clone().filter(|ix| ix % 2 == 0) {
+                    if best[ix].1 < l.max_d2 {
                         good[(iy / 2) * l.cols + ix / 2] = true;
                     }
                 }
             }
-            occupied.clear();
+            best[occupied].fill(EMPTY);
             // The row's kept points in position order (ascending y, then input order).
             for (w, word) in marks
                 .iter_mut()
