@@ -33,6 +33,17 @@ const ROUNDING: f64 = 6_755_399_441_055_744.0;
 /// Tables of more slots than this (16 MB) are not kept for the next call.
 const MAX_RETAINED_SLOTS: usize = 1 << 20;
 
+/// Points scanned between two visits of the cell table (a 24 KB buffer of [`Chosen`]).
+const CHUNK: usize = 1024;
+
+/// A point of a chosen voxel, waiting in [`gate_bounds_and_sample`]'s buffer.
+#[derive(Clone, Copy, Default)]
+struct Chosen {
+    key: u64,
+    hash: u64,
+    index: u32,
+}
+
 /// A cell of [`CellTable`]: its packed voxel key and its sample so far, as the top half
 /// of the point's [`rank`] above its index in the input.
 #[derive(Clone, Copy)]
@@ -149,6 +160,70 @@ impl CellTable {
     }
 }
 
+/// What [`scan_chunk`] found in its chunk.
+struct ChunkScan {
+    /// Points the range gate kept.
+    count: usize,
+    /// Their box (empty: +∞ to −∞).
+    lo: [f64; 3],
+    hi: [f64; 3],
+    /// Kept points in chosen voxels, the first entries of the buffer.
+    num_chosen: usize,
+}
+
+/// [`gate_bounds_and_sample`]'s pass over one chunk of at most [`CHUNK`] points, the
+/// first of index `first`: the gate, the box, and the points of chosen voxels, written
+/// to `chosen` for the cell table. Out of line and calling nothing, so that the box,
+/// the count and the constants stay in registers.
+#[inline(never)]
+fn scan_chunk(
+    chunk: &[Point3],
+    first: usize,
+    keep: impl Fn(&Point3) -> bool,
+    inverse: f64,
+    threshold: u64,
+    chosen: &mut [Chosen; CHUNK],
+) -> ChunkScan {
+    let mut count = 0usize;
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    let mut num_chosen = 0;
+    for (i, p) in chunk.iter().enumerate() {
+        if !keep(p) {
+            continue;
+        }
+        count += 1;
+        let mut key = 0u64;
+        for a in 0..3 {
+            let v = p[a];
+            // Kept points are finite: plain comparisons give the box.
+            lo[a] = if v < lo[a] { v } else { lo[a] };
+            hi[a] = if v > hi[a] { v } else { hi[a] };
+            // The nearest integer to q, in the low bits of q + 1.5 · 2^52 (exact for
+            // |q| < 2^51; beyond, some bits of it: no panic, and still a function of the
+            // point), one add instead of a saturating float-to-integer conversion.
+            let cell = (v * inverse + ROUNDING).to_bits();
+            key = key << AXIS_BITS | (cell & AXIS_MASK);
+        }
+        let hash = mix(key);
+        if hash < threshold {
+            // num_chosen ≤ i < CHUNK.
+            chosen[num_chosen] = Chosen {
+                key,
+                hash,
+                index: (first + i) as u32,
+            };
+            num_chosen += 1;
+        }
+    }
+    ChunkScan {
+        count,
+        lo,
+        hi,
+        num_chosen,
+    }
+}
+
 /// The range gate ([`super::distance_filter`]) and the plane search's sample in one read
 /// of `points`: the gate's count, the box of the points it keeps (`None` when none), and
 /// the sample: of the voxels of edge `voxel_m` (centred on the world's lattice: voxel
@@ -183,26 +258,22 @@ pub(crate) fn gate_bounds_and_sample(
     let mut count = 0usize;
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
-    for (index, p) in points.iter().enumerate() {
-        if !keep(p) {
-            continue;
-        }
-        count += 1;
-        let mut key = 0u64;
+    let mut chosen = [Chosen::default(); CHUNK];
+    for (c, chunk) in points.chunks(CHUNK).enumerate() {
+        let ChunkScan {
+            count: n,
+            lo: l,
+            hi: h,
+            num_chosen,
+        } = scan_chunk(chunk, c * CHUNK, keep, inverse, threshold, &mut chosen);
+        count += n;
         for a in 0..3 {
-            let v = p[a];
-            // Kept points are finite: plain comparisons give the box.
-            lo[a] = if v < lo[a] { v } else { lo[a] };
-            hi[a] = if v > hi[a] { v } else { hi[a] };
-            // The nearest integer to q, in the low bits of q + 1.5 · 2^52 (exact for
-            // |q| < 2^51; beyond, some bits of it: no panic, and still a function of the
-            // point), one add instead of a saturating float-to-integer conversion.
-            let cell = (v * inverse + ROUNDING).to_bits();
-            key = key << AXIS_BITS | (cell & AXIS_MASK);
+            // Finite or infinite, never NaN: plain comparisons.
+            lo[a] = if l[a] < lo[a] { l[a] } else { lo[a] };
+            hi[a] = if h[a] > hi[a] { h[a] } else { hi[a] };
         }
-        let hash = mix(key);
-        if hash < threshold {
-            table.offer(key, hash, index as u32, points);
+        for s in &chosen[..num_chosen] {
+            table.offer(s.key, s.hash, s.index, points);
         }
     }
     let mut cells: Vec<(u64, u32)> = table
