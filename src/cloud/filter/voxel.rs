@@ -372,6 +372,11 @@ fn bucket_sort<'p, K: Key>(
     for &end in &starts[..grid.num_buckets] {
         let end = end as usize;
         let len = end - begin;
+        if len == 0 {
+            // Most buckets are empty (about two per point, a table top's one or two
+            // voxels in one of three columns): skip them at one comparison each.
+            continue;
+        }
         if len > 32 && low_values / 8 <= len {
             counts.clear();
             counts.resize(low_values + 1, 0);
