@@ -5,7 +5,9 @@
 use pcagrasp::cloud::Cloud;
 use pcagrasp::cloud::io::read_cloud;
 use pcagrasp::geom::{Isometry3, Point3, Vector3};
-use pcagrasp::planner::{FailureReason, GraspStatus, PlanError, PlannerParams, plan};
+use pcagrasp::planner::{
+    FailureReason, GraspStatus, PlanError, PlannerParams, VirtualViewParams, plan, plan_dual,
+};
 
 fn camera() -> Isometry3 {
     Isometry3::face_towards(
@@ -101,6 +103,56 @@ fn non_finite_points_are_a_typed_error() {
         let err = plan(&Cloud::in_world(pts, camera()), &PlannerParams::default()).unwrap_err();
         assert_eq!(err, PlanError::NonFinite { index: 7 });
     }
+}
+
+/// The two-camera plan checks the same things, head cloud first: its pose, a non-finite
+/// point, its camera, then the hand cloud's (the points of clouds with good poses are
+/// checked after step 1, which must not change which error comes first).
+#[test]
+fn two_camera_errors_come_head_first_pose_points_camera() {
+    let params = PlannerParams::default();
+    let views = VirtualViewParams::default();
+    let cloud = |bad_point: Option<usize>, camera_x: f64| {
+        let mut pts = vec![Point3::new(0.0, 0.0, 0.1); 20];
+        if let Some(i) = bad_point {
+            pts[i].z = f64::NAN;
+        }
+        Cloud::in_world(pts, Isometry3::translation(camera_x, 0.0, 0.4))
+    };
+    let dual = |head: &Cloud, hand: &Cloud| plan_dual(head, hand, &params, &views).unwrap_err();
+    let bad_camera = PlanError::BadVector {
+        name: "camera_in_world",
+    };
+    assert_eq!(
+        dual(&cloud(Some(3), 0.6), &cloud(Some(5), 0.6)),
+        PlanError::NonFinite { index: 3 }
+    );
+    assert_eq!(
+        dual(&cloud(None, 0.6), &cloud(Some(5), 0.6)),
+        PlanError::NonFinite { index: 5 }
+    );
+    assert_eq!(
+        dual(&cloud(Some(3), f64::NAN), &cloud(None, 0.6)),
+        PlanError::NonFinite { index: 3 }
+    );
+    assert_eq!(
+        dual(&cloud(None, f64::NAN), &cloud(Some(5), 0.6)),
+        bad_camera
+    );
+    assert_eq!(
+        dual(&cloud(None, 0.6), &cloud(Some(5), f64::NAN)),
+        PlanError::NonFinite { index: 5 }
+    );
+    assert_eq!(dual(&cloud(None, 0.6), &cloud(None, f64::NAN)), bad_camera);
+    let unposed = Cloud::in_camera(vec![Point3::new(0.0, 0.0, 0.5)], None);
+    assert_eq!(
+        dual(&cloud(Some(3), 0.6), &unposed),
+        PlanError::NonFinite { index: 3 }
+    );
+    assert_eq!(
+        dual(&cloud(None, 0.6), &unposed),
+        PlanError::UnknownCameraPose { camera: "hand" }
+    );
 }
 
 /// Files: an empty file, one with NaN for every point, and a PLY with a

@@ -79,14 +79,24 @@ pub fn plan_dual(
     let start = Instant::now();
     params.validate()?;
     views.validate()?;
-    let mut poses = [None, None];
-    for (i, (name, cloud)) in [("head", head), ("hand", hand)].into_iter().enumerate() {
-        let pose = cloud
+    // The errors come in the order: parameters, then for the head and then the hand cloud
+    // its pose, a non-finite point, its camera. The range gate keeps finite points only, so
+    // when both poses are good the points are checked after step 1, and only for a cloud
+    // the gate dropped points of (two reads of 200 000 points saved).
+    let clouds = [("head", head), ("hand", hand)];
+    let poses_good = clouds.iter().all(|(_, cloud)| {
+        cloud
             .world_from_camera
-            .ok_or(PlanError::UnknownCameraPose { camera: name })?;
-        check_points(&cloud.points)?;
-        check_camera(&pose.translation.vector)?;
-        poses[i] = Some(pose);
+            .is_some_and(|pose| check_camera(&pose.translation.vector).is_ok())
+    });
+    if !poses_good {
+        for (name, cloud) in clouds {
+            let pose = cloud
+                .world_from_camera
+                .ok_or(PlanError::UnknownCameraPose { camera: name })?;
+            check_points(&cloud.points)?;
+            check_camera(&pose.translation.vector)?;
+        }
     }
     // Step 1 on each cloud (Fig. 18 b, e), in the world frame (Fig. 18 c, f); the two
     // cameras are independent, so they run side by side.
@@ -102,6 +112,11 @@ pub fn plan_dual(
         )
     };
     let (head_filter, hand_filter) = rayon::join(|| filter_one(head), || filter_one(hand));
+    for (cloud, filtered) in [(head, &head_filter), (hand, &hand_filter)] {
+        if filtered.num_in_range < cloud.points.len() {
+            check_points(&cloud.points)?;
+        }
+    }
     let up_in_world = hand_filter
         .plane
         .or(head_filter.plane)
