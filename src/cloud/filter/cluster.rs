@@ -85,6 +85,11 @@ const AXIS_DISTANCE_RESOLUTION_M: f64 = 0.001;
 /// Dense grids of more cells than this (16 MB) are not kept for the next call.
 const MAX_RETAINED_GRID: usize = 1 << 22;
 
+/// A dense grid of up to this many cells (16 MB, the most kept for the next call) is
+/// used whatever the number of points: a few table remnants a metre apart span millions of
+/// cells, and probing the grid is several times cheaper than hashing every neighbour.
+const DENSE_GRID_CELLS: usize = MAX_RETAINED_GRID;
+
 thread_local! {
     /// [`euclidean_clusters`]' dense cell grid, all [`NONE`], kept between calls.
     static GRID: std::cell::Cell<Vec<u32>> = const { std::cell::Cell::new(Vec::new()) };
@@ -159,7 +164,7 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
     let dims: [i64; 3] = std::array::from_fn(|a| hi[a] - lo[a] + 5);
     let volume = dims.iter().fold(1f64, |v, &d| v * d as f64);
     let n = points.len();
-    let dense = volume <= (8 * n + 65_536) as f64;
+    let dense = volume <= (8 * n + 65_536).max(DENSE_GRID_CELLS) as f64;
     let index_of = |k: &[i64; 3]| -> usize {
         (((k[0] - lo[0] + 2) * dims[1] + (k[1] - lo[1] + 2)) * dims[2] + (k[2] - lo[2] + 2))
             as usize

@@ -56,7 +56,9 @@ fn a_chain_within_tolerance_is_one_cluster_and_a_gap_splits_it() {
 fn cell_union_find_matches_the_flood_fill() {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-    for (round, spread) in [0.05, 0.2, 1.0].into_iter().enumerate() {
+    // Spreads: a dense grid of many points a cell (0.05, 0.2), a sparse dense grid (0.5:
+    // ~700 000 cells for 3 000 points) and the hash map (1.0: over 4 million cells).
+    for (round, spread) in [0.05, 0.2, 0.5, 1.0].into_iter().enumerate() {
         // Random blobs and speckle at about the tolerance's density, so
         // many pairs sit near the 1 cm threshold.
         let mut points: Vec<Point3> = (0..3000)
