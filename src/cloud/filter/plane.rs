@@ -7,6 +7,14 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::geom::{Matrix3, Point3, Vector3};
 
+mod removal;
+mod support;
+
+pub use removal::remove_plane;
+pub(crate) use removal::survivors_and_bounds;
+pub(crate) use support::support_and_rest;
+pub use support::{SideCounts, is_level, is_support_plane, side_counts};
+
 /// A plane `normal · p + offset_m = 0` in the world frame.
 ///
 /// `normal` is a unit vector oriented toward the camera, so the signed
@@ -160,19 +168,6 @@ impl PlaneFit {
             params.removal_margin_m
         }
     }
-}
-
-/// How the points lie around a plane, for the support test.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct SideCounts {
-    /// Points within the margin of the plane (or not finite).
-    pub on_plane: usize,
-    /// Points beyond the margin but within the band on the camera's side.
-    pub camera_side: usize,
-    /// Points beyond the margin but within the band on the other side.
-    pub far_side: usize,
-    /// Points farther than the band, either side.
-    pub beyond_band: usize,
 }
 
 /// Fits the dominant plane of `points` (world frame, metres) by RANSAC and a
@@ -464,162 +459,6 @@ fn refit(points: &[Point3], plane: &Plane, threshold: f64) -> Option<Plane> {
         normal,
         offset_m: -normal.dot(&centroid.coords),
     })
-}
-
-/// Counts the points near `plane` (at most `margin_m` above it or at most
-/// `far_depth_m` below it), on the camera's side beyond the margin and on
-/// the far side deeper than `far_depth_m`, both within `band_m`, and beyond
-/// the band; metres.
-pub fn side_counts(
-    points: &[Point3],
-    plane: &Plane,
-    margin_m: f64,
-    far_depth_m: f64,
-    band_m: f64,
-) -> SideCounts {
-    let mut counts = SideCounts::default();
-    for p in points {
-        counts.add(plane.signed_distance(p), margin_m, far_depth_m, band_m);
-    }
-    counts
-}
-
-impl SideCounts {
-    /// Counts one point at signed distance `s` from the plane ([`side_counts`]).
-    fn add(&mut self, s: f64, margin_m: f64, far_depth_m: f64, band_m: f64) {
-        if s.abs() > band_m {
-            self.beyond_band += 1;
-        } else if s > margin_m {
-            self.camera_side += 1;
-        } else if s < -far_depth_m {
-            self.far_side += 1;
-        } else {
-            self.on_plane += 1;
-        }
-    }
-
-    /// The support verdict of [`is_support_plane`] on these counts.
-    fn is_support(&self, params: &PlaneParams) -> bool {
-        let off = self.camera_side + self.far_side;
-        self.far_side as f64 <= params.max_far_side_fraction * off as f64
-    }
-}
-
-/// The support test: is `fit` the table (or floor) the objects stand on,
-/// rather than a face of the object itself?
-///
-/// Rule: a support has the objects standing on it, on the camera's side and
-/// starting right at its surface; a visible face of a (convex) object has
-/// the rest of the object right behind it. So the plane is the support when,
-/// of the points within `support_band_m` (10 cm) of it — on the camera side
-/// beyond the removal margin, on the far side deeper than
-/// `support_far_depth_m` (4.5 cm) — at most `max_far_side_fraction` lie on
-/// the far side. The depth keeps the table's own front edge (a 4 cm thick
-/// top seen from a high head camera) and the depth noise of a far table out
-/// of the vote; the band keeps what lies well under a table (the floor,
-/// chairs, a wall below its edge, 20–70 cm down in
-/// `table_scene_mug_stereo_textured.pcd`) out of it.
-/// Measured: the mug scene's table has 2 points behind and 347 in front
-/// within the band; `milk.pcd`'s largest face (a carton alone, 50 % of its
-/// points) has 869 behind and 10 in front, so it is kept. A plane with
-/// nothing near it passes (the cloud is only a table: nothing is left, which
-/// is the honest answer). [`fit_dominant_plane`] has already required
-/// `min_inlier_fraction`.
-///
-/// Deviation from paper: the paper removes the RANSAC plane unconditionally;
-/// it assumes a table is always in view.
-pub fn is_support_plane(points: &[Point3], fit: &PlaneFit, params: &PlaneParams) -> bool {
-    side_counts(
-        points,
-        &fit.plane,
-        fit.removal_margin_m(params),
-        params.support_far_depth_m,
-        params.support_band_m,
-    )
-    .is_support(params)
-}
-
-/// Is `plane` level enough to be a table: its normal within
-/// `max_support_tilt_rad` of `up_in_world`? True when up is unknown (`None`)
-/// or not a usable direction.
-pub fn is_level(plane: &Plane, up_in_world: Option<&Vector3>, params: &PlaneParams) -> bool {
-    let Some(up) = up_in_world.and_then(|u| u.try_normalize(1e-12)) else {
-        return true;
-    };
-    // The normal points to the camera's side, which is up for a table.
-    plane.normal.dot(&up) >= params.max_support_tilt_rad.cos()
-}
-
-/// [`is_support_plane`] and, in the same pass over `points`, what
-/// [`remove_plane`] with [`PlaneFit::removal_margin_m`] would keep (used only when
-/// the plane is the support): one read of the voxel cloud instead of two.
-pub(crate) fn support_and_rest(
-    points: &[Point3],
-    fit: &PlaneFit,
-    params: &PlaneParams,
-) -> (bool, Vec<Point3>) {
-    let margin = fit.removal_margin_m(params);
-    let mut counts = SideCounts::default();
-    let mut rest = Vec::new();
-    for p in points {
-        // The same tests as `side_counts` and `remove_plane`.
-        let s = fit.plane.signed_distance(p);
-        counts.add(s, margin, params.support_far_depth_m, params.support_band_m);
-        if s > margin {
-            rest.push(*p);
-        }
-    }
-    (counts.is_support(params), rest)
-}
-
-/// Keeps only the points on the camera's side of `plane` farther than
-/// `margin_m` from it (paper step 1: "remove the table plane"), which drops
-/// the table and anything under it. World frame, metres; input order kept.
-pub fn remove_plane(points: &[Point3], plane: &Plane, margin_m: f64) -> Vec<Point3> {
-    points
-        .iter()
-        .filter(|p| plane.signed_distance(p) > margin_m)
-        .copied()
-        .collect()
-}
-
-/// The points of `points` that `keep` keeps and that lie on the camera's side of every
-/// `(plane, margin_m)` farther than its margin ([`remove_plane`] of each, in one read),
-/// written to `out` (cleared first) in input order, and their bounding box (`None` when
-/// none). `keep` must reject non-finite points. [`super::FilterOrder::PlaneFirst`]'s
-/// removal of the planes found on the sample from the raw points.
-pub(crate) fn survivors_and_bounds(
-    points: &[Point3],
-    keep: impl Fn(&Point3) -> bool,
-    planes: &[(Plane, f64)],
-    out: &mut Vec<Point3>,
-) -> Option<(Point3, Point3)> {
-    out.clear();
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    let mut visit = |p: &Point3| {
-        out.push(*p);
-        // Kept points are finite: plain comparisons give the box.
-        for a in 0..3 {
-            lo[a] = if p[a] < lo[a] { p[a] } else { lo[a] };
-            hi[a] = if p[a] > hi[a] { p[a] } else { hi[a] };
-        }
-    };
-    if let [(plane, margin)] = planes {
-        // The usual one table: no loop over the planes per point.
-        for p in points {
-            if plane.signed_distance(p) > *margin && keep(p) {
-                visit(p);
-            }
-        }
-    } else {
-        for p in points {
-            if planes.iter().all(|(q, m)| q.signed_distance(p) > *m) && keep(p) {
-                visit(p);
-            }
-        }
-    }
-    (!out.is_empty()).then(|| (Point3::from(lo), Point3::from(hi)))
 }
 
 #[cfg(test)]
