@@ -75,7 +75,7 @@ impl SideCounts {
 /// within the band; `milk.pcd`'s largest face (a carton alone, 50 % of its
 /// points) has 869 behind and 10 in front, so it is kept. A plane with
 /// nothing near it passes (the cloud is only a table: nothing is left, which
-/// is the honest answer). [`fit_dominant_plane`] has already required
+/// is the honest answer). [`fit_dominant_plane`](super::fit_dominant_plane) has already required
 /// `min_inlier_fraction`.
 ///
 /// Deviation from paper: the paper removes the RANSAC plane unconditionally;
@@ -103,7 +103,7 @@ pub fn is_level(plane: &Plane, up_in_world: Option<&Vector3>, params: &PlanePara
 }
 
 /// [`is_support_plane`] and, in the same pass over `points`, what
-/// [`remove_plane`] with [`PlaneFit::removal_margin_m`] would keep (used only when
+/// [`remove_plane`](super::remove_plane) with [`PlaneFit::removal_margin_m`] would keep (used only when
 /// the plane is the support): one read of the voxel cloud instead of two.
 pub(crate) fn support_and_rest(
     points: &[Point3],
