@@ -292,6 +292,61 @@ impl Sim {
         self.drive_fingers(hand, grip);
     }
 
+    /// Linear velocity of each finger body (its centre of mass), world frame, m/s.
+    pub(super) fn finger_velocities(&self, hand: &Hand) -> [Vector3; 2] {
+        hand.fingers.map(|f| to_vec(self.world.bodies[f].linvel()))
+    }
+
+    /// What each finger pushed with along its closing direction over the last step, newtons:
+    /// the finger's momentum balance along its joint axis, which carries only the motor, the
+    /// joint limit and what the finger touches (the links have no gravity):
+    /// `load = −m (v − v_before)·c / dt − F_motor`, with `c` the closing direction, `m` the
+    /// finger's mass and `F_motor` the force-based position motor's law at the step's end
+    /// state along the opening axis (`stiffness (target − q) + damping (target_vel − q̇)`,
+    /// capped at its `max_force`; negative while it squeezes). `None` for a finger at a joint
+    /// limit, whose force the balance does not see.
+    ///
+    /// This is the grip force of the validity bound rather than the contact impulses of the
+    /// finger–object pairs (`ContactPair::total_impulse`): in the shake those disagree with
+    /// the object's own momentum change by 15–35 N a finger while this balance agrees with
+    /// it to about 1 N (README, "Physics verdicts").
+    pub(super) fn finger_loads(&self, hand: &Hand, vel_before: &[Vector3; 2]) -> [Option<f64>; 2] {
+        let q = self.finger_q(hand);
+        let closing = self.closing_directions(hand);
+        let palm = &self.world.bodies[hand.palm];
+        let mut loads = [None; 2];
+        for k in 0..2 {
+            let finger = &self.world.bodies[hand.fingers[k]];
+            let joint = self
+                .world
+                .impulse_joints
+                .get(hand.joints[k])
+                .expect("finger joint inserted with the gripper");
+            let limits = joint.data.limits(JointAxis::LinX);
+            const AT_LIMIT_M: f64 = 1.0e-4;
+            if let Some(l) = limits
+                && (q[k] <= l.min as f64 + AT_LIMIT_M || q[k] >= l.max as f64 - AT_LIMIT_M)
+            {
+                continue;
+            }
+            let v = to_vec(finger.linvel());
+            let opening = -closing[k];
+            let q_dot = (v - to_vec(palm.velocity_at_point(finger.center_of_mass()))).dot(&opening);
+            let motor = joint
+                .data
+                .motor(JointAxis::LinX)
+                .copied()
+                .unwrap_or_default();
+            let cap = motor.max_force as f64;
+            let f_motor = (motor.stiffness as f64 * (motor.target_pos as f64 - q[k])
+                + motor.damping as f64 * (motor.target_vel as f64 - q_dot))
+                .clamp(-cap, cap);
+            let mass = finger.mass() as f64;
+            loads[k] = Some(-mass * (v - vel_before[k]).dot(&closing[k]) / hand.dt_s - f_motor);
+        }
+        loads
+    }
+
     /// Sends the mocap (and with it, through the arm servo, the palm) toward
     /// `world_from_palm` this step.
     pub(super) fn drive_mocap(&mut self, hand: &Hand, world_from_palm: &Isometry3) {

@@ -26,6 +26,16 @@ pub struct TrialParams {
     /// 120 Hz with 4 substeps of 1/240 s): 240 Hz with 4 substeps gave more invalid trials,
     /// 240 Hz with 8 fewer (README, "Physics verdicts").
     pub contact_natural_frequency_hz: f64,
+    /// Speculative contact distance, metres (default 0.005; rapier's own is 0.02 ×
+    /// `length_unit`, 2 mm here): shape pairs closer than this at the start of a step get
+    /// contact constraints for that step. A contact that appears inside a step (a pad
+    /// sliding onto the next convex piece, an object turning in the grip in the shake,
+    /// where points move up to 3 mm a step) is otherwise found only after it has sunk in.
+    /// Measured on `experiments/physics_validation.toml` (README, "Physics verdicts"):
+    /// 2 → 5 mm took invalid trials from 112 to 103 (seed 2017) and 131 to 113 (seed 2018),
+    /// successes from 274 to 281 and 261 to 287; 10 and 20 mm gained little more and cost
+    /// more narrow-phase work.
+    pub prediction_distance_m: f64,
     /// Settle: the object counts as at rest when its fastest point's mean speed over the
     /// settle window is below this, m/s (default 0.01).
     pub settle_speed_m_s: f64,
@@ -113,6 +123,7 @@ impl Default for TrialParams {
             substeps: 8,
             length_unit_m: 0.1,
             contact_natural_frequency_hz: 240.0,
+            prediction_distance_m: 0.005,
             settle_speed_m_s: 0.01,
             settle_window_s: 0.05,
             max_settle_time_s: 1.0,
@@ -161,6 +172,7 @@ impl TrialParams {
                 "contact_natural_frequency_hz",
                 self.contact_natural_frequency_hz,
             ),
+            ("prediction_distance_m", self.prediction_distance_m),
             ("approach_speed_m_s", self.approach_speed_m_s),
             ("closing_speed_m_s", self.closing_speed_m_s),
             ("grip_force_n", self.grip_force_n),

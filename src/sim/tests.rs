@@ -369,3 +369,62 @@ fn fingers_closed_on_nothing_end_the_trial_in_the_lift() {
         out.simulated_time_s
     );
 }
+
+/// The grip force of the validity bound is what the fingers push the object with: step by
+/// step, the two fingers' forces along the closing direction and the object's weight add up
+/// to the object's momentum change along it (within 2 N), through the trial's shake (±3 cm
+/// along each world axis and ±20° about the approach at 2 Hz) of a 0.52 kg box the size of
+/// the oatmeal box held 10 cm up. The contact impulses of the finger–object pairs, the grip
+/// force before, miss that balance by over 10 N there (README, "Physics verdicts").
+#[test]
+fn the_grip_forces_account_for_the_objects_motion() {
+    use crate::sim::grasp_pose::GraspPose;
+    use crate::sim::hand::Grip;
+    use crate::sim::trial::shake_target;
+    use crate::sim::world::to_vec;
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
+    let effort = gripper.fingers[0].effort_n.min(gripper.fingers[1].effort_n);
+    let object = box_object([0.065, 0.14, 0.19], 0.52, 0.5);
+    let p = TrialParams::default();
+    let approach = Vector3::new(0.0, 1.0, 0.0);
+    let g = grasp_at([0.0, 0.0, 0.095], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.065);
+    let world_from_palm = GraspPose::try_from(&g)
+        .expect("valid grasp")
+        .world_from_palm(&gripper);
+    let mut sim = Sim::new(&object, &Isometry3::identity(), &p).expect("valid object");
+    settle(&mut sim, &object, &p).expect("settles");
+    let hand = sim.insert_gripper(&gripper, &world_from_palm, &Grip::open(0.0425, effort), &p);
+    let mut grip = Grip::closing(0.0425, p.closing_speed_m_s, p.grip_force_n, effort);
+    for _ in 0..240 {
+        sim.tick(&hand, Phase::Close, Some(&world_from_palm), Some(&mut grip))
+            .expect("finite");
+    }
+    let lifted = Isometry3::translation(0.0, 0.0, 0.1) * world_from_palm;
+    for i in 0..240 {
+        let s = smoothstep(((i + 1) as f64 / 240.0).min(1.0));
+        let target = Isometry3::translation(0.0, 0.0, 0.1 * s) * world_from_palm;
+        sim.tick(&hand, Phase::Lift, Some(&target), Some(&mut grip))
+            .expect("finite");
+    }
+    let tcp = lifted * Point3::from(Vector3::from(gripper.tcp_in_palm));
+    let mass = object.mass_kg;
+    let mut worst = 0.0f64;
+    for i in 1..=steps_for(p.shake_time_s, p.dt_s) {
+        let target = shake_target(&p, &approach, &lifted, &tcp, i);
+        let before = to_vec(sim.world.bodies[sim.object].linvel());
+        sim.tick(&hand, Phase::Shake, Some(&target), Some(&mut grip))
+            .expect("finite");
+        let f = sim.finger_forces();
+        assert!(f[0] > 5.0 && f[1] > 5.0, "held at shake step {i}: {f:?}");
+        // Finger 0 pushes along `closing`, finger 1 against it.
+        let closing = sim.closing_directions(&hand)[0];
+        let after = to_vec(sim.world.bodies[sim.object].linvel());
+        let weight = -9.81 * mass * closing.z;
+        let balance = f[0] - f[1] + weight - mass * (after - before).dot(&closing) / p.dt_s;
+        worst = worst.max(balance.abs());
+    }
+    assert!(
+        worst < 2.0,
+        "grip forces off the momentum balance by {worst} N"
+    );
+}

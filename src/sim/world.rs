@@ -78,6 +78,9 @@ pub(super) struct Sim {
     finger_force_now: [f64; 2],
     /// The last `force_window` per-step finger forces, newtons.
     recent_forces: std::collections::VecDeque<[f64; 2]>,
+    /// Each finger body's velocity after the last observed step, m/s (the momentum balance
+    /// of [`Sim::finger_loads`]).
+    finger_velocities_before: [Vector3; 2],
     /// Bodies besides the object and the table, with the name a NaN error gives them.
     pub(super) extra_bodies: Vec<(RigidBodyHandle, &'static str)>,
     /// Farthest any body's origin got from the world origin so far, metres.
@@ -127,6 +130,7 @@ impl Sim {
         ip.num_solver_iterations = p.substeps;
         ip.length_unit = p.length_unit_m as f32;
         ip.contact_softness.natural_frequency = p.contact_natural_frequency_hz as f32;
+        ip.normalized_prediction_distance = (p.prediction_distance_m / p.length_unit_m) as f32;
         // No CCD. rapier 0.36 sweeps every dynamic body that moves more than half its
         // thinnest collider's extent in a step against the fixed colliders (its automatic
         // tier, whatever `ccd_enabled` says), and builds each sweep from the collider's mass
@@ -215,6 +219,7 @@ impl Sim {
             force_window: (p.settle_window_s / p.dt_s).round().max(1.0) as usize,
             finger_force_now: [0.0; 2],
             recent_forces: Default::default(),
+            finger_velocities_before: [Vector3::zeros(); 2],
             extra_bodies: Vec::new(),
             max_body_distance_m: 0.0,
             min_body_z_m: f64::INFINITY,
@@ -370,14 +375,15 @@ impl Sim {
     /// point the solver saw, and the finger forces: per step (an impulse over one step, which
     /// a knock makes large) and the largest mean over the settle window (the grip).
     ///
-    /// A finger's grip force is what its actuator pushes against: the net normal contact
-    /// force of the finger on the object (the vector sum over the pairs in contact this
-    /// step, each pair's normal impulse over the step) along the finger's closing direction.
-    /// Summing magnitudes instead counts a pad that touches several convex pieces with
-    /// opposed normals (a thin wall seen from both faces, or a pad between two wedges) as a
-    /// squeeze several times the real one, and pairs no longer in contact keep their last
-    /// impulse in rapier's manifolds, so only pairs with an active contact count (README,
-    /// "Physics verdicts").
+    /// A finger's grip force is what it pushes the object with along its closing direction
+    /// while it touches it (an active contact this step; 0 otherwise): its momentum balance
+    /// along the joint axis ([`Sim::finger_loads`]). For a finger at a joint limit, whose
+    /// force that balance does not see, it is the net normal contact force of the finger on
+    /// the object instead (the vector sum over the pairs in contact, each pair's normal
+    /// impulse over the step, along the closing direction; summing magnitudes would count a
+    /// pad touching pieces with opposed normals several times). Those contact impulses are
+    /// not used otherwise: in the shake they disagree with the object's momentum change by
+    /// 15–35 N (README, "Physics verdicts").
     ///
     /// The penetration of a pair is its exact depth (the least translation that separates
     /// the two shapes, [`Sim::exact_depth`]) at the poses after the step. The contact
@@ -393,7 +399,8 @@ impl Sim {
         let mut deepest_finger = self.max_finger_penetration_m;
         let mut deepest_contact = self.max_contact_depth_m;
         let closing = self.closing_directions(hand);
-        let mut finger_force = [0.0f64; 2];
+        let mut contact_force = [0.0f64; 2];
+        let mut touching = [false; 2];
         let mut cache = std::mem::take(&mut self.depth_cache);
         for (pair, other) in self.object_contacts() {
             let finger = hand
@@ -409,7 +416,8 @@ impl Sim {
                 } else {
                     -pair.total_impulse()
                 };
-                finger_force[k] += to_vec(on_object).dot(&closing[k]) / hand.dt_s;
+                contact_force[k] += to_vec(on_object).dot(&closing[k]) / hand.dt_s;
+                touching[k] = true;
             }
             let manifold_depth = pair
                 .manifolds()
@@ -435,7 +443,15 @@ impl Sim {
         self.max_penetration_m = deepest;
         self.max_finger_penetration_m = deepest_finger;
         self.max_contact_depth_m = deepest_contact;
-        let finger_force = finger_force.map(|f| f.max(0.0));
+        let loads = self.finger_loads(hand, &self.finger_velocities_before);
+        self.finger_velocities_before = self.finger_velocities(hand);
+        let finger_force: [f64; 2] = std::array::from_fn(|k| {
+            if touching[k] {
+                loads[k].unwrap_or(contact_force[k]).max(0.0)
+            } else {
+                0.0
+            }
+        });
         self.finger_force_now = finger_force;
         self.peak_finger_force_n = self
             .peak_finger_force_n
