@@ -364,6 +364,9 @@ pub fn best_area(trace: &PlanTrace, planner: &PlannerParams) -> Option<Candidate
     min_angle(&cands, f64::INFINITY)
 }
 
+/// Points counted between two checks of [`main_plane`]'s early stop.
+const COUNT_BLOCK: usize = 64;
+
 /// The main plane of the points (x, z) of a best area (object frame), step 2 of the module
 /// docs; `frame` turns it into the world. `None` with fewer than 3 points or no two points
 /// apart.
@@ -380,12 +383,29 @@ pub fn main_plane(
     let tol = params.plane_tolerance_m;
     let stride = n.div_ceil(params.max_hypothesis_points.max(2));
     let sample: Vec<[f64; 2]> = points_xz.iter().step_by(stride).copied().collect();
-    // Consensus over pairs: the line with the most points within the tolerance.
-    let count = |p: [f64; 2], normal: [f64; 2]| {
-        points_xz
-            .iter()
-            .filter(|q| ((q[0] - p[0]) * normal[0] + (q[1] - p[1]) * normal[1]).abs() <= tol)
-            .count()
+    // Consensus over pairs: the line with the most points within the tolerance (the first
+    // such pair on ties). The count runs over the coordinates as two columns with a
+    // branch-free sum, which the compiler vectorises, a block of points at a time; it stops
+    // once the points left could not lift it above the best count so far (such a pair
+    // cannot win), so the winner and its count are those of the full count of every pair.
+    let (xs, zs): (Vec<f64>, Vec<f64>) = points_xz.iter().map(|q| (q[0], q[1])).unzip();
+    let count_above = |p: [f64; 2], normal: [f64; 2], floor: Option<usize>| -> Option<usize> {
+        let mut c = 0;
+        let mut left = n;
+        for (xs, zs) in xs.chunks(COUNT_BLOCK).zip(zs.chunks(COUNT_BLOCK)) {
+            c += xs
+                .iter()
+                .zip(zs)
+                .map(|(x, z)| {
+                    usize::from(((x - p[0]) * normal[0] + (z - p[1]) * normal[1]).abs() <= tol)
+                })
+                .sum::<usize>();
+            left -= xs.len();
+            if floor.is_some_and(|f| c + left <= f) {
+                return None;
+            }
+        }
+        Some(c)
     };
     let mut best: Option<(usize, [f64; 2], [f64; 2])> = None;
     for i in 0..sample.len() {
@@ -397,8 +417,7 @@ pub fn main_plane(
                 continue;
             }
             let normal = [-d[1] / len, d[0] / len];
-            let c = count(a, normal);
-            if best.is_none_or(|(bc, _, _)| c > bc) {
+            if let Some(c) = count_above(a, normal, best.map(|(bc, _, _)| bc)) {
                 best = Some((c, a, normal));
             }
         }
