@@ -78,17 +78,13 @@ pub fn thin_projection(points: &[Xy], cell_m: f64) -> Vec<Xy> {
         return points.to_vec();
     }
     let (nx, ny) = (nx as usize, ny as usize);
-    let mut best: Vec<u32> = vec![u32::MAX; nx * ny];
-    let mut best_d2: Vec<f64> = vec![f64::INFINITY; nx * ny];
+    // Per cell: the index of the point nearest its centre and that distance², side by
+    // side so that one look-up finds both.
+    let mut best: Vec<(u32, f64)> = vec![(u32::MAX, f64::INFINITY); nx * ny];
     // Each row of cells also keeps its leftmost and rightmost point (ties:
     // smaller y), so the silhouette in x, which sets the grasp width, is kept
     // exactly; only the contour's y extent can move inward, by under a cell.
-    let mut row_min: Vec<u32> = vec![u32::MAX; ny];
-    let mut row_max: Vec<u32> = vec![u32::MAX; ny];
-    // The current row extremes' keys, (x, y) and (x, −y), copied beside the
-    // indices so the comparisons need no load through `points`.
-    let mut row_min_key: Vec<(f64, f64)> = vec![(0.0, 0.0); ny];
-    let mut row_max_key: Vec<(f64, f64)> = vec![(0.0, 0.0); ny];
+    let mut rows: Vec<RowExtremes> = vec![RowExtremes::default(); ny];
     let inv = 1.0 / cell_m;
     for (i, p) in points.iter().enumerate() {
         let fx = (p[0] - min[0]) * inv;
@@ -100,45 +96,74 @@ pub fn thin_projection(points: &[Xy], cell_m: f64) -> Vec<Xy> {
         let dx = fx - ix as f64 - 0.5;
         let dy = fy - iy as f64 - 0.5;
         let (ix, iy) = (ix as usize, iy as usize);
-        let c = iy * nx + ix;
         let d2 = dx * dx + dy * dy;
-        let better = match best[c] {
+        let cell = &mut best[iy * nx + ix];
+        let better = match cell.0 {
             u32::MAX => true,
             j => {
                 let q = points[j as usize];
-                d2 < best_d2[c] || (d2 == best_d2[c] && (p[0], p[1]) < (q[0], q[1]))
+                d2 < cell.1 || (d2 == cell.1 && lex_less((p[0], p[1]), (q[0], q[1])))
             }
         };
         if better {
-            best[c] = i as u32;
-            best_d2[c] = d2;
+            *cell = (i as u32, d2);
         }
+        let row = &mut rows[iy];
         let key = (p[0], p[1]);
-        if row_min[iy] == u32::MAX || key < row_min_key[iy] {
-            row_min[iy] = i as u32;
-            row_min_key[iy] = key;
+        if row.min == u32::MAX || lex_less(key, row.min_key) {
+            row.min = i as u32;
+            row.min_key = key;
         }
         let key = (p[0], -p[1]);
-        if row_max[iy] == u32::MAX || key > row_max_key[iy] {
-            row_max[iy] = i as u32;
-            row_max_key[iy] = key;
+        if row.max == u32::MAX || lex_less(row.max_key, key) {
+            row.max = i as u32;
+            row.max_key = key;
         }
     }
+    // Output in (y, x) order, independent of the input order, gathered row by row: a
+    // row's index is monotonic in y (−0 and +0 share one), so sorting each row's points
+    // alone gives the order of sorting them all.
     let mut keep = vec![false; points.len()];
-    for &j in best.iter().chain(&row_min).chain(&row_max) {
-        if j != u32::MAX {
-            keep[j as usize] = true;
+    let mut out: Vec<Xy> = Vec::new();
+    for (cells, row) in best.chunks_exact(nx).zip(&rows) {
+        let row_start = out.len();
+        for &j in cells.iter().map(|(j, _)| j).chain([&row.min, &row.max]) {
+            if j != u32::MAX && !keep[j as usize] {
+                keep[j as usize] = true;
+                out.push(points[j as usize]);
+            }
+        }
+        out[row_start..].sort_unstable_by(|a, b| a[1].total_cmp(&b[1]).then(a[0].total_cmp(&b[0])));
+    }
+    out
+}
+
+/// A row of [`thin_projection`]'s grid: its leftmost point by (x, y) and its rightmost by
+/// (x, −y) (index, `u32::MAX` for none yet, and that key beside it, so the comparisons
+/// need no load through the points).
+#[derive(Clone, Copy)]
+struct RowExtremes {
+    min: u32,
+    min_key: (f64, f64),
+    max: u32,
+    max_key: (f64, f64),
+}
+
+impl Default for RowExtremes {
+    fn default() -> Self {
+        RowExtremes {
+            min: u32::MAX,
+            min_key: (0.0, 0.0),
+            max: u32::MAX,
+            max_key: (0.0, 0.0),
         }
     }
-    // Output in grid order (rows, then x), independent of the input order.
-    let mut out: Vec<Xy> = keep
-        .iter()
-        .zip(points)
-        .filter(|(k, _)| **k)
-        .map(|(_, p)| *p)
-        .collect();
-    out.sort_unstable_by(|a, b| a[1].total_cmp(&b[1]).then(a[0].total_cmp(&b[0])));
-    out
+}
+
+/// `a < b` for pairs, lexicographic (the tuples' `<`, NaN included: false), spelled out.
+#[inline(always)]
+fn lex_less(a: (f64, f64), b: (f64, f64)) -> bool {
+    a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
 }
 
 /// Circumradius of a triangle, metres (∞ for a degenerate one).
