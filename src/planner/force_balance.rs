@@ -123,7 +123,7 @@ impl ContactSums {
         for p in points_in_object {
             let slot = match &dense {
                 Some(table) => {
-                    let n = ((p.y - zone.y_min) / zone.step).round();
+                    let n = zone.nearest_n(p.y);
                     let i = n - n0 as f64;
                     if !(i >= 0.0 && i < table.len() as f64) {
                         continue;

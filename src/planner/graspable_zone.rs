@@ -49,10 +49,30 @@ impl GraspableZone {
         self.scanlines.iter().filter(|s| s.graspable).count()
     }
 
+    /// Eq. (4)'s n of the scanline nearest y, `((y − y_min) / Δy).round()` (NaN or ±∞
+    /// when that is not finite), bit for bit.
+    ///
+    /// Without the call to libm's `round` that `f64::round` is on x86-64's baseline (no
+    /// SSE4.1 `roundsd`); ContactSums::new asks it for every point of every view. Below
+    /// 2^52 the truncation through i64 is exact and so is the fraction it leaves, which
+    /// settles the halfway case away from zero, as `round` does; from 2^52 on every value
+    /// is an integer already.
+    #[inline]
+    pub fn nearest_n(&self, y: f64) -> f64 {
+        let v = (y - self.y_min) / self.step;
+        if !(v.abs() < 4_503_599_627_370_496.0) {
+            return v; // 2^52 or beyond, ±∞ or NaN: `round` returns it as it is
+        }
+        let t = v as i64;
+        let fraction = v - t as f64;
+        let n = t + i64::from(fraction >= 0.5) - i64::from(fraction <= -0.5);
+        (n as f64).copysign(v) // −0.4 rounds to −0, as with `round`
+    }
+
     /// Index into `scanlines` of the scanline whose n is nearest to y
     /// (None when that n has no crossing).
     pub fn slot_of_y(&self, y: f64) -> Option<usize> {
-        let n = ((y - self.y_min) / self.step).round();
+        let n = self.nearest_n(y);
         if !n.is_finite() {
             return None;
         }
@@ -153,6 +173,42 @@ mod tests {
     fn rectangle(w: f64, h: f64) -> Vec<[Xy; 2]> {
         let c = [[0.0, 0.0], [w, 0.0], [w, h], [0.0, h]];
         (0..4).map(|i| [c[i], c[(i + 1) % 4]]).collect()
+    }
+
+    #[test]
+    fn nearest_n_is_round_bit_for_bit() {
+        let zone = GraspableZone {
+            y_min: 0.0,
+            y_max: 0.0,
+            step: 1.0,
+            scanlines: Vec::new(),
+        };
+        let halfway_below = 0.5f64.next_down();
+        let mut values = vec![
+            0.0,
+            -0.0,
+            0.4,
+            -0.4,
+            0.5,
+            -0.5,
+            halfway_below,
+            -halfway_below,
+            1.5,
+            -2.5,
+            2.5f64.next_down(),
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            -9.1e18,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+        ];
+        values.extend((0..2000).map(|i| (i as f64 - 1000.0) * 0.0137));
+        for v in values {
+            assert_eq!(zone.nearest_n(v).to_bits(), v.round().to_bits(), "{v}");
+        }
+        assert!(zone.nearest_n(f64::NAN).is_nan());
     }
 
     #[test]
