@@ -274,8 +274,13 @@ pub fn filter_scene(
             .map(|f| (f.plane, f.removal_margin_m(&params.plane)))
             .collect();
         let mut survivors = SURVIVORS.take();
-        let survivor_bounds =
-            plane::survivors_and_bounds(points_in_world, keep, &planes, &mut survivors);
+        // Every point through the gate (so all finite): no second range test per point.
+        let all = |_: &Point3| true;
+        let survivor_bounds = if num_near == points_in_world.len() {
+            plane::survivors_and_bounds(points_in_world, all, &planes, &mut survivors)
+        } else {
+            plane::survivors_and_bounds(points_in_world, keep, &planes, &mut survivors)
+        };
         report(
             "plane_removal",
             started.elapsed(),
@@ -296,7 +301,6 @@ pub fn filter_scene(
             _ => None,
         };
         let mut voxels = Vec::new();
-        let all = |_: &Point3| true;
         voxel::voxel_grid_where(
             &survivors,
             all,
