@@ -463,8 +463,10 @@ fn accumulate<K: Copy + PartialEq>(
         let mean: [f64; 3] = if count == 1 {
             first.map(f64::from)
         } else {
-            let n = count as f64;
-            sum.map(|s| s as f64 / n)
+            // count and the sums are below 2^48: exact through i64, one instruction each
+            // (unlike u64 and usize).
+            let n = count as i64 as f64;
+            sum.map(|s| s as i64 as f64 / n)
         };
         let centroid: [f64; 3] = std::array::from_fn(|a| {
             // Dividing by 2^16 is multiplying by 2^-16, exactly.
