@@ -128,7 +128,9 @@ impl ContactSums {
                     if !(i >= 0.0 && i < table.len() as f64) {
                         continue;
                     }
-                    match table[i as usize] {
+                    // 0 ≤ i < len: through i64 a single conversion, where f64 → usize
+                    // is branchy; the same index.
+                    match table[i as i64 as usize] {
                         u32::MAX => continue,
                         slot => slot as usize,
                     }
