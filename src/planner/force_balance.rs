@@ -113,6 +113,24 @@ impl ContactSums {
             (Some(a), Some(b)) => (a.n, b.n),
             _ => return s,
         };
+        // Only points of graspable scanlines count. With Δy > 0 `nearest_n` is monotonic in
+        // y, so a point at or below a y whose n lies below the lowest graspable n (or at or
+        // above one whose n lies above the highest) is in no graspable slot: two comparisons
+        // skip it (most of a too-wide object's points, whose graspable lines are a tip's
+        // few). Bounds one scanline outside, checked through `nearest_n` itself (else none).
+        let mut graspable_n = zone.scanlines.iter().filter(|l| l.graspable).map(|l| l.n);
+        let Some(first) = graspable_n.next() else {
+            return s;
+        };
+        let (g0, g1) = graspable_n.fold((first, first), |(a, b), n| (a.min(n), b.max(n)));
+        let at_n = |n: i64| zone.y_min + n as f64 * zone.step;
+        let monotonic = zone.step > 0.0;
+        let y_below = Some(at_n(g0 - 1))
+            .filter(|&y| monotonic && zone.nearest_n(y) < g0 as f64)
+            .unwrap_or(f64::NEG_INFINITY);
+        let y_above = Some(at_n(g1 + 1))
+            .filter(|&y| monotonic && zone.nearest_n(y) > g1 as f64)
+            .unwrap_or(f64::INFINITY);
         let dense: Option<Vec<u32>> = (n1 - n0 < 4 * m as i64 + 1024).then(|| {
             let mut table = vec![u32::MAX; (n1 - n0 + 1) as usize];
             for (slot, line) in zone.scanlines.iter().enumerate() {
@@ -121,6 +139,9 @@ impl ContactSums {
             table
         });
         for p in points_in_object {
+            if p.y <= y_below || p.y >= y_above {
+                continue;
+            }
             let slot = match &dense {
                 Some(table) => {
                     let n = zone.nearest_n(p.y);
@@ -219,6 +240,52 @@ mod tests {
         assert_eq!((s.num_left[0], s.num_right[0]), (2, 1));
         let dz = delta_z(s.sum_z_left[0] / 2.0, s.sum_z_right[0]);
         assert!((dz - 0.009).abs() < 1e-15);
+    }
+
+    #[test]
+    fn only_graspable_scanlines_collect_points_at_their_edges_too() {
+        // Scanlines n = 0..10 at 5 mm, graspable only n = 4 and 6: the points at and
+        // around every scanline's half-way y (where the nearest n changes) land in the
+        // slot `slot_of_y` gives, whichever side of the skipped range they are.
+        let step = 0.005;
+        let zone = GraspableZone {
+            y_min: -0.02,
+            y_max: 0.03,
+            step,
+            scanlines: (0..=10)
+                .map(|n| Scanline {
+                    n,
+                    y: -0.02 + n as f64 * step,
+                    crossings: vec![0.0, 0.05],
+                    left: 0.0,
+                    right: 0.05,
+                    graspable: n == 4 || n == 6,
+                })
+                .collect(),
+        };
+        let mut pts = Vec::new();
+        for k in -4..=46 {
+            let y = -0.02 + k as f64 * 0.5 * step;
+            for y in [y.next_down(), y, y.next_up()] {
+                pts.push(Point3::new(0.001, y, 1.0));
+                pts.push(Point3::new(0.049, y, 2.0));
+            }
+        }
+        let s = ContactSums::new(&zone, &pts, 0.004);
+        let mut want = ContactSums::empty(zone.scanlines.len());
+        for p in &pts {
+            if let Some(slot) = zone.slot_of_y(p.y).filter(|&i| zone.scanlines[i].graspable) {
+                if p.x < 0.025 {
+                    want.num_left[slot] += 1;
+                    want.sum_z_left[slot] += p.z;
+                } else {
+                    want.num_right[slot] += 1;
+                    want.sum_z_right[slot] += p.z;
+                }
+            }
+        }
+        assert_eq!(s, want);
+        assert!(s.num_left[4] > 0 && s.num_left[6] > 0 && s.num_left[5] == 0);
     }
 
     /// A 6 mm stem whose face is slanted in depth: z rises 1 mm per mm of x,
