@@ -310,7 +310,9 @@ pub(super) fn select_step(
 ) -> Step<()> {
     let t = Instant::now();
     let chosen = match (params.selection, trace.frame) {
-        (Selection::Robust, Some(frame)) => {
+        // With no candidate `select_robust` fails as its first step, `select_best`, does:
+        // the robust context (a pass over the points) is then not built.
+        (Selection::Robust, Some(frame)) if !trace.candidates.is_empty() => {
             let to_object = |v: &Vector3| {
                 Vector3::new(
                     frame.x_in_world.dot(v),
