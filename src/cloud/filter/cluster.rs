@@ -282,23 +282,40 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
         GRID.set(grid);
     }
 
-    // Components in order of their smallest point index; indices ascending.
+    // Components in order of their smallest point index: cells are numbered in order of
+    // their first point, so that is the order of their smallest cell. Each cell's root is
+    // found once, and each component is sized from its cells before its (ascending)
+    // indices are filled in; those under `min_points` get none.
     let mut component_of_root = vec![NONE; num_cells];
-    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut component_of_cell = vec![NONE; num_cells];
+    let mut sizes: Vec<usize> = Vec::new();
+    for c in 0..num_cells {
+        let root = find(&mut parent, c as u32) as usize;
+        if component_of_root[root] == NONE {
+            component_of_root[root] = sizes.len() as u32;
+            sizes.push(0);
+        }
+        let k = component_of_root[root];
+        component_of_cell[c] = k;
+        sizes[k as usize] += start[c + 1] - start[c];
+    }
+    let min_points = params.min_points.max(1);
+    let kept = |k: usize| sizes[k] >= min_points;
+    let mut groups: Vec<Vec<usize>> = (0..sizes.len())
+        .map(|k| Vec::with_capacity(if kept(k) { sizes[k] } else { 0 }))
+        .collect();
     for (i, &c) in cell_of.iter().enumerate() {
         if c == NONE {
             continue;
         }
-        let root = find(&mut parent, c) as usize;
-        if component_of_root[root] == NONE {
-            component_of_root[root] = groups.len() as u32;
-            groups.push(Vec::new());
+        let k = component_of_cell[c as usize] as usize;
+        if kept(k) {
+            groups[k].push(i);
         }
-        groups[component_of_root[root] as usize].push(i);
     }
     let mut clusters: Vec<Cluster> = groups
         .into_iter()
-        .filter(|g| g.len() >= params.min_points.max(1))
+        .filter(|g| !g.is_empty())
         .map(|g| summarise(points, g))
         .collect();
     clusters.sort_by(|a, b| b.len().cmp(&a.len()).then(a.indices[0].cmp(&b.indices[0])));
