@@ -64,11 +64,13 @@ pub fn thin_projection(points: &[Xy], cell_m: f64) -> Vec<Xy> {
     if !(cell_m > 0.0) || points.len() < 64 {
         return points.to_vec();
     }
+    // Plain comparisons (a NaN leaves the box as it is, as with `f64::min`): they may keep
+    // the other signed zero than `f64::min` would, which changes no cell and no distance.
     let (mut min, mut max) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
     for p in points {
         for k in 0..2 {
-            min[k] = min[k].min(p[k]);
-            max[k] = max[k].max(p[k]);
+            min[k] = if p[k] < min[k] { p[k] } else { min[k] };
+            max[k] = if p[k] > max[k] { p[k] } else { max[k] };
         }
     }
     let nx = ((max[0] - min[0]) / cell_m).floor() + 1.0;
