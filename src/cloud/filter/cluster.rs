@@ -96,6 +96,10 @@ thread_local! {
 }
 
 type CellKey = [i64; 3];
+
+/// The key of a non-finite point in [`euclidean_clusters`]: no finite point's (their cell
+/// indices stay within ±2^40).
+const NO_KEY: CellKey = [i64::MAX; 3];
 type CellMap = HashMap<CellKey, u32, foldhash::fast::FixedState>;
 
 /// Splits `points` (world frame, metres) into Euclidean clusters: the
@@ -136,7 +140,7 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
     let mut hi = [i64::MIN; 3];
     for p in points {
         if !finite(p) {
-            keys.push([i64::MAX; 3]);
+            keys.push(NO_KEY);
             continue;
         }
         let q = p.coords * inverse;
@@ -180,10 +184,9 @@ pub fn euclidean_clusters(points: &[Point3], params: &ClusterParams) -> Vec<Clus
     let mut cell_keys: Vec<CellKey> = Vec::new();
     let cell_of: Vec<u32> = keys
         .iter()
-        .zip(points)
-        .map(|(key, p)| {
-            if !finite(p) {
-                return NONE;
+        .map(|key| {
+            if *key == NO_KEY {
+                return NONE; // a non-finite point
             }
             let next = cell_keys.len() as u32;
             let slot = if dense {
