@@ -66,14 +66,23 @@ impl std::fmt::Display for PcaFailure {
 /// first-pass centroid (two passes), so clouds far from the origin (1e9 m)
 /// lose no precision to cancellation.
 pub fn principal_components(points: &[Point3]) -> Option<Pca> {
+    components_and_scale(points).map(|(pca, _)| pca)
+}
+
+/// [`principal_components`] and the coordinate scale of [`principal_axis`] (the largest
+/// coordinate magnitude, at least 1e-300), found in the centroid's pass.
+fn components_and_scale(points: &[Point3]) -> Option<(Pca, f64)> {
     if points.is_empty() {
         return None;
     }
     let n = points.len() as f64;
     // eq. (1)
-    let sum = points
+    let (sum, scale) = points
         .iter()
-        .fold(Vector3::zeros(), |acc, p| acc + p.coords);
+        .fold((Vector3::zeros(), 0.0f64), |(acc, scale), p| {
+            (acc + p.coords, scale.max(p.coords.amax()))
+        });
+    let scale = scale.max(1e-300);
     let centroid = Point3::from(sum / n);
     // eq. (2), population normalisation 1/n
     let mut c = [0.0f64; 6]; // xx, xy, xz, yy, yz, zz
@@ -106,12 +115,15 @@ pub fn principal_components(points: &[Point3]) -> Option<Pca> {
         let norm = v.norm();
         if norm > 0.0 { v / norm } else { Vector3::x() }
     });
-    Some(Pca {
-        centroid,
-        covariance,
-        eigenvalues,
-        eigenvectors,
-    })
+    Some((
+        Pca {
+            centroid,
+            covariance,
+            eigenvalues,
+            eigenvectors,
+        },
+        scale,
+    ))
 }
 
 /// Paper risk 1: a principal axis, or why there is none.
@@ -130,15 +142,10 @@ pub fn principal_axis(
             min_points,
         });
     }
-    let pca = principal_components(points).ok_or(PcaFailure::TooFewPoints {
+    let (pca, scale) = components_and_scale(points).ok_or(PcaFailure::TooFewPoints {
         points: 0,
         min_points,
     })?;
-    let scale = points
-        .iter()
-        .map(|p| p.coords.amax())
-        .fold(0.0f64, f64::max)
-        .max(1e-300);
     let [l1, l2, _] = pca.eigenvalues;
     let floor = (1e-12 * scale).powi(2);
     if !(l1 > floor) {
