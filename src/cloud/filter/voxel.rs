@@ -87,9 +87,8 @@ struct Record<K> {
 /// minimum (never negative). When the three indices fit in 64 bits together
 /// (extent below ~2^21 voxels per axis, i.e. 10 km at 5 mm) the packed keys
 /// are put in order by one counting pass over buckets of their top bits
-/// (voxel columns `(i, j)` for a dense scene, coarser runs of columns when
-/// the box has more columns than about twice the points), then each bucket is
-/// sorted by its full keys; otherwise (e.g. coordinates of 1e9 m) by a
+/// (runs of neighbouring keys, about one bucket per four points), then each
+/// bucket is sorted by its full keys; otherwise (e.g. coordinates of 1e9 m) by a
 /// comparison sort of the three indices. When an axis spans more than
 /// 2^62 voxels the grid is meaningless and the stage is skipped: the points
 /// are returned sorted lexicographically by coordinates.
@@ -200,11 +199,14 @@ const FIXED_AXIS_VOXELS: f64 = (1u64 << 47) as f64;
 /// and the buckets of the counting sort.
 ///
 /// Buckets are the top bits of the key, `key >> bucket_shift`, with the
-/// smallest shift that leaves at most `2 × points + 65 536` of them: voxel
-/// columns `(i, j)` for a dense scene (a table top at 2 mm: 600 × 512),
-/// coarser runs of neighbouring columns for a sparse cloud over a wide box,
-/// finer ones when there are few columns. Every bucket is a prefix range of
-/// keys, so bucket order followed by key order inside each bucket is key order.
+/// smallest shift that leaves at most `points / 4 + 32 768` of them: a few
+/// neighbouring voxels of a column on an object's surface, a few neighbouring
+/// columns of a table top, coarser runs for a sparse cloud over a wide box.
+/// Measured against `2 × points + 65 536` (one or two voxel columns a bucket):
+/// fewer buckets to count, add up and step over outweigh the longer sorts
+/// inside them, 50.96 → 49.93 M instructions a plan on the vase scene at 2 mm
+/// (callgrind; `points / 8 + 16 384`: 50.15 M). Every bucket is a prefix range
+/// of keys, so bucket order followed by key order inside each bucket is key order.
 struct Grid {
     min: [f64; 3],
     /// 2^16 / voxel size: a coordinate's offset from `min`, in 2^-16 voxels.
@@ -234,7 +236,7 @@ impl Grid {
         });
         // The largest key: every index at its largest (all ones in its bits).
         let top = (0..3).fold(0u64, |key, a| key | (mask[a] << shift[a]));
-        let limit = 2 * num_points as u64 + 65_536;
+        let limit = num_points as u64 / 4 + 32_768;
         // s = 63 leaves at most 2 buckets.
         let bucket_shift = (0..63).find(|&s| top >> s < limit).unwrap_or(63);
         Grid {
@@ -311,10 +313,10 @@ impl Key for u64 {
 /// would otherwise be fresh pages, i.e. page faults, every call).
 ///
 /// Written by hand: the voxel grid is on the planner's hot path, and one
-/// counting pass over columns (a table top's column holds one or two
-/// voxels) plus tiny sorts take a fraction of the time of a comparison sort
-/// or a hash map, and measured 26–37 % faster than a three-pass LSD radix
-/// sort on the vase scene (2026-12-15), with the same output.
+/// counting pass over short runs of keys ([`Grid`]) plus tiny sorts take a
+/// fraction of the time of a comparison sort or a hash map, and measured
+/// 26–37 % faster than a three-pass LSD radix sort on the vase scene
+/// (2026-12-15), with the same output.
 fn bucket_sort<'p, K: Key>(
     scratch: &'static std::thread::LocalKey<std::cell::Cell<Scratch<K>>>,
     kept: impl Iterator<Item = &'p Point3>,
@@ -373,8 +375,8 @@ fn bucket_sort<'p, K: Key>(
         let end = end as usize;
         let len = end - begin;
         if len == 0 {
-            // Most buckets are empty (about two per point, a table top's one or two
-            // voxels in one of three columns): skip them at one comparison each.
+            // Many buckets are empty (the keys of the box's empty space): skip them
+            // at one comparison each.
             continue;
         }
         if len > 32 && low_values / 8 <= len {

@@ -110,7 +110,7 @@ fn reference_centroids(points: &[Point3], size: f64) -> Vec<Point3> {
 fn coarse_buckets_and_big_columns_keep_key_order() {
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     // A sparse cloud in a wide box: 3 000 points over 10^4 × 10^4 columns
-    // (more than 2 × points + 65 536), so the buckets are coarsened.
+    // (more than points / 4 + 32 768), so the buckets are coarsened.
     let sparse: Vec<Point3> = (0..3000)
         .map(|_| {
             Point3::new(
@@ -138,13 +138,13 @@ fn coarse_buckets_and_big_columns_keep_key_order() {
 fn big_coarse_buckets_sorted_by_their_low_key_bits_keep_key_order() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     // 60 vertical posts over a 10 × 10 m box at 1 cm voxels: 10^6 columns
-    // for 18 000 points, so a bucket spans 2^4 columns of 2^7 voxels
-    // (2^11 low key values), and each post's bucket holds its 300 points
-    // in 100 voxels: ≥ 256 records, so counted by their low key bits.
+    // for 36 000 points, so a bucket spans 2^5 columns of 2^7 voxels
+    // (2^12 low key values), and each post's bucket holds its 600 points
+    // in 100 voxels: ≥ 512 records, so counted by their low key bits.
     let mut points = Vec::new();
     for _ in 0..60 {
         let (x, y) = (rng.random_range(0.0..10.0), rng.random_range(0.0..10.0));
-        for _ in 0..300 {
+        for _ in 0..600 {
             points.push(Point3::new(x, y, rng.random_range(0.0..1.0)));
         }
     }
