@@ -196,13 +196,15 @@ impl ViewColumns {
         }
         let nx = nx as usize;
         let num_rows = rows.row_start.len() - 1;
-        let last_ix = nx as i64 - 1;
-        let inv = 1.0 / rows.cell_m;
+        let grid = XCells {
+            min,
+            inv: 1.0 / rows.cell_m,
+            last: nx - 1,
+        };
         let lattice = Lattice::new(rows.cell_m, hull_alpha_m, nx, num_rows);
         let mut good = lattice.as_ref().map(|l| vec![false; l.cols * l.rows]);
-        // fx ≥ 0: truncation is floor; through i64 (one instruction each way).
-        let cell_of = |x: f64| (((x - min) * inv) as i64).min(last_ix);
-        // Per cell of the current row: the kept point (position k), its d² and x, an empty
+        let cell_of = |x: f64| grid.cell(x).0;
+        // Per cell of the current row: the kept point (index in the row), its d² and x, an empty
         // cell holding d² = ∞ (so that its first point, of finite d², always takes it); the
         // row's kept positions as bits (from the row's start).
         const EMPTY: (usize, f64, f64) = (usize::MAX, f64::INFINITY, f64::INFINITY);
@@ -222,34 +224,18 @@ impl ViewColumns {
             // the earlier index: the strict comparisons below, and the first of the row's
             // smallest and largest x, keep the point that `thin_projection`'s keys (d², x, y),
             // (x, y) and (x, −y) keep.
-            let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
-            // Indexed by position k (the cells keep it): in this build ~10 % fewer
-            // instructions than zipped or enumerated slices (callgrind).
-            #[allow(clippy::needless_range_loop)]
-            for k in start..end {
-                let x = xs[k];
-                let ix = cell_of(x);
-                let dx = (x - min) * inv - ix as f64 - 0.5;
-                let d2 = dx * dx + rows.dy2[k];
-                let ix = ix as usize;
-                let cell = &mut best[ix];
-                if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
-                    *cell = (k, d2, x);
-                }
-                x_min = if x < x_min { x } else { x_min };
-                x_max = if x > x_max { x } else { x_max };
-            }
             let row = &xs[start..end];
+            let (x_min, x_max) = grid.best_of_row(row, &rows.dy2[start..end], &mut best);
             let first = |v: f64| row.iter().position(|&x| x == v).unwrap_or(0);
             for k in [first(x_min), first(x_max)] {
                 marks[k / 64] |= 1 << (k % 64);
             }
             // The row's occupied cells lie between the cells of its extremes (cells are
             // non-decreasing in x); an empty one's d² = ∞ is never below `max_d2`.
-            let occupied = cell_of(x_min) as usize..=cell_of(x_max) as usize;
+            let occupied = cell_of(x_min)..=cell_of(x_max);
             for cell in &best[occupied.clone()] {
                 if cell.0 != usize::MAX {
-                    let k = cell.0 - start;
+                    let k = cell.0;
                     marks[k / 64] |= 1 << (k % 64);
                 }
             }
@@ -349,6 +335,52 @@ impl ViewColumns {
             }
         }
         s
+    }
+}
+
+/// The x half of `thin_projection`'s grid in one view: cells of width 1 / `inv` from `min`,
+/// `last + 1` of them, metres.
+#[derive(Clone, Copy)]
+struct XCells {
+    min: f64,
+    inv: f64,
+    last: usize,
+}
+
+impl XCells {
+    /// The cell of `x` (x ≥ `min`) and its offset from the cell's centre, cells, as
+    /// `thin_projection` computes them: fx ≥ 0, so truncation is floor; through i64 (one
+    /// instruction each way; the cell is below 2⁶³, so the offset's `ix as f64` is exact).
+    #[inline(always)]
+    fn cell(&self, x: f64) -> (usize, f64) {
+        let fx = (x - self.min) * self.inv;
+        let ix = ((fx as i64) as usize).min(self.last);
+        (ix, fx - ix as i64 as f64 - 0.5)
+    }
+
+    /// Every cell's point of one row nearest its centre into `best` (its index in the row,
+    /// d², x), x in `row` and dy² in `dy2`; the row's smallest and largest x. A loop of its
+    /// own, indexed within the row's slices, so that it holds its values in registers and
+    /// needs no bounds or overflow checks (callgrind: about two thirds of the instructions of
+    /// the loop inlined in `thin`).
+    #[inline(never)]
+    fn best_of_row(&self, row: &[f64], dy2: &[f64], best: &mut [(usize, f64, f64)]) -> (f64, f64) {
+        let best = &mut best[..=self.last];
+        let dy2 = &dy2[..row.len()];
+        let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        #[allow(clippy::needless_range_loop)]
+        for j in 0..row.len() {
+            let x = row[j];
+            let (ix, dx) = self.cell(x);
+            let d2 = dx * dx + dy2[j];
+            let cell = &mut best[ix];
+            if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
+                *cell = (j, d2, x);
+            }
+            x_min = if x < x_min { x } else { x_min };
+            x_max = if x > x_max { x } else { x_max };
+        }
+        (x_min, x_max)
     }
 }
 
