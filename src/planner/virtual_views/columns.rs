@@ -177,19 +177,10 @@ impl ViewColumns {
         let Some(rows) = &self.rows else {
             return all();
         };
-        // `thin_projection`'s x extent. Its order of evaluation (input order) could only
-        // change the sign of a zero extreme, which changes neither x − min (but for the sign
-        // of a zero, whose cell and offset are the same) nor the grid.
-        let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
-        for &x in xs {
-            // The points are finite (`check_points`): plain comparisons, no NaN case.
-            if x < min {
-                min = x;
-            }
-            if x > max {
-                max = x;
-            }
-        }
+        // `thin_projection`'s x extent, in another order than its (input order): that could
+        // only change the sign of a zero extreme, which changes neither x − min (but for the
+        // sign of a zero, whose cell and offset are the same) nor the grid.
+        let (min, max) = extent(xs);
         let nx = ((max - min) / rows.cell_m).floor() + 1.0;
         if !(nx * rows.ny <= (4 * n + 4096) as f64) {
             return all();
@@ -211,9 +202,14 @@ impl ViewColumns {
         let mut best: Vec<(usize, f64, f64)> = vec![EMPTY; nx];
         let longest = rows.row_start.windows(2).map(|r| r[1] - r[0]).max();
         let mut marks = vec![0u64; longest.unwrap_or(0).div_ceil(64)];
-        let mut out: Vec<Xy> = Vec::new();
+        // A row keeps at most a point a cell and its two extremes: room for all at once.
+        let most: usize = (rows.row_start.windows(2))
+            .map(|r| (r[1] - r[0]).min(nx + 2))
+            .sum();
+        let mut out: Vec<Xy> = Vec::with_capacity(most);
         // The cell (ix, iy) of each point of `out`, when points may be left out.
-        let mut cells: Vec<(u32, u32)> = Vec::new();
+        let mut cells: Vec<(u32, u32)> =
+            Vec::with_capacity(if lattice.is_some() { most } else { 0 });
         for (iy, run) in rows.row_start.windows(2).enumerate() {
             let (start, end) = (run[0], run[1]);
             if start == end {
@@ -384,18 +380,46 @@ impl XCells {
     }
 }
 
-/// The indices of `keys` in ascending order of key, equal keys in ascending index: a stable
-/// least-significant-digit radix sort, a byte a pass (a pass whose byte is the same in every
-/// key is skipped).
-fn order_by_key(keys: &[u64]) -> Vec<u32> {
-    let mut order: Vec<u32> = (0..keys.len() as u32).collect();
-    let mut next = vec![0u32; keys.len()];
-    for shift in (0..64).step_by(8) {
-        let byte = |i: u32| (keys[i as usize] >> shift) as usize & 255;
-        let mut start = [0usize; 256];
-        for &i in &order {
-            start[byte(i)] += 1;
+/// The smallest and largest of `xs` (finite: `check_points`), as plain comparisons in any
+/// order: four running extremes, so that two lanes go an instruction. The order can only
+/// change the sign of a zero extreme (−0 and +0 compare equal).
+fn extent(xs: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for j in 0..4 {
+            lo[j] = if chunk[j] < lo[j] { chunk[j] } else { lo[j] };
+            hi[j] = if chunk[j] > hi[j] { chunk[j] } else { hi[j] };
         }
+    }
+    for (j, &x) in rest.iter().enumerate() {
+        lo[j] = if x < lo[j] { x } else { lo[j] };
+        hi[j] = if x > hi[j] { x } else { hi[j] };
+    }
+    let lo = lo
+        .into_iter()
+        .fold(f64::INFINITY, |a, b| if b < a { b } else { a });
+    let hi = hi
+        .into_iter()
+        .fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a });
+    (lo, hi)
+}
+
+/// The indices of `keys` in ascending order of key, equal keys in ascending index: a stable
+/// least-significant-digit radix sort, a byte a pass, on (key, index) pairs (no look-up of
+/// the key); the eight histograms in one read of the keys, and a pass whose byte is the same
+/// in every key skipped.
+fn order_by_key(keys: &[u64]) -> Vec<u32> {
+    let mut counts = [[0usize; 256]; 8];
+    for &key in keys {
+        for (b, count) in counts.iter_mut().enumerate() {
+            count[(key >> (8 * b)) as usize & 255] += 1;
+        }
+    }
+    let mut order: Vec<(u64, u32)> = keys.iter().zip(0..).map(|(&key, i)| (key, i)).collect();
+    let mut next = vec![(0u64, 0u32); keys.len()];
+    for (b, start) in counts.iter_mut().enumerate() {
         if start.contains(&keys.len()) {
             continue;
         }
@@ -403,14 +427,14 @@ fn order_by_key(keys: &[u64]) -> Vec<u32> {
         for c in start.iter_mut() {
             (*c, sum) = (sum, sum + *c);
         }
-        for &i in &order {
-            let b = byte(i);
-            next[start[b]] = i;
-            start[b] += 1;
+        for &(key, i) in &order {
+            let d = (key >> (8 * b)) as usize & 255;
+            next[start[d]] = (key, i);
+            start[d] += 1;
         }
         std::mem::swap(&mut order, &mut next);
     }
-    order
+    order.into_iter().map(|(_, i)| i).collect()
 }
 
 /// A set of point indices below a bound, as bits; taken out in ascending order.
