@@ -407,19 +407,22 @@ fn extent(xs: &[f64]) -> (f64, f64) {
 }
 
 /// The indices of `keys` in ascending order of key, equal keys in ascending index: a stable
-/// least-significant-digit radix sort, a byte a pass, on (key, index) pairs (no look-up of
-/// the key); the eight histograms in one read of the keys, and a pass whose byte is the same
-/// in every key skipped.
+/// least-significant-digit radix sort of (key, index) pairs on the keys' upper four bytes, a
+/// byte a pass (the four histograms in one read of the keys; a pass whose byte is the same in
+/// every key skipped), then each run of equal upper halves sorted by the whole pair. Keys of
+/// distinct y agree in their upper half (sign, exponent and 20 bits of mantissa) only within
+/// about one millionth of y, so those runs are nearly always single pairs.
 fn order_by_key(keys: &[u64]) -> Vec<u32> {
-    let mut counts = [[0usize; 256]; 8];
+    const PASSES: [u32; 4] = [32, 40, 48, 56];
+    let mut counts = [[0usize; 256]; 4];
     for &key in keys {
-        for (b, count) in counts.iter_mut().enumerate() {
-            count[(key >> (8 * b)) as usize & 255] += 1;
+        for (count, shift) in counts.iter_mut().zip(PASSES) {
+            count[(key >> shift) as usize & 255] += 1;
         }
     }
     let mut order: Vec<(u64, u32)> = keys.iter().zip(0..).map(|(&key, i)| (key, i)).collect();
     let mut next = vec![(0u64, 0u32); keys.len()];
-    for (b, start) in counts.iter_mut().enumerate() {
+    for (start, shift) in counts.iter_mut().zip(PASSES) {
         if start.contains(&keys.len()) {
             continue;
         }
@@ -428,11 +431,16 @@ fn order_by_key(keys: &[u64]) -> Vec<u32> {
             (*c, sum) = (sum, sum + *c);
         }
         for &(key, i) in &order {
-            let d = (key >> (8 * b)) as usize & 255;
+            let d = (key >> shift) as usize & 255;
             next[start[d]] = (key, i);
             start[d] += 1;
         }
         std::mem::swap(&mut order, &mut next);
+    }
+    for run in order.chunk_by_mut(|a, b| a.0 >> 32 == b.0 >> 32) {
+        if run.len() > 1 {
+            run.sort_unstable();
+        }
     }
     order.into_iter().map(|(_, i)| i).collect()
 }
@@ -524,9 +532,16 @@ mod tests {
             .map(|_| (1 << 63) | rng.random_range(0..1u64 << 20) << 3)
             .collect();
         keys.extend([0, u64::MAX, 1 << 63, 0, u64::MAX]);
-        let mut expected: Vec<u32> = (0..keys.len() as u32).collect();
-        expected.sort_by_key(|&i| (keys[i as usize], i));
-        assert_eq!(order_by_key(&keys), expected);
+        // Runs of equal upper halves, with ties, among others; and keys all distinct.
+        let runs: Vec<u64> = (0..5000)
+            .map(|_| rng.random_range(0..200u64) << 32 | rng.random_range(0..4u64) << 5)
+            .collect();
+        let distinct: Vec<u64> = (0..5000).map(|_| rng.random()).collect();
+        for keys in [keys, runs, distinct] {
+            let mut expected: Vec<u32> = (0..keys.len() as u32).collect();
+            expected.sort_by_key(|&i| (keys[i as usize], i));
+            assert_eq!(order_by_key(&keys), expected);
+        }
         assert_eq!(order_by_key(&[]), Vec::<u32>::new());
     }
 
