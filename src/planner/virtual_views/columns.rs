@@ -312,12 +312,13 @@ impl ViewColumns {
             let n = line.n as f64;
             let lo = self.ys.partition_point(|&y| n_of(y) < n);
             let hi = lo + self.ys[lo..].partition_point(|&y| n_of(y) <= n);
-            for (k, &x) in xs.iter().enumerate().take(hi).skip(lo) {
+            // The run's x and input indices as slices: no bounds checks in the loop.
+            for (&x, &i) in xs[lo..hi].iter().zip(&self.by_y[lo..hi]) {
                 let (to_left, to_right) = ((x - line.left).abs(), (x - line.right).abs());
                 if to_left <= band_m && to_left < to_right {
-                    left.insert(self.by_y[k]);
+                    left.insert(i);
                 } else if to_right <= band_m && to_right < to_left {
-                    right.insert(self.by_y[k]);
+                    right.insert(i);
                 }
             }
             for (ids, num, sum) in [
