@@ -358,8 +358,8 @@ impl XCells {
     /// Every cell's point of one row nearest its centre into `best` (its index in the row,
     /// d², x), x in `row` and dy² in `dy2`; the row's smallest and largest x. A loop of its
     /// own, indexed within the row's slices, so that it holds its values in registers and
-    /// needs no bounds or overflow checks (callgrind: about two thirds of the instructions of
-    /// the loop inlined in `thin`).
+    /// needs no bounds or overflow checks (callgrind: about a fifth fewer instructions than the
+    /// same loop inlined in `thin`, indexed by position in the columns).
     #[inline(never)]
     fn best_of_row(&self, row: &[f64], dy2: &[f64], best: &mut [(usize, f64, f64)]) -> (f64, f64) {
         let best = &mut best[..=self.last];
