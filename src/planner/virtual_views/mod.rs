@@ -56,6 +56,7 @@
 mod columns;
 mod dual;
 mod lattice;
+mod order;
 mod thin;
 mod view;
 mod viewpoints;
