@@ -222,9 +222,9 @@ impl ViewColumns {
             // smallest and largest x, keep the point that `thin_projection`'s keys (d², x, y),
             // (x, y) and (x, −y) keep.
             let row = &xs[start..end];
-            let (x_min, x_max) = grid.best_of_row(row, &rows.dy2[start..end], &mut best);
-            let first = |v: f64| row.iter().position(|&x| x == v).unwrap_or(0);
-            for k in [first(x_min), first(x_max)] {
+            let [(x_min, k_min), (x_max, k_max)] =
+                grid.best_of_row(row, &rows.dy2[start..end], &mut best);
+            for k in [k_min, k_max] {
                 marks[k / 64] |= 1 << (k % 64);
             }
             // The row's occupied cells lie between the cells of its extremes (cells are
@@ -357,15 +357,21 @@ impl XCells {
     }
 
     /// Every cell's point of one row nearest its centre into `best` (its index in the row,
-    /// d², x), x in `row` and dy² in `dy2`; the row's smallest and largest x. A loop of its
+    /// d², x), x in `row` (not empty) and dy² in `dy2`; the row's smallest and largest x, each
+    /// with the index of its first point (x compared as numbers). A loop of its
     /// own, indexed within the row's slices, so that it holds its values in registers and
     /// needs no bounds or overflow checks (callgrind: about a fifth fewer instructions than the
     /// same loop inlined in `thin`, indexed by position in the columns).
     #[inline(never)]
-    fn best_of_row(&self, row: &[f64], dy2: &[f64], best: &mut [(usize, f64, f64)]) -> (f64, f64) {
+    fn best_of_row(
+        &self,
+        row: &[f64],
+        dy2: &[f64],
+        best: &mut [(usize, f64, f64)],
+    ) -> [(f64, usize); 2] {
         let best = &mut best[..=self.last];
         let dy2 = &dy2[..row.len()];
-        let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut x_min, mut x_max) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
         #[allow(clippy::needless_range_loop)]
         for j in 0..row.len() {
             let x = row[j];
@@ -375,10 +381,15 @@ impl XCells {
             if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
                 *cell = (j, d2, x);
             }
-            x_min = if x < x_min { x } else { x_min };
-            x_max = if x > x_max { x } else { x_max };
+            // Strict: the first of equal extremes stays.
+            if x < x_min.0 {
+                x_min = (x, j);
+            }
+            if x > x_max.0 {
+                x_max = (x, j);
+            }
         }
-        (x_min, x_max)
+        [x_min, x_max]
     }
 }
 
