@@ -12,6 +12,7 @@
 //! ([`Lattice`]; the test checks the boundary edges are the same).
 
 use super::lattice::Lattice;
+use super::order::order_by_key;
 use crate::geom::{Point3, Vector3};
 use crate::planner::concave_hull::Xy;
 use crate::planner::force_balance::ContactSums;
@@ -177,41 +178,39 @@ impl ViewColumns {
         let Some(rows) = &self.rows else {
             return all();
         };
-        // `thin_projection`'s x extent. Its order of evaluation (input order) could only
-        // change the sign of a zero extreme, which changes neither x − min (but for the sign
-        // of a zero, whose cell and offset are the same) nor the grid.
-        let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
-        for &x in xs {
-            // The points are finite (`check_points`): plain comparisons, no NaN case.
-            if x < min {
-                min = x;
-            }
-            if x > max {
-                max = x;
-            }
-        }
+        // `thin_projection`'s x extent, in another order than its (input order): that could
+        // only change the sign of a zero extreme, which changes neither x − min (but for the
+        // sign of a zero, whose cell and offset are the same) nor the grid.
+        let (min, max) = extent(xs);
         let nx = ((max - min) / rows.cell_m).floor() + 1.0;
         if !(nx * rows.ny <= (4 * n + 4096) as f64) {
             return all();
         }
         let nx = nx as usize;
         let num_rows = rows.row_start.len() - 1;
-        let last_ix = nx as i64 - 1;
-        let inv = 1.0 / rows.cell_m;
+        let grid = XCells {
+            min,
+            inv: 1.0 / rows.cell_m,
+            last: nx - 1,
+        };
         let lattice = Lattice::new(rows.cell_m, hull_alpha_m, nx, num_rows);
         let mut good = lattice.as_ref().map(|l| vec![false; l.cols * l.rows]);
-        // fx ≥ 0: truncation is floor; through i64 (one instruction each way).
-        let cell_of = |x: f64| (((x - min) * inv) as i64).min(last_ix);
-        // Per cell of the current row: the kept point (position k), its d² and x, an empty
+        let cell_of = |x: f64| grid.cell(x).0;
+        // Per cell of the current row: the kept point (index in the row), its d² and x, an empty
         // cell holding d² = ∞ (so that its first point, of finite d², always takes it); the
         // row's kept positions as bits (from the row's start).
         const EMPTY: (usize, f64, f64) = (usize::MAX, f64::INFINITY, f64::INFINITY);
         let mut best: Vec<(usize, f64, f64)> = vec![EMPTY; nx];
         let longest = rows.row_start.windows(2).map(|r| r[1] - r[0]).max();
         let mut marks = vec![0u64; longest.unwrap_or(0).div_ceil(64)];
-        let mut out: Vec<Xy> = Vec::new();
+        // A row keeps at most a point a cell and its two extremes: room for all at once.
+        let most: usize = (rows.row_start.windows(2))
+            .map(|r| (r[1] - r[0]).min(nx + 2))
+            .sum();
+        let mut out: Vec<Xy> = Vec::with_capacity(most);
         // The cell (ix, iy) of each point of `out`, when points may be left out.
-        let mut cells: Vec<(u32, u32)> = Vec::new();
+        let mut cells: Vec<(u32, u32)> =
+            Vec::with_capacity(if lattice.is_some() { most } else { 0 });
         for (iy, run) in rows.row_start.windows(2).enumerate() {
             let (start, end) = (run[0], run[1]);
             if start == end {
@@ -222,34 +221,18 @@ impl ViewColumns {
             // the earlier index: the strict comparisons below, and the first of the row's
             // smallest and largest x, keep the point that `thin_projection`'s keys (d², x, y),
             // (x, y) and (x, −y) keep.
-            let (mut x_min, mut x_max) = (f64::INFINITY, f64::NEG_INFINITY);
-            // Indexed by position k (the cells keep it): in this build ~10 % fewer
-            // instructions than zipped or enumerated slices (callgrind).
-            #[allow(clippy::needless_range_loop)]
-            for k in start..end {
-                let x = xs[k];
-                let ix = cell_of(x);
-                let dx = (x - min) * inv - ix as f64 - 0.5;
-                let d2 = dx * dx + rows.dy2[k];
-                let ix = ix as usize;
-                let cell = &mut best[ix];
-                if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
-                    *cell = (k, d2, x);
-                }
-                x_min = if x < x_min { x } else { x_min };
-                x_max = if x > x_max { x } else { x_max };
-            }
             let row = &xs[start..end];
-            let first = |v: f64| row.iter().position(|&x| x == v).unwrap_or(0);
-            for k in [first(x_min), first(x_max)] {
+            let [(x_min, k_min), (x_max, k_max)] =
+                grid.best_of_row(row, &rows.dy2[start..end], &mut best);
+            for k in [k_min, k_max] {
                 marks[k / 64] |= 1 << (k % 64);
             }
             // The row's occupied cells lie between the cells of its extremes (cells are
             // non-decreasing in x); an empty one's d² = ∞ is never below `max_d2`.
-            let occupied = cell_of(x_min) as usize..=cell_of(x_max) as usize;
+            let occupied = cell_of(x_min)..=cell_of(x_max);
             for cell in &best[occupied.clone()] {
                 if cell.0 != usize::MAX {
-                    let k = cell.0 - start;
+                    let k = cell.0;
                     marks[k / 64] |= 1 << (k % 64);
                 }
             }
@@ -330,12 +313,13 @@ impl ViewColumns {
             let n = line.n as f64;
             let lo = self.ys.partition_point(|&y| n_of(y) < n);
             let hi = lo + self.ys[lo..].partition_point(|&y| n_of(y) <= n);
-            for (k, &x) in xs.iter().enumerate().take(hi).skip(lo) {
+            // The run's x and input indices as slices: no bounds checks in the loop.
+            for (&x, &i) in xs[lo..hi].iter().zip(&self.by_y[lo..hi]) {
                 let (to_left, to_right) = ((x - line.left).abs(), (x - line.right).abs());
                 if to_left <= band_m && to_left < to_right {
-                    left.insert(self.by_y[k]);
+                    left.insert(i);
                 } else if to_right <= band_m && to_right < to_left {
-                    right.insert(self.by_y[k]);
+                    right.insert(i);
                 }
             }
             for (ids, num, sum) in [
@@ -352,33 +336,87 @@ impl ViewColumns {
     }
 }
 
-/// The indices of `keys` in ascending order of key, equal keys in ascending index: a stable
-/// least-significant-digit radix sort, a byte a pass (a pass whose byte is the same in every
-/// key is skipped).
-fn order_by_key(keys: &[u64]) -> Vec<u32> {
-    let mut order: Vec<u32> = (0..keys.len() as u32).collect();
-    let mut next = vec![0u32; keys.len()];
-    for shift in (0..64).step_by(8) {
-        let byte = |i: u32| (keys[i as usize] >> shift) as usize & 255;
-        let mut start = [0usize; 256];
-        for &i in &order {
-            start[byte(i)] += 1;
-        }
-        if start.contains(&keys.len()) {
-            continue;
-        }
-        let mut sum = 0;
-        for c in start.iter_mut() {
-            (*c, sum) = (sum, sum + *c);
-        }
-        for &i in &order {
-            let b = byte(i);
-            next[start[b]] = i;
-            start[b] += 1;
-        }
-        std::mem::swap(&mut order, &mut next);
+/// The x half of `thin_projection`'s grid in one view: cells of width 1 / `inv` from `min`,
+/// `last + 1` of them, metres.
+#[derive(Clone, Copy)]
+struct XCells {
+    min: f64,
+    inv: f64,
+    last: usize,
+}
+
+impl XCells {
+    /// The cell of `x` (x ≥ `min`) and its offset from the cell's centre, cells, as
+    /// `thin_projection` computes them: fx ≥ 0, so truncation is floor; through i64 (one
+    /// instruction each way; the cell is below 2⁶³, so the offset's `ix as f64` is exact).
+    #[inline(always)]
+    fn cell(&self, x: f64) -> (usize, f64) {
+        let fx = (x - self.min) * self.inv;
+        let ix = ((fx as i64) as usize).min(self.last);
+        (ix, fx - ix as i64 as f64 - 0.5)
     }
-    order
+
+    /// Every cell's point of one row nearest its centre into `best` (its index in the row,
+    /// d², x), x in `row` (not empty) and dy² in `dy2`; the row's smallest and largest x, each
+    /// with the index of its first point (x compared as numbers). A loop of its
+    /// own, indexed within the row's slices, so that it holds its values in registers and
+    /// needs no bounds or overflow checks (callgrind: about a fifth fewer instructions than the
+    /// same loop inlined in `thin`, indexed by position in the columns).
+    #[inline(never)]
+    fn best_of_row(
+        &self,
+        row: &[f64],
+        dy2: &[f64],
+        best: &mut [(usize, f64, f64)],
+    ) -> [(f64, usize); 2] {
+        let best = &mut best[..=self.last];
+        let dy2 = &dy2[..row.len()];
+        let (mut x_min, mut x_max) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
+        #[allow(clippy::needless_range_loop)]
+        for j in 0..row.len() {
+            let x = row[j];
+            let (ix, dx) = self.cell(x);
+            let d2 = dx * dx + dy2[j];
+            let cell = &mut best[ix];
+            if d2 < cell.1 || (d2 == cell.1 && x < cell.2) {
+                *cell = (j, d2, x);
+            }
+            // Strict: the first of equal extremes stays.
+            if x < x_min.0 {
+                x_min = (x, j);
+            }
+            if x > x_max.0 {
+                x_max = (x, j);
+            }
+        }
+        [x_min, x_max]
+    }
+}
+
+/// The smallest and largest of `xs` (finite: `check_points`), as plain comparisons in any
+/// order: four running extremes, so that two lanes go an instruction. The order can only
+/// change the sign of a zero extreme (−0 and +0 compare equal).
+fn extent(xs: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    let chunks = xs.chunks_exact(4);
+    let rest = chunks.remainder();
+    for chunk in chunks {
+        for j in 0..4 {
+            lo[j] = if chunk[j] < lo[j] { chunk[j] } else { lo[j] };
+            hi[j] = if chunk[j] > hi[j] { chunk[j] } else { hi[j] };
+        }
+    }
+    for (j, &x) in rest.iter().enumerate() {
+        lo[j] = if x < lo[j] { x } else { lo[j] };
+        hi[j] = if x > hi[j] { x } else { hi[j] };
+    }
+    let lo = lo
+        .into_iter()
+        .fold(f64::INFINITY, |a, b| if b < a { b } else { a });
+    let hi = hi
+        .into_iter()
+        .fold(f64::NEG_INFINITY, |a, b| if b > a { b } else { a });
+    (lo, hi)
 }
 
 /// A set of point indices below a bound, as bits; taken out in ascending order.
@@ -458,20 +496,6 @@ mod tests {
         let mut e = edges.to_vec();
         e.sort_by(|p, q| p.partial_cmp(q).expect("finite"));
         e
-    }
-
-    #[test]
-    fn radix_order_is_the_sorted_order() {
-        let mut rng = ChaCha8Rng::seed_from_u64(7);
-        // Few distinct high bytes (skipped passes), ties, and the extremes.
-        let mut keys: Vec<u64> = (0..5000)
-            .map(|_| (1 << 63) | rng.random_range(0..1u64 << 20) << 3)
-            .collect();
-        keys.extend([0, u64::MAX, 1 << 63, 0, u64::MAX]);
-        let mut expected: Vec<u32> = (0..keys.len() as u32).collect();
-        expected.sort_by_key(|&i| (keys[i as usize], i));
-        assert_eq!(order_by_key(&keys), expected);
-        assert_eq!(order_by_key(&[]), Vec::<u32>::new());
     }
 
     #[test]
