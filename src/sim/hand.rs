@@ -78,6 +78,9 @@ impl Grip {
     }
 }
 
+/// A finger within this of a joint limit counts as at it ([`Sim::finger_loads`]), metres.
+const AT_LIMIT_M: f64 = 1.0e-4;
+
 /// Stiffness of the emulated gear, N/m: a 1.4 N sideways load shifts the fingers 0.07 mm.
 pub(super) const GRIP_STIFFNESS_N_M: f64 = 5.0e3;
 /// Damping of the finger motors, N·s/m (about critical for 0.1 kg fingers).
@@ -292,11 +295,6 @@ impl Sim {
         self.drive_fingers(hand, grip);
     }
 
-    /// Linear velocity of each finger body (its centre of mass), world frame, m/s.
-    pub(super) fn finger_velocities(&self, hand: &Hand) -> [Vector3; 2] {
-        hand.fingers.map(|f| to_vec(self.world.bodies[f].linvel()))
-    }
-
     /// What each finger pushed with along its closing direction over the last step, newtons:
     /// the finger's momentum balance along its joint axis, which carries only the motor, the
     /// joint limit and what the finger touches (the links have no gravity):
@@ -304,15 +302,20 @@ impl Sim {
     /// finger's mass and `F_motor` the force-based position motor's law at the step's end
     /// state along the opening axis (`stiffness (target − q) + damping (target_vel − q̇)`,
     /// capped at its `max_force`; negative while it squeezes). `None` for a finger at a joint
-    /// limit, whose force the balance does not see.
+    /// limit, whose force the balance does not see. `velocities` holds each finger body's
+    /// velocity (world, m/s) before the step on entry and after it on return.
     ///
     /// This is the grip force of the validity bound rather than the contact impulses of the
     /// finger–object pairs (`ContactPair::total_impulse`): in the shake those disagree with
     /// the object's own momentum change by 15–35 N a finger while this balance agrees with
     /// it to about 1 N (README, "Physics verdicts").
-    pub(super) fn finger_loads(&self, hand: &Hand, vel_before: &[Vector3; 2]) -> [Option<f64>; 2] {
+    pub(super) fn finger_loads(
+        &self,
+        hand: &Hand,
+        closing: &[Vector3; 2],
+        velocities: &mut [Vector3; 2],
+    ) -> [Option<f64>; 2] {
         let q = self.finger_q(hand);
-        let closing = self.closing_directions(hand);
         let palm = &self.world.bodies[hand.palm];
         let mut loads = [None; 2];
         for k in 0..2 {
@@ -322,14 +325,13 @@ impl Sim {
                 .impulse_joints
                 .get(hand.joints[k])
                 .expect("finger joint inserted with the gripper");
-            let limits = joint.data.limits(JointAxis::LinX);
-            const AT_LIMIT_M: f64 = 1.0e-4;
-            if let Some(l) = limits
+            let v = to_vec(finger.linvel());
+            let before = std::mem::replace(&mut velocities[k], v);
+            if let Some(l) = joint.data.limits(JointAxis::LinX)
                 && (q[k] <= l.min as f64 + AT_LIMIT_M || q[k] >= l.max as f64 - AT_LIMIT_M)
             {
                 continue;
             }
-            let v = to_vec(finger.linvel());
             let opening = -closing[k];
             let q_dot = (v - to_vec(palm.velocity_at_point(finger.center_of_mass()))).dot(&opening);
             let motor = joint
@@ -342,7 +344,7 @@ impl Sim {
                 + motor.damping as f64 * (motor.target_vel as f64 - q_dot))
                 .clamp(-cap, cap);
             let mass = finger.mass() as f64;
-            loads[k] = Some(-mass * (v - vel_before[k]).dot(&closing[k]) / hand.dt_s - f_motor);
+            loads[k] = Some(-mass * (v - before).dot(&closing[k]) / hand.dt_s - f_motor);
         }
         loads
     }

@@ -78,9 +78,9 @@ pub(super) struct Sim {
     finger_force_now: [f64; 2],
     /// The last `force_window` per-step finger forces, newtons.
     recent_forces: std::collections::VecDeque<[f64; 2]>,
-    /// Each finger body's velocity after the last observed step, m/s (the momentum balance
-    /// of [`Sim::finger_loads`]).
-    finger_velocities_before: [Vector3; 2],
+    /// Each finger body's velocity after the last observed step, world frame, m/s (the
+    /// momentum balance of [`Sim::finger_loads`]).
+    finger_velocities: [Vector3; 2],
     /// Bodies besides the object and the table, with the name a NaN error gives them.
     pub(super) extra_bodies: Vec<(RigidBodyHandle, &'static str)>,
     /// Farthest any body's origin got from the world origin so far, metres.
@@ -219,7 +219,7 @@ impl Sim {
             force_window: (p.settle_window_s / p.dt_s).round().max(1.0) as usize,
             finger_force_now: [0.0; 2],
             recent_forces: Default::default(),
-            finger_velocities_before: [Vector3::zeros(); 2],
+            finger_velocities: [Vector3::zeros(); 2],
             extra_bodies: Vec::new(),
             max_body_distance_m: 0.0,
             min_body_z_m: f64::INFINITY,
@@ -443,8 +443,9 @@ impl Sim {
         self.max_penetration_m = deepest;
         self.max_finger_penetration_m = deepest_finger;
         self.max_contact_depth_m = deepest_contact;
-        let loads = self.finger_loads(hand, &self.finger_velocities_before);
-        self.finger_velocities_before = self.finger_velocities(hand);
+        let mut velocities = self.finger_velocities;
+        let loads = self.finger_loads(hand, &closing, &mut velocities);
+        self.finger_velocities = velocities;
         let finger_force: [f64; 2] = std::array::from_fn(|k| {
             if touching[k] {
                 loads[k].unwrap_or(contact_force[k]).max(0.0)

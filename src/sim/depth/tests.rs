@@ -124,17 +124,23 @@ fn the_depth_of_overlapping_boxes_is_their_least_overlap() {
     assert_eq!(penetration_depth(&pa, &a, &pb, &b), Some(0.0));
 }
 
-/// The pruned edge pairs give the same depth as every edge pair, on random hulls
-/// (8–40 points) at random poses, overlapping or not, against a hull and a box.
-#[test]
-fn the_minkowski_pruning_keeps_the_least_overlap() {
-    let mut state = 0x9e37_79b9_7f4a_7c15u64;
-    let mut rnd = move || {
+/// A seeded xorshift64 stream of uniform numbers in [0, 1) (24 bits), for the random hulls
+/// and poses of these tests.
+fn xorshift(seed: u64) -> impl FnMut() -> f32 {
+    let mut state = seed;
+    move || {
         state ^= state << 13;
         state ^= state >> 7;
         state ^= state << 17;
         (state >> 40) as f32 / (1u64 << 24) as f32
-    };
+    }
+}
+
+/// The pruned edge pairs give the same depth as every edge pair, on random hulls
+/// (8–40 points) at random poses, overlapping or not, against a hull and a box.
+#[test]
+fn the_minkowski_pruning_keeps_the_least_overlap() {
+    let mut rnd = xorshift(0x9e37_79b9_7f4a_7c15);
     let hull = |n: usize, r: f32, rnd: &mut dyn FnMut() -> f32| {
         let pts: Vec<Vector> = (0..n)
             .map(|_| Vector::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * r)
@@ -181,13 +187,7 @@ fn the_minkowski_pruning_keeps_the_least_overlap() {
 /// step queried twice (the second time from the placed polytopes).
 #[test]
 fn the_cached_depth_is_the_reference_depth_bit_for_bit() {
-    let mut state = 0x2017_2018_dead_beefu64;
-    let mut rnd = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut rnd = xorshift(0x2017_2018_dead_beef);
     let mut set = ColliderSet::new();
     let mut hulls = Vec::new();
     for i in 0..6 {

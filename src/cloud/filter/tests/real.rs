@@ -86,18 +86,24 @@ fn milk_carton_alone_keeps_its_faces() {
 #[test]
 fn mug_scenes_isolate_the_mug() {
     for name in ["table_scene_mug_stereo_textured", "table_mug"] {
-        let out = run(name);
-        let plane = out.plane.expect("the table is removed");
-        assert!(plane.plane.normal.y < -0.7, "{name}: {plane:?}");
-        let c = &out.clusters[out.chosen_cluster.expect("an object")];
-        // A mug: about 12 × 9 × 10 cm with its handle.
-        let size = c.max - c.min;
-        assert!(
-            size.norm() < 0.25 && c.len() > 200,
-            "{name}: {size:?} n={}",
-            c.len()
-        );
+        mug_cluster(&run(name), name);
     }
+}
+
+/// The table removed (its normal along the camera's −y) and the chosen cluster mug-sized:
+/// about 12 × 9 × 10 cm with its handle, over 200 points. Returns that cluster.
+#[track_caller]
+fn mug_cluster<'a>(out: &'a FilterOutput, name: &str) -> &'a Cluster {
+    let plane = out.plane.as_ref().expect("the table is removed");
+    assert!(plane.plane.normal.y < -0.7, "{name}: {plane:?}");
+    let c = &out.clusters[out.chosen_cluster.expect("an object")];
+    let size = c.max - c.min;
+    assert!(
+        size.norm() < 0.25 && c.len() > 200,
+        "{name}: {size:?} n={}",
+        c.len()
+    );
+    c
 }
 
 #[test]
@@ -106,15 +112,7 @@ fn mug_scene_with_the_wall_in_range_still_isolates_the_mug() {
     let mut params = FilterParams::default();
     params.distance.max_range_m = 3.5;
     let out = run_with("table_scene_mug_stereo_textured", &params);
-    let plane = out.plane.expect("the table is removed");
-    assert!(plane.plane.normal.y < -0.7, "{plane:?}");
-    let c = &out.clusters[out.chosen_cluster.expect("an object")];
-    let size = c.max - c.min;
-    assert!(
-        size.norm() < 0.25 && c.len() > 200,
-        "{size:?} n={}",
-        c.len()
-    );
+    let c = mug_cluster(&out, "table_scene_mug_stereo_textured, 3.5 m");
     assert!(
         (c.centroid - Point3::new(0.063, 0.066, 0.757)).norm() < 0.01,
         "{:?}",
