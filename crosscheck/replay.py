@@ -13,9 +13,10 @@ frictions) and runs the same protocol (README, "Physics trial protocol"):
   settle -> pre-grasp check -> approach (exported mocap poses) -> close (the emulated
   single actuator: both fingers track one target lowered at the closing speed but never
   below mean(q) - F/k) -> lift (exported poses) -> hold -> shake (exported poses) -> judge
-  (same success rule). Like the trial, lift, hold and shake end as `dropped` once the object
-  has fallen out of the grip: no finger touching it and its centre of mass at least
-  `max_slip_m` from where it was held at the end of closing (palm frame).
+  (same success rule). Like the trial, lift, hold and shake end once the object has left the
+  slip limits: its centre of mass at least `max_slip_m` from where it was held at the end of
+  closing (palm frame), or turned at least `max_slip_angle_rad` in the hand since then;
+  `slipped` if both fingers still hold it, `dropped` if not.
 
 Output: `pybullet_outcome.json` in each trial folder, `DIR/verdicts.csv` (one row per trial,
 both verdicts), and the agreement on stdout.
@@ -410,15 +411,16 @@ def run(sc, root, t, s, out):
     out["close_time_s"] = close_steps * dt
     out["grip_force_n"] = [sum(f[k] for f in recent) / max(len(recent), 1) for k in range(2)]
 
-    # 5. Lift, hold, shake, each ending once the object has fallen out of the grip
-    # (sim::trial, Carry::step): no finger touches it and its centre of mass is at least
-    # max_slip_m from where it was held at the end of closing.
+    # 5. Lift, hold, shake, each ending once the object has left the slip limits
+    # (sim::trial, Carry::step): its centre of mass at least max_slip_m from where it was
+    # held at the end of closing (palm frame), or turned at least max_slip_angle_rad in the
+    # hand since then.
     lost_at = None
-    fell = False
+    left_limits_at = None
     phase_steps = 0
 
     def carry(p, phase):
-        nonlocal lost_at, fell, phase_steps
+        nonlocal lost_at, left_limits_at, phase_steps
         sc.drive_palm(pose7(p))
         squeeze()
         sc.step()
@@ -427,24 +429,27 @@ def run(sc, root, t, s, out):
         sc.max_finger_force_n = max(sc.max_finger_force_n, *f)
         if tch[0] or tch[1]:
             lost_at = None
-        else:
-            if lost_at is None:
-                lost_at = (phase_steps * dt, phase)
-            away = norm(sub(sc.com_in_palm(), closed_com))
-            fell = closed_touched and away >= rule["max_slip_m"]
-        return fell
+        elif lost_at is None:
+            lost_at = (phase_steps * dt, phase)
+        pose = sc.palm_from_body_com()
+        away = norm(sub(pose[0], closed_com))
+        turned = quat_angle(qmul(pose[1], qinv(closed_pose[1])))
+        if away >= rule["max_slip_m"] or turned >= rule["max_slip_angle_rad"]:
+            left_limits_at = (phase_steps * dt, phase)
+        return left_limits_at is not None
 
+    ended = False
     for p in s["lift"]:
-        if carry(p, "lift"):
+        if ended := carry(p, "lift"):
             break
-    if not fell:
+    if not ended:
         for _ in range(s["hold_steps"]):
-            if carry(s["lift"][-1], "hold"):
+            if ended := carry(s["lift"][-1], "hold"):
                 break
         out["slip_after_hold_m"] = norm(sub(sc.com_in_palm(), closed_com))
-    if not fell:
+    if not ended:
         for p in s["shake"]:
-            if carry(p, "shake"):
+            if ended := carry(p, "shake"):
                 break
 
     # 6. Judge (TrialOutcome::judge).
@@ -465,24 +470,28 @@ def run(sc, root, t, s, out):
         why.append(f"fingers touching {touching}")
     if gap <= rule["min_gap_m"]:
         why.append(f"fingers shut (gap {gap:.4f} m)")
-    if rise < rule["min_rise_m"]:
-        why.append(f"rose {rise:.4f} m")
-    if why:
-        out["status"] = "dropped"
-        out["reason"] = ", ".join(why)
-        if closed_touched and not (touching[0] or touching[1]) and lost_at:
-            out["fall_off_time_s"], out["fall_off_phase"] = lost_at
-            if fell:
-                out["reason"] = (f"fell out of the grip in the {lost_at[1]} at {lost_at[0]:.3f} s "
-                                 f"after the start of the lift: {out['reason']}")
-    else:
+    if not why and left_limits_at:
         slips = []
         if slip >= rule["max_slip_m"]:
             slips.append(f"slip {slip:.4f} m")
         if angle >= rule["max_slip_angle_rad"]:
             slips.append(f"turned {math.degrees(angle):.1f} deg")
-        out["status"] = "slipped" if slips else "success"
-        out["reason"] = ", ".join(slips)
+        out["status"] = "slipped"
+        out["reason"] = (f"{', '.join(slips)} in the {left_limits_at[1]} at {left_limits_at[0]:.3f} s "
+                         "after the start of the lift, the trial ended there")
+        return out
+    if rise < rule["min_rise_m"]:
+        why.append(f"rose {rise:.4f} m")
+    if not why:
+        out["status"] = "success"
+        return out
+    out["status"] = "dropped"
+    out["reason"] = ", ".join(why)
+    if closed_touched and not (touching[0] or touching[1]) and lost_at:
+        out["fall_off_time_s"], out["fall_off_phase"] = lost_at
+        if ended:
+            out["reason"] = (f"fell out of the grip in the {lost_at[1]} at {lost_at[0]:.3f} s "
+                             f"after the start of the lift: {out['reason']}")
     return out
 
 

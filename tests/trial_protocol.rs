@@ -88,7 +88,10 @@ fn zero_friction_fails() {
         ..Default::default()
     };
     let out = run(&our_gripper(), &centred_box_grasp(), &params);
-    assert_eq!(out.status, TrialStatus::Dropped, "{}", out.reason);
+    // The box stays on the table while the frictionless pads rise along its sides: it leaves
+    // the slip limits in the lift, between the pads, and the trial ends there.
+    assert_eq!(out.status, TrialStatus::Slipped, "{}", out.reason);
+    assert!(out.reason.contains("in the lift"), "{}", out.reason);
     assert!(out.rise_m.expect("measured") < 0.08);
 }
 
@@ -185,9 +188,13 @@ fn fall_off_time_only_when_it_was_held() {
     // Closing on nothing: never held, so it did not "fall".
     let g = grasp([0.0, 0.0, 0.17], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
     assert_eq!(run(&our_gripper(), &g, &params).fall_off_time_s, None);
-    // Frictionless: held at closing, lost during the lift.
+    // Frictionless: held at closing, lost during the lift. With the slip limit at 0.5 m
+    // the trial goes on while the box slides out of the pads, so its last finger contact
+    // is seen.
     let slippery = TrialParams {
         friction_override: Some(0.0),
+        max_slip_m: 0.5,
+        max_slip_angle_rad: 3.0,
         ..params
     };
     let out = run(&our_gripper(), &centred_box_grasp(), &slippery);
@@ -313,37 +320,29 @@ fn weak_top_grip() -> (Grasp, TrialParams) {
     (g, params)
 }
 
-/// README "Physics trial protocol", step 5: once the object has fallen out of the grip the
-/// trial ends there as `dropped`, the reason naming the phase and time; the falling box's
-/// landing on the table is not simulated, so it cannot make the trial `invalid`.
+/// README "Physics trial protocol", step 7: once the object has left the slip limits the
+/// trial ends there, as `slipped` while both pads still touch it, the reason naming the
+/// phase and time; its way out of the pads is not simulated, so it cannot make the trial
+/// `invalid`.
 #[test]
-fn a_box_falling_out_of_a_weak_grip_is_dropped_at_the_fall_off() {
+fn a_box_sliding_out_of_a_weak_grip_ends_when_it_leaves_the_slip_limits() {
     let (g, params) = weak_top_grip();
     let out = run(&our_gripper(), &g, &params);
-    assert_eq!(out.status, TrialStatus::Dropped, "{}", out.reason);
+    assert_eq!(out.status, TrialStatus::Slipped, "{}", out.reason);
     assert_eq!(out.status_if_valid, None);
-    let t = out.fall_off_time_s.expect("it fell");
-    let phase = out.fall_off_phase.expect("it fell");
-    let phase_name = serde_json::to_string(&phase).expect("serialises");
     assert!(
-        out.reason.contains(&format!(
-            "fell out of the grip in the {}",
-            phase_name.trim_matches('"')
-        )),
+        out.reason.contains("the trial ended there"),
         "{}",
         out.reason
     );
-    // The trial ended shortly after the fall-off (the box had to leave the slip tolerance),
-    // not at the end of the shake.
-    let lift_start = out.settle_time_s
-        + params.pregrasp_distance_m / params.approach_speed_m_s
-        + out.close_time_s.expect("closed");
-    let after_fall = out.simulated_time_s - (lift_start + t);
+    let slip = out.slip_m.expect("measured");
     assert!(
-        (0.0..0.25).contains(&after_fall),
-        "{after_fall} s after the fall-off"
+        (params.max_slip_m..params.max_slip_m + 0.005).contains(&slip),
+        "slip {slip} m at the end: the trial stops at the step that crossed the limit"
     );
-    let full = lift_start
+    let full = out.settle_time_s
+        + params.pregrasp_distance_m / params.approach_speed_m_s
+        + out.close_time_s.expect("closed")
         + params.lift_height_m / params.lift_speed_m_s
         + params.hold_time_s
         + params.shake_time_s;
@@ -361,7 +360,7 @@ fn a_box_falling_out_of_a_weak_grip_is_dropped_at_the_fall_off() {
 
 /// Validity is still judged over the simulated part: the same weak grip with a validity
 /// limit below the fingers' contact depth while they still hold the box is `invalid`, its
-/// verdict-if-valid `dropped`.
+/// verdict-if-valid `slipped`.
 #[test]
 fn a_finger_sunk_into_the_object_before_the_drop_is_still_invalid() {
     let (g, params) = weak_top_grip();
@@ -371,8 +370,7 @@ fn a_finger_sunk_into_the_object_before_the_drop_is_still_invalid() {
     };
     let out = run(&our_gripper(), &g, &strict);
     assert_eq!(out.status, TrialStatus::Invalid, "{}", out.reason);
-    assert_eq!(out.status_if_valid, Some(TrialStatus::Dropped));
-    assert!(out.fall_off_time_s.is_some());
+    assert_eq!(out.status_if_valid, Some(TrialStatus::Slipped));
     assert!(out.reason.contains("interpenetration"), "{}", out.reason);
     assert!(out.max_finger_penetration_m.expect("simulated") > 1e-6);
 }

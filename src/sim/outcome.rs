@@ -182,7 +182,8 @@ impl TrialOutcome {
     }
 }
 
-/// The figures at the end of the shake (or at the fall-off) that decide a trial.
+/// The figures at the end of the shake (or at the step that left the slip limits) that
+/// decide a trial.
 pub(super) struct EndOfShake {
     /// Whether each finger touches the object.
     pub(super) touching: [bool; 2],
@@ -199,18 +200,20 @@ pub(super) struct EndOfShake {
     /// Seconds after the start of the lift, and phase, of the last loss of finger contact,
     /// if the object was touched after closing and is untouched now.
     pub(super) fall_off: Option<(f64, Phase)>,
-    /// Whether the trial ended early because the object fell out of the grip (the figures
-    /// above are then those of that step).
-    pub(super) fell: bool,
+    /// Seconds after the start of the lift, and phase, of the step at which the object left
+    /// the slip limits and the trial ended (`sim::trial`, step 5; the figures above are
+    /// then those of that step).
+    pub(super) left_limits_at: Option<(f64, Phase)>,
 }
 
 impl TrialOutcome {
-    /// The verdict of phase 6 on `end`: success if both fingers touch the object, the fingers
-    /// are not at their closed stop (gap over `min_gap_m`: closed past the object, or on
-    /// nothing) and the object rose at least `min_rise_m`, and it slipped less than
-    /// `max_slip_m` and turned less than `max_slip_angle_rad`. Not held is `dropped` (with the
-    /// fall-off time), held but moved in the hand is `slipped`. Records the figures of `end`
-    /// too.
+    /// The verdict of phase 6 on `end`. Held means both fingers touch the object and are
+    /// not at their closed stop (gap over `min_gap_m`: closed past the object, or on
+    /// nothing). Not held is `dropped` (with the fall-off time); held when the object left
+    /// the slip limits (`max_slip_m`, `max_slip_angle_rad` since the end of closing, at any
+    /// step of the carry) is `slipped`; held within them to the end of the shake is a
+    /// success if the object rose at least `min_rise_m`, `dropped` if not. Records the
+    /// figures of `end` too.
     pub(super) fn judge(&mut self, end: &EndOfShake, p: &TrialParams) {
         let (touching, gap, rise) = (end.touching, end.gap_m, end.rise_m);
         let (slip, slip_angle) = (end.slip_m, end.slip_angle_rad);
@@ -227,10 +230,8 @@ impl TrialOutcome {
         if gap <= p.min_gap_m {
             why.push(format!("fingers shut (gap {gap:.4} m)"));
         }
-        if rise < p.min_rise_m {
-            why.push(format!("rose {rise:.4} m"));
-        }
-        if why.is_empty() {
+        let held = why.is_empty();
+        if let (true, Some((t, phase))) = (held, end.left_limits_at) {
             let mut slips = Vec::new();
             if slip >= p.max_slip_m {
                 slips.push(format!("slip {slip:.4} m"));
@@ -238,34 +239,42 @@ impl TrialOutcome {
             if slip_angle >= p.max_slip_angle_rad {
                 slips.push(format!("turned {:.1}°", slip_angle.to_degrees()));
             }
-            if slips.is_empty() {
-                self.status = TrialStatus::Success;
-                self.success = true;
-            } else {
-                self.status = TrialStatus::Slipped;
-                self.reason = slips.join(", ");
-            }
-        } else {
-            self.status = TrialStatus::Dropped;
-            self.reason = why.join(", ");
-            if end.fell && end.untouched_at_close {
+            self.status = TrialStatus::Slipped;
+            self.reason = format!(
+                "{} in the {} at {t:.3} s after the start of the lift, the trial ended there",
+                slips.join(", "),
+                phase_name(phase)
+            );
+            return;
+        }
+        if rise < p.min_rise_m {
+            why.push(format!("rose {rise:.4} m"));
+        }
+        if why.is_empty() {
+            self.status = TrialStatus::Success;
+            self.success = true;
+            return;
+        }
+        self.status = TrialStatus::Dropped;
+        self.reason = why.join(", ");
+        let ended = end.left_limits_at.is_some();
+        if ended && end.untouched_at_close {
+            self.reason = format!(
+                "no finger touched the object at the end of closing, the trial ended in \
+                 the lift: {}",
+                self.reason
+            );
+        }
+        if let Some((t, phase)) = end.fall_off {
+            self.fall_off_time_s = Some(t);
+            self.fall_off_phase = Some(phase);
+            if ended {
                 self.reason = format!(
-                    "no finger touched the object at the end of closing, the trial ended in \
-                     the lift: {}",
+                    "fell out of the grip in the {} at {t:.3} s after the start of the \
+                     lift: {}",
+                    phase_name(phase),
                     self.reason
                 );
-            }
-            if let Some((t, phase)) = end.fall_off {
-                self.fall_off_time_s = Some(t);
-                self.fall_off_phase = Some(phase);
-                if end.fell {
-                    self.reason = format!(
-                        "fell out of the grip in the {} at {t:.3} s after the start of the \
-                         lift: {}",
-                        phase_name(phase),
-                        self.reason
-                    );
-                }
             }
         }
     }
@@ -350,7 +359,7 @@ mod tests {
             slip_m: 0.005,
             slip_angle_rad: 0.05,
             fall_off: None,
-            fell: false,
+            left_limits_at: None,
         }
     }
 
@@ -371,5 +380,52 @@ mod tests {
         out.judge(&end(0.007, [true, false]), &p);
         assert_eq!(out.status, TrialStatus::Dropped);
         assert!(out.reason.contains("fingers touching"), "{}", out.reason);
+    }
+
+    #[test]
+    fn leaving_the_slip_limits_ends_as_slipped_when_held_and_dropped_when_not() {
+        let p = TrialParams::default();
+        // Held by both pads when the centre of mass reached 2.1 cm from where it was at the
+        // end of closing, half-way up the lift (risen 5 cm only): slipped, not dropped.
+        let mut left = end(0.05, [true, true]);
+        left.slip_m = 0.021;
+        left.rise_m = 0.05;
+        left.left_limits_at = Some((0.25, Phase::Lift));
+        let mut out = TrialOutcome::new(TrialStatus::Dropped);
+        out.judge(&left, &p);
+        assert_eq!(out.status, TrialStatus::Slipped, "{}", out.reason);
+        assert!(
+            out.reason.contains("slip 0.0210 m in the lift"),
+            "{}",
+            out.reason
+        );
+        // Turned past 20° in the hand in the shake, still held: slipped too.
+        let mut turned = end(0.05, [true, true]);
+        turned.slip_angle_rad = 21f64.to_radians();
+        turned.left_limits_at = Some((3.1, Phase::Shake));
+        let mut out = TrialOutcome::new(TrialStatus::Dropped);
+        out.judge(&turned, &p);
+        assert_eq!(out.status, TrialStatus::Slipped, "{}", out.reason);
+        assert!(out.reason.contains("turned 21.0°"), "{}", out.reason);
+        // Out of the pads when it left the limits: dropped, with its fall-off.
+        let mut fell = end(0.0, [false, false]);
+        fell.slip_m = 0.03;
+        fell.fall_off = Some((0.2, Phase::Lift));
+        fell.left_limits_at = Some((0.21, Phase::Lift));
+        let mut out = TrialOutcome::new(TrialStatus::Dropped);
+        out.judge(&fell, &p);
+        assert_eq!(out.status, TrialStatus::Dropped);
+        assert!(
+            out.reason.starts_with("fell out of the grip in the lift"),
+            "{}",
+            out.reason
+        );
+        // Held within the limits to the end but never lifted 8 cm: dropped.
+        let mut low = end(0.05, [true, true]);
+        low.rise_m = 0.01;
+        let mut out = TrialOutcome::new(TrialStatus::Success);
+        out.judge(&low, &p);
+        assert_eq!(out.status, TrialStatus::Dropped);
+        assert!(out.reason.contains("rose 0.0100 m"), "{}", out.reason);
     }
 }

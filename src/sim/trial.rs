@@ -29,18 +29,20 @@
 //! 5. **Lift** 10 cm up (world +Z), then **hold** 2 s, then **shake** 2 s at 2 Hz: ±3 cm
 //!    along each world axis (phases 0, 120°, 240°) and ±20° about `approach` through the TCP,
 //!    the amplitude ramped in and out over a quarter period at each end (a real arm cannot
-//!    jump to full speed). The trial ends early, as `dropped`, once the object has fallen
-//!    out of the grip: after a step with no finger touching it and its centre of mass at
-//!    least `max_slip_m` from where it was at the end of closing (palm frame), also when no
-//!    finger touched it then (fingers closed on nothing). It can no longer succeed then,
-//!    and its fall (its landing on the table) is no part of the grasp.
-//! 6. **Judge** at the end of the shake (or at the fall-off): success if both fingers touch the object, the
-//!    fingers are not at their closed stop (gap over 1 mm), the object has risen ≥ 8 cm, and its slip
-//!    relative to the palm since the end of closing is < 2 cm and < 20°. Not held → `dropped`;
-//!    held but moved too much in the hand → `slipped`. Then validity, over the simulated
-//!    part (up to the fall-off, if it fell): an interpenetration deeper than 2 mm, or a
-//!    finger force (0.05 s mean) over the URDF effort + 10 %, turns any verdict into
-//!    `invalid` (README, "Physics verdicts").
+//!    jump to full speed). The slip limits hold over the whole carry: the trial ends at
+//!    the first step after which the object's centre of mass is at least `max_slip_m`
+//!    (2 cm) from where it was at the end of closing (palm frame), or the object has
+//!    turned at least `max_slip_angle_rad` (20°) in the hand since then. It can no longer
+//!    succeed, and what it meets on its way out of the pads or down to the table is no
+//!    part of the grasp. An object no finger touched at the end of closing (fingers
+//!    closed on nothing) ends so once the palm has risen 2 cm.
+//! 6. **Judge** at the end of the shake (or at the step that left the slip limits): held
+//!    means both fingers touch the object and are not at their closed stop (gap over
+//!    1 mm). Not held → `dropped`; held when it left the slip limits → `slipped`; held
+//!    within them to the end of the shake → success if it rose ≥ 8 cm (`dropped` if
+//!    not). Then validity, over the simulated part (up to the end): an interpenetration
+//!    deeper than 2 mm, or a finger force (0.05 s mean) over the URDF effort + 10 %, turns
+//!    any verdict into `invalid` (README, "Physics verdicts").
 //!
 //! Deterministic: rapier without its `parallel` feature, fixed steps, no RNG; the same inputs
 //! give a bit-identical [`TrialOutcome`] except `wall_ms`.
@@ -133,23 +135,25 @@ pub fn run_trial(
     out.close_time_s = Some(closed.time_s);
     out.grip_force_n = Some(closed.grip_force_n);
 
-    // 5. Lift, hold, shake; each ends the trial once the object has fallen out of the grip.
+    // 5. Lift, hold, shake; each ends the trial once the object has left the slip limits.
     let mut carry = Carry {
         grip,
         lift_start_s: sim.time_s,
         com_in_palm_closed: closed.com_in_palm,
+        palm_from_body_closed: closed.palm_from_body.rotation,
         max_slip_m: setup.p.max_slip_m,
+        max_slip_angle_rad: setup.p.max_slip_angle_rad,
         lost_at: None,
-        fell: false,
+        left_limits_at: None,
     };
     lift(&mut sim, &hand, &mut carry, &setup)?;
-    if !carry.fell {
+    if !carry.ended() {
         let held = hold(&mut sim, &hand, &mut carry, &setup, &closed)?;
         out.slip_after_hold_m = Some(held.slip_m);
         out.hold_grip_force_n = held.grip_force_n;
         out.hold_jitter_m_s = held.jitter_m_s;
     }
-    if !carry.fell {
+    if !carry.ended() {
         shake(&mut sim, &hand, &mut carry, &setup)?;
     }
 

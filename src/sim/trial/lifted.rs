@@ -1,40 +1,45 @@
 //! Phases 5–6 of the trial (module docs of [`super`]): the object in the hand from the
-//! lift on (lift, hold, shake, each ending the trial once the object has fallen out of the
-//! grip), and the verdict from the figures at the end.
+//! lift on (lift, hold, shake, each ending the trial once the object has left the slip
+//! limits), and the verdict from the figures at the end.
 
 use super::*;
 
 /// The object in the hand from the lift on: the grip squeezing it, when it lost its last
-/// finger contact, and whether it has fallen out of the grip.
+/// finger contact, and whether its verdict is decided.
 pub(super) struct Carry {
     pub(super) grip: Grip,
     /// Simulated time at the start of the lift, seconds.
     pub(super) lift_start_s: f64,
     /// Object centre of mass in the palm frame at the end of closing, metres.
     pub(super) com_in_palm_closed: Vector3,
-    /// `TrialParams::max_slip_m`: how far from where it was held the object must be to
-    /// count as out of the grip, metres.
+    /// Object orientation relative to the palm at the end of closing.
+    pub(super) palm_from_body_closed: UnitQuaternion,
+    /// `TrialParams::max_slip_m`, metres.
     pub(super) max_slip_m: f64,
+    /// `TrialParams::max_slip_angle_rad`, radians.
+    pub(super) max_slip_angle_rad: f64,
     /// Seconds after `lift_start_s`, and phase, of the first step without finger contact
     /// since the last step with one.
     pub(super) lost_at: Option<(f64, Phase)>,
-    /// The object has fallen out of the grip (README, "Physics trial protocol", step 5):
-    /// the trial ends at this step.
-    pub(super) fell: bool,
+    /// Seconds after `lift_start_s`, and phase, of the step at which the object left the
+    /// slip limits (README, "Physics trial protocol", step 5): the trial ends there.
+    pub(super) left_limits_at: Option<(f64, Phase)>,
 }
 
 impl Carry {
     /// One step of lift, hold or shake: the mocap toward `world_from_palm`, the grip
-    /// squeezing, the contact watched. The object has fallen out of the grip when, after a
-    /// step, no finger touches it and its centre of mass is at least `max_slip_m` from
-    /// where it was at the end of closing (palm frame): untouched and outside the slip
-    /// tolerance, it can no longer end as a success, and whatever it hits on its way down is
-    /// not part of the grasp. A contact flicker of a held object keeps it within the
-    /// tolerance and does not count. The same holds for an object no finger touched at the
-    /// end of closing: it ends once the palm has risen `max_slip_m` without it, as it cannot
-    /// be held by then either (before, such trials lifted, held and shook an empty hand for
-    /// 4.5 s while an object knocked over in the approach rolled off the 2 m table, README
-    /// "Soak").
+    /// squeezing, the contact watched. The verdict is decided at the first step after which
+    /// the object's centre of mass is at least `max_slip_m` from where it was at the end of
+    /// closing (palm frame), or the object has turned at least `max_slip_angle_rad` in the
+    /// hand since then: it can no longer end as a success (the slip limits hold over the
+    /// whole carry), so the trial ends there, `slipped` if both fingers still hold it,
+    /// `dropped` if not. What it meets on its way out of the pads or down to the table is
+    /// no part of the grasp, and no part of the measurement: before this rule, 44 of the
+    /// 79 `invalid` trials of `physics_validation` were objects that had left the pads'
+    /// grip and met a pad edge or the table 2–8 mm deep on their way out (README, "Physics
+    /// verdicts"). A contact flicker of a held object keeps it within the limits and does
+    /// not count. An object no finger touched at the end of closing stays where it was
+    /// while the palm rises, so its trial ends once the palm has risen `max_slip_m`.
     fn step(
         &mut self,
         sim: &mut Sim,
@@ -44,16 +49,24 @@ impl Carry {
     ) -> Result<(), SimError> {
         sim.tick(hand, phase, Some(world_from_palm), Some(&mut self.grip))?;
         let t = sim.touching(hand);
+        let since_lift = sim.time_s - self.lift_start_s;
         if t[0] || t[1] {
             self.lost_at = None;
-        } else {
-            if self.lost_at.is_none() {
-                self.lost_at = Some((sim.time_s - self.lift_start_s, phase));
-            }
-            let away = (sim.com_in_palm(hand) - self.com_in_palm_closed).norm();
-            self.fell = away >= self.max_slip_m;
+        } else if self.lost_at.is_none() {
+            self.lost_at = Some((since_lift, phase));
+        }
+        let away = (sim.com_in_palm(hand) - self.com_in_palm_closed).norm();
+        let turned =
+            (sim.palm_from_body(hand).rotation * self.palm_from_body_closed.inverse()).angle();
+        if away >= self.max_slip_m || turned >= self.max_slip_angle_rad {
+            self.left_limits_at = Some((since_lift, phase));
         }
         Ok(())
+    }
+
+    /// Whether the verdict is decided and the trial ends at this step.
+    pub(super) fn ended(&self) -> bool {
+        self.left_limits_at.is_some()
     }
 }
 
@@ -68,7 +81,7 @@ pub(super) fn lift(
     for i in 1..=n {
         let target = s.world_from_palm_lifted(smoothstep(i as f64 / n as f64));
         carry.step(sim, hand, Phase::Lift, &target)?;
-        if carry.fell {
+        if carry.ended() {
             break;
         }
     }
@@ -101,7 +114,7 @@ pub(super) fn hold(
         carry.step(sim, hand, Phase::Hold, &lifted)?;
         jitter_sq += sim.relative_speed(hand).powi(2);
         forces.push(sim.finger_forces());
-        if carry.fell {
+        if carry.ended() {
             break;
         }
     }
@@ -128,7 +141,7 @@ pub(super) fn shake(
     for i in 1..=steps_for(p.shake_time_s, p.dt_s) {
         let target = shake_target(p, &s.approach, &lifted, &tcp_lifted, i);
         carry.step(sim, hand, Phase::Shake, &target)?;
-        if carry.fell {
+        if carry.ended() {
             break;
         }
     }
@@ -166,7 +179,8 @@ pub(in crate::sim) fn shake_target(
     about_tcp * world_from_palm_lifted
 }
 
-/// Phase 6: the figures at the end of the shake, relative to the hand at the end of
+/// Phase 6: the figures at the end of the shake (or at the step that left the slip
+/// limits), relative to the hand at the end of
 /// closing, and the verdict ([`TrialOutcome::judge`]).
 pub(super) fn judge(
     sim: &Sim,
@@ -208,7 +222,7 @@ pub(super) fn judge(
         } else {
             None
         },
-        fell: carry.fell,
+        left_limits_at: carry.left_limits_at,
         untouched_at_close: !closed.touched,
     };
     out.judge(&end, s.p);
