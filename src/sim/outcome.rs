@@ -13,7 +13,7 @@ pub enum TrialStatus {
     Success,
     /// Not held at the end (lost a finger contact, fingers shut, or not lifted).
     Dropped,
-    /// Held, but it moved in the hand beyond the slip limits.
+    /// Still held when it moved in the hand beyond the slip limits (the trial ends there).
     Slipped,
     /// The gripper collides with the table or the object at the pre-grasp pose.
     Unreachable,
@@ -54,7 +54,8 @@ pub struct TrialOutcome {
     /// Why it is not a success, in words (empty on success).
     pub reason: String,
     /// Slip of the object's centre of mass relative to the palm from the end of closing to
-    /// the end of the shake, metres.
+    /// the end of the trial (the end of the shake, or the step that left the slip limits),
+    /// metres.
     pub slip_m: Option<f64>,
     /// Total rotation of the object relative to the palm over the same span, radians.
     pub slip_angle_rad: Option<f64>,
@@ -66,9 +67,9 @@ pub struct TrialOutcome {
     /// Signed rotation about the closing axis (the twist part of that rotation), radians.
     pub rotation_about_closing_rad: Option<f64>,
     /// Deepest interpenetration of the object with anything (fingers, palm, table) from the
-    /// approach to the end of the trial (the end of the shake, or the fall-off), metres: the
-    /// exact depth of each touching pair after
-    /// each step (`sim::world`, `Sim::observe`).
+    /// approach to the end of the trial (the end of the shake, or the step that left the slip
+    /// limits), metres: the exact depth of each touching pair after each step (`sim::world`,
+    /// `Sim::observe`).
     pub max_penetration_m: Option<f64>,
     /// Deepest interpenetration between a finger and the object, metres.
     pub max_finger_penetration_m: Option<f64>,
@@ -95,20 +96,21 @@ pub struct TrialOutcome {
     pub status_if_valid: Option<TrialStatus>,
     /// When the object fell: seconds from the start of the lift to the first step without
     /// any finger contact that lasted to the end of the trial (`None` if it was never
-    /// touched after closing, or is still touched). When the object fell out of the grip
-    /// the trial ended shortly after it (`sim::trial`, step 5) and the reason says so.
+    /// touched after closing, or is still touched). When the trial ended at the step that
+    /// left the slip limits with no finger touching, the reason says the object fell out of
+    /// the grip (`sim::trial`, step 5).
     pub fall_off_time_s: Option<f64>,
     /// The phase in which it fell.
     pub fall_off_phase: Option<Phase>,
-    /// Rise of the object's centre of mass from rest to the end of the shake, metres.
+    /// Rise of the object's centre of mass from rest to the end of the trial, metres.
     pub rise_m: Option<f64>,
     /// Time spent closing, seconds.
     pub close_time_s: Option<f64>,
     /// Finger gap at the end of closing, metres.
     pub closed_gap_m: Option<f64>,
-    /// Finger gap at the end of the shake, metres.
+    /// Finger gap at the end of the trial, metres.
     pub final_gap_m: Option<f64>,
-    /// Whether each finger touches the object at the end of the shake.
+    /// Whether each finger touches the object at the end of the trial.
     pub fingers_touching: [bool; 2],
     /// Grip force of each finger on the object, mean over the last 0.05 s of closing,
     /// newtons.

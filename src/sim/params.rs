@@ -81,9 +81,13 @@ pub struct TrialParams {
     pub shake_time_s: f64,
     /// Success: least rise of the object's centre of mass, metres (default 0.08).
     pub min_rise_m: f64,
-    /// Success: largest slip of the centre of mass relative to the palm, metres (default 0.02).
+    /// Success: largest slip of the centre of mass relative to the palm since the end of
+    /// closing, at any step of lift, hold and shake, metres (default 0.02). The first step
+    /// past it ends the trial (`sim::trial`, step 5).
     pub max_slip_m: f64,
-    /// Success: largest rotation relative to the palm, radians (default 20° = 0.349).
+    /// Success: largest rotation relative to the palm since the end of closing, at any step
+    /// of lift, hold and shake, radians (default 20° = 0.349); the first step past it ends
+    /// the trial too.
     pub max_slip_angle_rad: f64,
     /// Success: the fingers must not be at their closed stop, where they end when they close
     /// past the object or on nothing: the finger gap at the end must be over this, metres
