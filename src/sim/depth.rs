@@ -27,7 +27,12 @@
 //! axis as soon as a few vertices prove it cannot lower the least. Both give the bits of
 //! projecting everything (`tests::the_cached_depth_is_the_reference_depth_bit_for_bit`); on
 //! the ten soup-can trials of `physics_validation.toml` (single rig, paper selection) they
-//! cut the trials' instructions from 33.7 to 7.9 billion (callgrind, README "Speed").
+//! cut the trials' instructions from 33.7 to 7.9 billion (callgrind, README "Speed"). The
+//! trial keeps only the deepest penetration, so [`DepthCache::depth`] is told the running
+//! maximum and stops at the first axis that overlaps by no more (most queries, after a face
+//! normal or two), and places a hull's edges only for a query that reaches the edge axes:
+//! on the slowest soak trial (README "Soak": the soup can, 1291 steps) the trial's
+//! instructions fell from 1.88 to 0.55 billion, of which rapier's step is 0.46.
 
 #[cfg(test)]
 use rapier3d::parry::shape::Shape;
@@ -134,14 +139,17 @@ impl Polytope {
     fn of(pose: &Pose, shape: &dyn Shape) -> Option<Polytope> {
         let mut p = Polytope::default();
         if let Some(c) = shape.as_convex_polyhedron() {
-            p.place_hull(&LocalHull::of(c), &from_pose(pose));
+            let (hull, iso) = (LocalHull::of(c), from_pose(pose));
+            p.place_hull(&hull, &iso);
+            p.place_hull_edges(&hull, &iso);
         } else {
             p.place_cuboid(shape.as_cuboid()?, &from_pose(pose));
         }
         Some(p)
     }
 
-    /// Refills `self` with `hull` placed at `iso` (reusing the allocations).
+    /// Refills `self` with the vertices and face normals of `hull` placed at `iso` (reusing
+    /// the allocations); its edges are [`place_hull_edges`](Polytope::place_hull_edges).
     fn place_hull(&mut self, hull: &LocalHull, iso: &Isometry3) {
         self.vertices.clear();
         self.vertices
@@ -149,6 +157,11 @@ impl Polytope {
         self.normals.clear();
         self.normals
             .extend(hull.normals.iter().map(|&n| iso.rotation * n));
+    }
+
+    /// Refills `self.edges` with those of `hull` placed at `iso`, after
+    /// [`place_hull`](Polytope::place_hull) at the same pose.
+    fn place_hull_edges(&mut self, hull: &LocalHull, iso: &Isometry3) {
         let normals = &self.normals;
         self.edges.clear();
         self.edges
@@ -229,17 +242,26 @@ fn minkowski_pair(ea: &Edge, eb: &Edge) -> bool {
 /// [`Overlap::try_axis`].
 const EXIT_CHECK_EVERY: usize = 8;
 
-/// The least overlap over the axes tried so far (the state of [`least_overlap`]).
-struct Overlap<'a> {
-    a: &'a Polytope,
-    b: &'a Polytope,
+/// The least overlap over the axes tried so far (the state of [`least_overlap`]), of the
+/// polytopes `a` and `b` its methods are given (always the same two).
+struct Overlap {
     /// Whether `a` has fewer vertices than `b`: its extent is computed whole, and the
     /// other's vertices are projected with the early exit.
     a_small: bool,
     least: f64,
+    /// Below this the least is not needed ([`least_overlap`]).
+    enough: f64,
 }
 
-impl Overlap<'_> {
+impl Overlap {
+    fn new(a: &Polytope, b: &Polytope, enough: f64) -> Overlap {
+        Overlap {
+            a_small: a.vertices.len() < b.vertices.len(),
+            least: f64::INFINITY,
+            enough,
+        }
+    }
+
     /// Lowers `least` to the overlap of `a` and `b` along `d` when that is smaller.
     ///
     /// Exact, and cheaper than projecting both polytopes whole: the smaller one's extent is
@@ -249,18 +271,14 @@ impl Overlap<'_> {
     /// reaches `least`, the axis cannot lower it and is left. An axis that does lower it is
     /// projected whole, so `least` is the same number, bit for bit, as with every axis
     /// projected whole.
-    fn try_axis(&mut self, d: Vector3) {
+    fn try_axis(&mut self, a: &Polytope, b: &Polytope, d: Vector3) {
         let n = d.norm();
         if n < 1e-9 {
             // Parallel edges: no axis.
             return;
         }
         let d = d / n;
-        let (small, large) = if self.a_small {
-            (self.a, self.b)
-        } else {
-            (self.b, self.a)
-        };
+        let (small, large) = if self.a_small { (a, b) } else { (b, a) };
         let (s_lo, s_hi) = small.extent(&d);
         // The overlap `(a_hi - b_lo).min(b_hi - a_lo)`, in that order.
         let overlap = |l_lo: f64, l_hi: f64| {
@@ -284,44 +302,67 @@ impl Overlap<'_> {
         self.least = self.least.min(overlap(lo, hi));
     }
 
-    /// Whether an axis tried so far separates the two: the depth is 0 then, whatever the
-    /// other axes give.
-    fn separated(&self) -> bool {
-        self.least < 0.0
+    /// What [`least_overlap`] returns once the axes tried so far decide it: 0 when one
+    /// separates the two (whatever the other axes give), the least so far when it is at
+    /// most `enough`; `None` while the other axes are still needed.
+    fn settled(&self) -> Option<f64> {
+        if self.least < 0.0 {
+            Some(0.0)
+        } else if self.least <= self.enough {
+            Some(self.least)
+        } else {
+            None
+        }
+    }
+
+    /// Tries the face normals of `a` and `b`, the smaller polytope's first (a finger pad's
+    /// or the table's normal is usually the least, which makes the early exit of
+    /// [`Overlap::try_axis`] take most of the other axes); [`Overlap::settled`] after each.
+    fn faces(&mut self, a: &Polytope, b: &Polytope) -> Option<f64> {
+        let (first, second) = if self.a_small { (a, b) } else { (b, a) };
+        for &d in first.normals.iter().chain(&second.normals) {
+            self.try_axis(a, b, d);
+            if let Some(r) = self.settled() {
+                return Some(r);
+            }
+        }
+        None
+    }
+
+    /// Tries the cross products of the edge pairs `pair` accepts, after
+    /// [`faces`](Overlap::faces); the result of [`least_overlap`].
+    fn edges(&mut self, a: &Polytope, b: &Polytope, pair: impl Fn(&Edge, &Edge) -> bool) -> f64 {
+        for ea in &a.edges {
+            for eb in &b.edges {
+                if pair(ea, eb) {
+                    self.try_axis(a, b, ea.dir.cross(&eb.dir));
+                    if let Some(r) = self.settled() {
+                        return r;
+                    }
+                }
+            }
+        }
+        self.least.max(0.0)
     }
 }
 
 /// The least overlap of `a` and `b` over the candidate axes: the face normals of either,
 /// and the cross products of the edge pairs `pair` accepts; 0 when some axis separates.
-/// The smaller polytope's face normals come first (a finger pad's or the table's normal is
-/// usually the least), which makes the early exit of [`Overlap::try_axis`] take most of the
-/// other axes.
-fn least_overlap(a: &Polytope, b: &Polytope, pair: impl Fn(&Edge, &Edge) -> bool) -> f64 {
-    let a_small = a.vertices.len() < b.vertices.len();
-    let mut o = Overlap {
-        a,
-        b,
-        a_small,
-        least: f64::INFINITY,
-    };
-    let (first, second) = if a_small { (a, b) } else { (b, a) };
-    for &d in first.normals.iter().chain(&second.normals) {
-        o.try_axis(d);
-        if o.separated() {
-            return 0.0;
-        }
-    }
-    for ea in &a.edges {
-        for eb in &b.edges {
-            if pair(ea, eb) {
-                o.try_axis(ea.dir.cross(&eb.dir));
-                if o.separated() {
-                    return 0.0;
-                }
-            }
-        }
-    }
-    o.least.max(0.0)
+///
+/// A caller that only needs the least when it exceeds `enough` (a running maximum) says so:
+/// once an axis's overlap is at most `enough`, the least is too (it is a minimum over the
+/// axes), and the rest are not tried; the number returned is then that overlap (or 0), not
+/// the least. A least above `enough` is the same number, bit for bit, as with `enough` at
+/// −∞: every axis is tried.
+#[cfg(test)]
+fn least_overlap(
+    a: &Polytope,
+    b: &Polytope,
+    pair: impl Fn(&Edge, &Edge) -> bool,
+    enough: f64,
+) -> f64 {
+    let mut o = Overlap::new(a, b, enough);
+    o.faces(a, b).unwrap_or_else(|| o.edges(a, b, pair))
 }
 
 /// Interpenetration depth of two shapes at their poses, metres (0 when they are apart or
@@ -338,7 +379,7 @@ fn penetration_depth(
 ) -> Option<f64> {
     let a = Polytope::of(pose_a, shape_a)?;
     let b = Polytope::of(pose_b, shape_b)?;
-    Some(least_overlap(&a, &b, minkowski_pair))
+    Some(least_overlap(&a, &b, minkowski_pair, f64::NEG_INFINITY))
 }
 
 /// One collider's polytope for [`DepthCache`]: its own frame data (hulls only), and the
@@ -348,7 +389,24 @@ struct Placed {
     local: LocalHull,
     /// The bits of the pose `world` is at ([`pose_bits`]).
     pose: Option<[u32; 7]>,
+    /// That pose.
+    iso: Isometry3,
+    /// Whether `world.edges` are at that pose too. A hull's edges are placed only when a
+    /// depth needs its edge axes: most queries are settled by the face normals
+    /// ([`least_overlap`]), and placing the edges (a rotation and a normalisation each) cost
+    /// more than placing the vertices.
+    edges_placed: bool,
     world: Polytope,
+}
+
+impl Placed {
+    /// Places the hull's edges at the pose, if they are not yet.
+    fn place_edges(&mut self) {
+        if !self.edges_placed {
+            self.world.place_hull_edges(&self.local, &self.iso);
+            self.edges_placed = true;
+        }
+    }
 }
 
 /// The bits of a pose's quaternion and translation: equal bits give the same `f64` polytope
@@ -369,20 +427,27 @@ pub(super) struct DepthCache {
 }
 
 impl DepthCache {
-    /// [`penetration_depth`] of colliders `a` and `b` of `colliders`.
+    /// [`penetration_depth`] of colliders `a` and `b` of `colliders` when it exceeds
+    /// `enough`; at most `enough` (or 0) otherwise ([`least_overlap`]).
     pub(super) fn depth(
         &mut self,
         colliders: &ColliderSet,
         a: ColliderHandle,
         b: ColliderHandle,
+        enough: f64,
     ) -> Option<f64> {
         let ia = self.place(colliders, a)?;
         let ib = self.place(colliders, b)?;
-        Some(least_overlap(
-            &self.placed[ia].world,
-            &self.placed[ib].world,
-            minkowski_pair,
-        ))
+        // `least_overlap`, placing the edges only if the face normals do not settle it.
+        let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
+        let mut o = Overlap::new(pa, pb, enough);
+        if let Some(d) = o.faces(pa, pb) {
+            return Some(d);
+        }
+        self.placed[ia].place_edges();
+        self.placed[ib].place_edges();
+        let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
+        Some(o.edges(pa, pb, minkowski_pair))
     }
 
     /// The index in `placed` of collider `h` placed at its current pose, `None` when it is
@@ -402,6 +467,8 @@ impl DepthCache {
                     collider: h,
                     local: hull.map(LocalHull::of).unwrap_or_default(),
                     pose: None,
+                    iso: Isometry3::identity(),
+                    edges_placed: false,
                     world: Polytope::default(),
                 });
                 self.placed.len() - 1
@@ -410,11 +477,13 @@ impl DepthCache {
         let p = &mut self.placed[i];
         let bits = pose_bits(c.position());
         if p.pose != Some(bits) {
-            let iso = from_pose(c.position());
+            p.iso = from_pose(c.position());
             match cuboid {
-                Some(b) => p.world.place_cuboid(b, &iso),
-                None => p.world.place_hull(&p.local, &iso),
+                Some(b) => p.world.place_cuboid(b, &p.iso),
+                None => p.world.place_hull(&p.local, &p.iso),
             }
+            // A box's 12 edges come with its placement.
+            p.edges_placed = cuboid.is_some();
             p.pose = Some(bits);
         }
         Some(i)

@@ -427,7 +427,14 @@ impl Sim {
                 .fold(0.0, f64::max);
             deepest_contact = deepest_contact.max(manifold_depth);
             let depth = if manifold_depth > EXACT_DEPTH_FROM_M {
-                self.exact_depth(&mut cache, pair.collider1, pair.collider2)
+                // Only a depth above the running maximum it would raise changes anything
+                // (`deepest_finger` ≤ `deepest`: every finger depth raises both).
+                let enough = if finger.is_some() {
+                    deepest_finger
+                } else {
+                    deepest
+                };
+                self.exact_depth(&mut cache, pair.collider1, pair.collider2, enough)
             } else {
                 manifold_depth
             };
@@ -475,9 +482,16 @@ impl Sim {
     /// Exact interpenetration depth of two colliders at their current poses, metres (0 when
     /// they do not overlap): the separating-axis depth of [`depth`](super::depth) (every
     /// collider of a trial is a convex polyhedron or a cuboid), parry's `contact` query for
-    /// any other shape.
-    fn exact_depth(&self, cache: &mut DepthCache, a: ColliderHandle, b: ColliderHandle) -> f64 {
-        if let Some(d) = cache.depth(&self.world.colliders, a, b) {
+    /// any other shape. The separating-axis depth is exact only above `enough`, and at most
+    /// `enough` otherwise ([`DepthCache::depth`]).
+    fn exact_depth(
+        &self,
+        cache: &mut DepthCache,
+        a: ColliderHandle,
+        b: ColliderHandle,
+        enough: f64,
+    ) -> f64 {
+        if let Some(d) = cache.depth(&self.world.colliders, a, b, enough) {
             return d;
         }
         let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);

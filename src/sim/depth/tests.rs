@@ -166,6 +166,7 @@ fn the_minkowski_pruning_keeps_the_least_overlap() {
                 &Polytope::of(&pa, &a).expect("hull"),
                 &Polytope::of(&pb, shape_b).expect("polytope"),
                 |_, _| true,
+                f64::NEG_INFINITY,
             );
             assert!(
                 (pruned - every).abs() < 1e-9,
@@ -184,7 +185,9 @@ fn the_minkowski_pruning_keeps_the_least_overlap() {
 /// `Overlap::try_axis`, the precomputed arcs) gives the reference depth bit for bit: random
 /// hulls, pads and a table-sized box moving over steps, some pairs overlapping by a
 /// millimetre (the table's top through a hull's bottom), some apart, some deep; each
-/// step queried twice (the second time from the placed polytopes).
+/// step queried twice (the first time only needing the depths above a random running
+/// maximum: those bit for bit, the others at most it; the second time from the placed
+/// polytopes).
 #[test]
 fn the_cached_depth_is_the_reference_depth_bit_for_bit() {
     let mut rnd = xorshift(0x2017_2018_dead_beef);
@@ -224,18 +227,33 @@ fn the_cached_depth_is_the_reference_depth_bit_for_bit() {
                 pairs.push((b, a));
             }
         }
-        for _ in 0..2 {
+        for pass in 0..2 {
             for &(a, b) in &pairs {
                 let polytope = |h: ColliderHandle| {
                     Polytope::of(set[h].position(), set[h].shape()).expect("a polytope")
                 };
                 let reference = whole_depth(&polytope(a), &polytope(b));
-                let cached = cache.depth(&set, a, b).expect("two polytopes");
-                assert_eq!(
-                    cached.to_bits(),
-                    reference.to_bits(),
-                    "step {step}: cached {cached} m, reference {reference} m"
-                );
+                // The first pass only needs depths above a running maximum of 0–3 mm (many
+                // settled by a face normal, the hull's edges not placed); the second needs
+                // every depth (the edges placed then, at the same poses).
+                let enough = if pass == 0 {
+                    0.003 * f64::from(rnd())
+                } else {
+                    f64::NEG_INFINITY
+                };
+                let cached = cache.depth(&set, a, b, enough).expect("two polytopes");
+                if reference > enough {
+                    assert_eq!(
+                        cached.to_bits(),
+                        reference.to_bits(),
+                        "step {step}: cached {cached} m, reference {reference} m"
+                    );
+                } else {
+                    assert!(
+                        cached <= enough,
+                        "step {step}: {cached} m above enough {enough} m (reference {reference} m)"
+                    );
+                }
                 if reference > 1e-4 {
                     overlapping += 1;
                 } else if reference == 0.0 {
