@@ -8,7 +8,7 @@ use pcagrasp::geom::{Isometry3, Point3, Vector3};
 use pcagrasp::objects::SurfacePart;
 use pcagrasp::sensor::{
     DepthCamera, DualRig, HeadCameraParams, Intrinsics, NoiseModel, NoiseParams, RayScene, Scene,
-    render_depth, viewpoint_on_sphere,
+    SingleRig, render_depth, viewpoint_on_sphere,
 };
 
 mod sensor_scene;
@@ -160,6 +160,34 @@ fn same_seed_same_cloud_one_or_many_threads() -> Result<(), Box<dyn std::error::
         .collect();
     assert_eq!(cloud.len(), depths.len());
     assert!(cloud.points.iter().zip(&depths).all(|(p, d)| p.z == *d));
+    Ok(())
+}
+
+/// The two rigs compare on the same view and the same noise (README "What physics says"): a
+/// dual scan's hand cloud is, bit for bit, the single eye-in-hand camera's cloud of the same
+/// pose and seed, and the head camera's noise is another draw.
+#[test]
+fn the_dual_rigs_hand_cloud_is_the_single_rigs_cloud() -> Result<(), Box<dyn std::error::Error>> {
+    let scene = RayScene::new(&two_object_scene())?;
+    let target = Point3::new(0.0, 0.07, 0.1);
+    let noise = NoiseModel::kinect();
+    let intrinsics = Intrinsics::default();
+    let single = SingleRig {
+        camera: DepthCamera::look_at(viewpoints()[0], target, intrinsics)?,
+    }
+    .scan(&scene, &noise, 42)?;
+    let head = HeadCameraParams {
+        target_in_world: target,
+        ..HeadCameraParams::default()
+    };
+    let dual = DualRig::looking_at(&head, viewpoints()[0], target, intrinsics)?
+        .scan(&scene, &noise, 42)?;
+    assert!(!single.is_empty());
+    assert_eq!(dual.hand, single);
+    // The head camera's image with the hand camera's seed is not the one the rig used.
+    let head_cam = head.camera(intrinsics)?;
+    let same_seed = scene.render_depth(&head_cam, &noise, 42)?.to_cloud(&head_cam)?;
+    assert_ne!(dual.head, same_seed);
     Ok(())
 }
 

@@ -150,20 +150,23 @@ impl DualRig {
     }
 
     /// Renders both cameras and fuses their clouds in the world frame (paper Sec. V-A).
-    /// The head camera uses `seed`, the hand camera a seed derived from it, so their noise is
-    /// independent.
+    /// The hand camera uses `seed`, as the single eye-in-hand camera does, so the hand cloud
+    /// of a dual scan is the single rig's cloud of the same camera pose and seed, and the
+    /// rigs compare on the same view and the same noise (README "What physics says": the
+    /// two rigs differ only by the head camera); the head camera uses a seed derived from
+    /// it, so the two cameras' noise is independent.
     pub fn scan(
         &self,
         scene: &RayScene,
         noise: &NoiseModel,
         seed: u64,
     ) -> Result<DualScan, SensorError> {
+        let head_seed = seed ^ 0xd1b5_4a32_d192_ed03;
         let head = scene
-            .render_depth(&self.head, noise, seed)?
+            .render_depth(&self.head, noise, head_seed)?
             .to_cloud(&self.head)?;
-        let hand_seed = seed ^ 0xd1b5_4a32_d192_ed03;
         let hand = scene
-            .render_depth(&self.hand, noise, hand_seed)?
+            .render_depth(&self.hand, noise, seed)?
             .to_cloud(&self.hand)?;
         let mut points = head.points_in_world();
         points.extend(hand.points_in_world());
