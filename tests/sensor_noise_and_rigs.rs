@@ -186,7 +186,9 @@ fn the_dual_rigs_hand_cloud_is_the_single_rigs_cloud() -> Result<(), Box<dyn std
     assert_eq!(dual.hand, single);
     // The head camera's image with the hand camera's seed is not the one the rig used.
     let head_cam = head.camera(intrinsics)?;
-    let same_seed = scene.render_depth(&head_cam, &noise, 42)?.to_cloud(&head_cam)?;
+    let same_seed = scene
+        .render_depth(&head_cam, &noise, 42)?
+        .to_cloud(&head_cam)?;
     assert_ne!(dual.head, same_seed);
     Ok(())
 }

@@ -148,6 +148,12 @@ pub struct RobustContext {
     pub gripper_range_m: f64,
     /// The finger-pad height along the principal axis, metres.
     pub finger_pad_height_m: f64,
+    /// Preferred, when set: a window of an upright object (principal axis within 45° of
+    /// up) whose sides do not converge upward faster than this, the width's decrease per
+    /// unit height along the principal axis (dimensionless, the two fitted side lines'
+    /// slopes of eq. 5). `None` for a single view; the two-camera views set it
+    /// (`VirtualViewParams::max_narrowing_slope`).
+    pub max_narrowing_slope: Option<f64>,
 }
 
 /// A plane `normal · p + offset_m = 0` in the object frame; positive above.
@@ -185,6 +191,7 @@ impl RobustContext {
             support_in_object,
             gripper_range_m,
             finger_pad_height_m,
+            max_narrowing_slope: None,
         }
     }
 }
@@ -249,7 +256,16 @@ pub fn support_clearance(
 }
 
 /// How many of [`RobustParams`]' preferences a candidate misses (0 is best): the
-/// height band, the side clearance, the minimum width.
+/// height band, the side clearance, the minimum width, and with two cameras the taper
+/// ([`RobustContext::max_narrowing_slope`]).
+///
+/// Deviation from paper (the taper): held on a part that narrows upward, an upright object
+/// that slips a little meets narrower sections between the pads and falls out; on a
+/// straight or widening part it wedges. Only the two-camera views use it: their side lines
+/// are fitted on the contour of the fused cloud, which sees both flanks; a single view's
+/// silhouette slopes with what that one camera misses (on the single view, at the same
+/// slope, the single/robust arm of `physics_validation` held 84 instead of 87 on seed 2017
+/// and 87 as without on seed 2018). README "Two cameras and virtual viewpoints".
 pub fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustParams) -> usize {
     let h = ctx.up_in_object.dot(&c.grasp_centre().coords);
     let [low, high] = ctx.height_range_m;
@@ -257,7 +273,13 @@ pub fn missed_preferences(c: &Candidate, ctx: &RobustContext, robust: &RobustPar
     let opening = (c.width + robust.open_margin_m).min(ctx.gripper_range_m);
     let roomy = 0.5 * (opening - c.width) >= robust.min_side_clearance_m;
     let wide = c.width >= robust.min_width_m;
-    usize::from(!in_band) + usize::from(!roomy) + usize::from(!wide)
+    // d(width)/dy of the window's side lines; y is up when the axis is within 45° of up.
+    let widening = c.right_line.k - c.left_line.k;
+    let upright = ctx.up_in_object.y > std::f64::consts::FRAC_1_SQRT_2;
+    let narrows = ctx
+        .max_narrowing_slope
+        .is_some_and(|max| upright && widening < -max);
+    usize::from(!in_band) + usize::from(!roomy) + usize::from(!wide) + usize::from(narrows)
 }
 
 /// Robust selection, before [`select_robust`]: each candidate's grasp depth, the

@@ -33,6 +33,7 @@ fn ctx_with_table(up: Vector3, height_m: f64) -> RobustContext {
         }),
         gripper_range_m: 0.085,
         finger_pad_height_m: 0.02,
+        max_narrowing_slope: None,
     }
 }
 
@@ -105,6 +106,7 @@ fn robust_prefers_the_middle_and_finger_room() {
         support_in_object: None,
         gripper_range_m: 0.085,
         finger_pad_height_m: 0.02,
+        max_narrowing_slope: None,
     };
     let mut c = vec![
         cand(0, 0.001, 0.001, -0.09), // smallest angle, but 1 cm above the bottom
@@ -121,6 +123,41 @@ fn robust_prefers_the_middle_and_finger_room() {
         select_robust(&c, 0.0001, 0.02, &ctx, &robust),
         Err(FailureReason::UnbalancedXoy)
     );
+}
+
+#[test]
+fn two_camera_views_prefer_windows_that_do_not_narrow_upward() {
+    let robust = RobustParams::default();
+    let single = RobustContext {
+        up_in_object: Vector3::y(),
+        height_range_m: [-0.1, 0.1],
+        support_in_object: None,
+        gripper_range_m: 0.085,
+        finger_pad_height_m: 0.02,
+        max_narrowing_slope: None,
+    };
+    let dual = RobustContext {
+        max_narrowing_slope: Some(0.15),
+        ..single
+    };
+    let lying = RobustContext {
+        up_in_object: Vector3::x(),
+        ..dual
+    };
+    // Nearest the centroid, but 4 mm narrower at the top of its 2 cm window (slope −0.2).
+    let mut c = vec![cand(0, 0.001, 0.001, 0.0), cand(1, 0.001, 0.001, 0.03)];
+    c[0].right_line.k = -0.2;
+    assign_robust_depths(&mut c, &dual, &robust);
+    assert_eq!(missed_preferences(&c[0], &single, &robust), 0);
+    assert_eq!(missed_preferences(&c[0], &dual, &robust), 1);
+    assert_eq!(missed_preferences(&c[0], &lying, &robust), 0);
+    assert_eq!(select_robust(&c, 0.39, 0.02, &single, &robust), Ok(0));
+    assert_eq!(select_robust(&c, 0.39, 0.02, &dual, &robust), Ok(1));
+    // Widening upward, or narrowing within the slope, is no miss.
+    c[0].right_line.k = 0.1;
+    assert_eq!(missed_preferences(&c[0], &dual, &robust), 0);
+    c[0].right_line.k = -0.1;
+    assert_eq!(missed_preferences(&c[0], &dual, &robust), 0);
 }
 
 #[test]

@@ -425,6 +425,7 @@ fn plan_fused_checked(
         support_in_world,
         height_range_m,
         params,
+        max_narrowing_slope: view_params.max_narrowing_slope,
     };
     let views: Vec<VirtualView> = viewpoints
         .par_iter()

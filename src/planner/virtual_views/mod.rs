@@ -19,7 +19,8 @@
 //!
 //! That is `selection = "paper"`. Under the robust default (deviation from paper, README "Two
 //! cameras and virtual viewpoints") g_i is each view's robust choice (`select::select_robust`:
-//! table clearance, depth offset, preferences), the final grasp the passing view with the
+//! table clearance, depth offset, preferences, among them the taper one of the two cameras),
+//! the final grasp the passing view with the
 //! smallest ΔZ (fewest missed preferences on a tie), and when no view plans, the hand camera's own
 //! object points are planned as the single view does ([`plan_dual`] only).
 //!

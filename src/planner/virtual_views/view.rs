@@ -95,6 +95,8 @@ pub(super) struct SharedViewInput<'a> {
     pub height_range_m: [f64; 2],
     /// The planner's parameters.
     pub params: &'a PlannerParams,
+    /// [`super::VirtualViewParams::max_narrowing_slope`] (dimensionless).
+    pub max_narrowing_slope: f64,
 }
 
 impl SharedViewInput<'_> {
@@ -116,6 +118,7 @@ impl SharedViewInput<'_> {
             }),
             gripper_range_m: self.params.gripper_range_m,
             finger_pad_height_m: self.params.finger_pad_height_m,
+            max_narrowing_slope: Some(self.max_narrowing_slope),
         }
     }
 }
@@ -129,7 +132,7 @@ impl SharedViewInput<'_> {
 ///   limit (Sec. V.D–E);
 /// - `robust`: the robust choice among the view's candidates ([`select::assign_robust_depths`],
 ///   [`select::select_robust`]: the limits of steps 6–7, no fingers or palm on the table,
-///   the height and room preferences); when there is none, the smallest-XOY candidate is
+///   the height, room and taper preferences); when there is none, the smallest-XOY candidate is
 ///   kept for the record and the view fails with the robust selection's reason.
 pub(super) fn plan_view(input: &SharedViewInput<'_>, viewpoint: &VirtualViewpoint) -> VirtualView {
     let params = input.params;

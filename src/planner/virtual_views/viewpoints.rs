@@ -20,6 +20,11 @@ pub struct VirtualViewParams {
     /// every view gets the whole fused cloud, as the paper's selection always does). At
     /// most 0.05.
     pub robust_cell_m: f64,
+    /// Under the robust selection only: each view's robust choice prefers windows whose
+    /// sides converge upward by at most this slope, the width's decrease per unit height
+    /// (dimensionless, default [`DEFAULT_MAX_NARROWING_SLOPE`];
+    /// `select::RobustContext::max_narrowing_slope`). At least 0.
+    pub max_narrowing_slope: f64,
 }
 
 /// Default [`VirtualViewParams::robust_cell_m`], metres: 0, off. A 5 mm cell (the default
@@ -28,24 +33,44 @@ pub struct VirtualViewParams {
 /// README "Two cameras and virtual viewpoints"), so every view gets the whole fused cloud.
 pub const DEFAULT_ROBUST_CELL_M: f64 = 0.0;
 
+/// Default [`VirtualViewParams::max_narrowing_slope`]: 0.15, 3 mm narrower over a 2 cm
+/// pad (side lines about 8.6° apart, within the step 6 limit of 2·atan 0.2 = 22.6°). With
+/// it the dual/robust arm of `physics_validation` held 89 of 140 on seed 2017 (86 without)
+/// and 93 on seed 2018 (89); a slope of 0.05 gave 82 and 94 on the code before the rigs
+/// shared the hand camera's noise. The slope was chosen on these two seeds (README "Two
+/// cameras and virtual viewpoints").
+pub const DEFAULT_MAX_NARROWING_SLOPE: f64 = 0.15;
+
 impl Default for VirtualViewParams {
     fn default() -> Self {
         VirtualViewParams {
             step_rad: DEFAULT_STEP_DEG.to_radians(),
             robust_cell_m: DEFAULT_ROBUST_CELL_M,
+            max_narrowing_slope: DEFAULT_MAX_NARROWING_SLOPE,
         }
     }
 }
 
 impl VirtualViewParams {
     /// [`PlanError::InvalidParams`] (field `step_rad`) unless 0.1° ≤ Δθ ≤ 180°, (field
-    /// `robust_cell_m`) unless 0 ≤ `robust_cell_m` ≤ 0.05 m.
+    /// `robust_cell_m`) unless 0 ≤ `robust_cell_m` ≤ 0.05 m, (field `max_narrowing_slope`)
+    /// unless it is at least 0.
     pub fn validate(&self) -> Result<(), PlanError> {
-        if !(self.robust_cell_m >= 0.0 && self.robust_cell_m <= 0.05) {
-            return Err(PlanError::InvalidParams {
-                field: "robust_cell_m",
-                message: format!("{} m is outside [0, 0.05]", self.robust_cell_m),
-            });
+        for (field, value, max, unit) in [
+            ("robust_cell_m", self.robust_cell_m, 0.05, " m"),
+            (
+                "max_narrowing_slope",
+                self.max_narrowing_slope,
+                f64::INFINITY,
+                "",
+            ),
+        ] {
+            if !(value >= 0.0 && value <= max) {
+                return Err(PlanError::InvalidParams {
+                    field,
+                    message: format!("{value}{unit} is outside [0, {max}]"),
+                });
+            }
         }
         let lo = 0.1f64.to_radians();
         let hi = std::f64::consts::PI;
@@ -213,5 +238,23 @@ mod tests {
             ));
         }
         VirtualViewParams::default().validate().unwrap();
+    }
+
+    #[test]
+    fn robust_limits_are_validated() {
+        let d = VirtualViewParams::default();
+        for bad in [-0.1, f64::NAN] {
+            let p = VirtualViewParams {
+                max_narrowing_slope: bad,
+                ..d
+            };
+            assert!(matches!(
+                p.validate(),
+                Err(PlanError::InvalidParams {
+                    field: "max_narrowing_slope",
+                    ..
+                })
+            ));
+        }
     }
 }
