@@ -321,7 +321,7 @@ class Scene:
 
 # ---------------------------------------------------------------- the protocol
 def replay(root, t, gui=False, pad_torsion=True):
-    out = {"status": None, "reason": "", "fall_off_phase": None}
+    out = {"status": None, "reason": "", "fall_off_phase": None, "left_limits_phase": None}
     s = t["schedule"]
     if s is None:
         out["status"] = "refused"
@@ -470,6 +470,8 @@ def run(sc, root, t, s, out):
         why.append(f"fingers touching {touching}")
     if gap <= rule["min_gap_m"]:
         why.append(f"fingers shut (gap {gap:.4f} m)")
+    if left_limits_at:
+        out["left_limits_time_s"], out["left_limits_phase"] = left_limits_at
     if not why and left_limits_at:
         slips = []
         if slip >= rule["max_slip_m"]:
@@ -527,7 +529,8 @@ def likely_reason(t, res):
         return "rapier: no finger force at the end of closing (the pads closed beside the object)"
     if r["status"] == "unreachable" or res["status"] == "unreachable":
         return f"{'rapier' if r['status'] == 'unreachable' else 'PyBullet'} finds the gripper touching at the pre-grasp pose: {r.get('reason') or res.get('reason')}"
-    lost = r.get("fall_off_phase") or res.get("fall_off_phase") or "-"
+    lost = (r.get("fall_off_phase") or r.get("left_limits_phase") or res.get("fall_off_phase")
+            or res.get("left_limits_phase") or "-")
     slip_r, slip_p = r.get("slip_m"), res.get("slip_m")
     def mm(x):
         return "-" if x is None else f"{1000 * x:.0f} mm"
@@ -612,6 +615,8 @@ def main():
             "agree_status": int(comparable and ours == theirs),
             "rapier_fall_off_phase": r.get("fall_off_phase") or "",
             "pybullet_fall_off_phase": res.get("fall_off_phase") or "",
+            "rapier_left_limits_phase": r.get("left_limits_phase") or "",
+            "pybullet_left_limits_phase": res.get("left_limits_phase") or "",
             "rapier_reason": r.get("reason", ""), "pybullet_reason": res.get("reason", ""),
             "rapier_slip_m": r.get("slip_m"), "pybullet_slip_m": res.get("slip_m"),
             "pybullet_max_penetration_m": res.get("max_penetration_m"),
@@ -648,7 +653,8 @@ def main():
     print("|---|---|---|---|---|")
     for r in sim:
         if not r["agree_success"]:
-            phase = r["rapier_fall_off_phase"] or r["pybullet_fall_off_phase"] or "end (judge)"
+            phase = (r["rapier_fall_off_phase"] or r["rapier_left_limits_phase"]
+                     or r["pybullet_fall_off_phase"] or r["pybullet_left_limits_phase"] or "end (judge)")
             print(f"| {r['trial_dir'].split('/')[-1]} | {r['rapier_status']} | {r['pybullet_status']} "
                   f"| {phase} | {r['likely_reason']} |")
     print()

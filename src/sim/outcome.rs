@@ -102,6 +102,14 @@ pub struct TrialOutcome {
     pub fall_off_time_s: Option<f64>,
     /// The phase in which it fell.
     pub fall_off_phase: Option<Phase>,
+    /// When the object left the slip limits and the trial ended there (`sim::trial`, step
+    /// 5): seconds from the start of the lift (`None`: it stayed within them to the end of
+    /// the shake, or the trial stopped before the lift).
+    #[serde(default)]
+    pub left_limits_time_s: Option<f64>,
+    /// The phase in which it left them.
+    #[serde(default)]
+    pub left_limits_phase: Option<Phase>,
     /// Rise of the object's centre of mass from rest to the end of the trial, metres.
     pub rise_m: Option<f64>,
     /// Time spent closing, seconds.
@@ -164,6 +172,8 @@ impl TrialOutcome {
             approach_stopped_by: None,
             fall_off_time_s: None,
             fall_off_phase: None,
+            left_limits_time_s: None,
+            left_limits_phase: None,
             rise_m: None,
             close_time_s: None,
             closed_gap_m: None,
@@ -224,6 +234,8 @@ impl TrialOutcome {
         self.rise_m = Some(rise);
         self.slip_m = Some(slip);
         self.slip_angle_rad = Some(slip_angle);
+        self.left_limits_time_s = end.left_limits_at.map(|(t, _)| t);
+        self.left_limits_phase = end.left_limits_at.map(|(_, phase)| phase);
 
         let mut why = Vec::new();
         if !(touching[0] && touching[1]) {
