@@ -21,6 +21,18 @@ fn cand(index: usize, angle: f64, dz: f64, yc: f64) -> Candidate {
     }
 }
 
+/// A single view's context of an upright object 20 cm tall centred on the origin, no table.
+fn upright_ctx() -> RobustContext {
+    RobustContext {
+        up_in_object: Vector3::y(),
+        height_range_m: [-0.1, 0.1],
+        support_in_object: None,
+        gripper_range_m: 0.085,
+        finger_pad_height_m: 0.02,
+        max_narrowing_slope: None,
+    }
+}
+
 /// A context with the table `height_m` below the object-frame origin, up = `up`.
 fn ctx_with_table(up: Vector3, height_m: f64) -> RobustContext {
     let up = up.normalize();
@@ -100,14 +112,7 @@ fn fingers_that_would_meet_the_table_are_rejected() {
 #[test]
 fn robust_prefers_the_middle_and_finger_room() {
     let robust = RobustParams::default();
-    let ctx = RobustContext {
-        up_in_object: Vector3::y(),
-        height_range_m: [-0.1, 0.1],
-        support_in_object: None,
-        gripper_range_m: 0.085,
-        finger_pad_height_m: 0.02,
-        max_narrowing_slope: None,
-    };
+    let ctx = upright_ctx();
     let mut c = vec![
         cand(0, 0.001, 0.001, -0.09), // smallest angle, but 1 cm above the bottom
         cand(1, 0.02, 0.001, 0.04),
@@ -128,14 +133,7 @@ fn robust_prefers_the_middle_and_finger_room() {
 #[test]
 fn two_camera_views_prefer_windows_that_do_not_narrow_upward() {
     let robust = RobustParams::default();
-    let single = RobustContext {
-        up_in_object: Vector3::y(),
-        height_range_m: [-0.1, 0.1],
-        support_in_object: None,
-        gripper_range_m: 0.085,
-        finger_pad_height_m: 0.02,
-        max_narrowing_slope: None,
-    };
+    let single = upright_ctx();
     let dual = RobustContext {
         max_narrowing_slope: Some(0.15),
         ..single
