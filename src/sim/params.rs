@@ -24,7 +24,10 @@ pub struct TrialParams {
     /// contact, so a 0.05 kg pair is 28 kN/m at 120 Hz and 114 kN/m at 240 Hz. The frequency
     /// only pays with the substep rate raised with it (f · dt / substeps kept at 1/8, as
     /// 120 Hz with 4 substeps of 1/240 s): 240 Hz with 4 substeps gave more invalid trials,
-    /// 240 Hz with 8 fewer (README, "Physics verdicts").
+    /// 240 Hz with 8 fewer (README, "Physics verdicts"). Contacts with the fixed table keep
+    /// rapier's own `static_contact_softness` (60 Hz): raised to this frequency too, the
+    /// table's contacts gave more invalid trials on both seeds of `physics_validation`
+    /// (56 → 58 and 53 → 61) and fewer successes (294 → 290, 299 → 295).
     pub contact_natural_frequency_hz: f64,
     /// Speculative contact distance, metres (default 0.005; rapier's own is 0.02 ×
     /// `length_unit`, 2 mm here): shape pairs closer than this at the start of a step get
