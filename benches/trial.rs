@@ -3,10 +3,11 @@
 //! simulated). Target: under 15 ms on the 2-core machine (not met: README "Speed").
 //!
 //! And one trial on a scanned hull: the YCB tomato soup can (one convex hull of its 16k
-//! scan) with the grasp planned at viewpoint 8 of `experiments/physics_validation.toml`
-//! restricted to it (single rig, paper selection), where the fingers press into the hull and
-//! the exact depth (`sim::depth`) runs on most steps; the slowest trials of the soak are
-//! like it (README "Speed").
+//! scan) with a grasp planned by `experiments/physics_validation.toml` restricted to it
+//! (single rig, paper selection): of its viewpoints whose fingers press into the hull past
+//! the exact depth's threshold (`sim::depth` then runs on most steps), the one with the
+//! longest trial (a whole protocol, since the trial ends early once the can leaves the slip
+//! limits); the slowest trials of the soak are like it (README "Speed").
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -95,8 +96,8 @@ fn bench_trial(c: &mut Criterion) {
     });
 }
 
-/// `experiments/physics_validation.toml` on the soup can alone, one arm: its viewpoint 8
-/// is the deep-contact trial of [`bench_soup_can`].
+/// `experiments/physics_validation.toml` on the soup can alone, one arm: the deep-contact
+/// trial of [`bench_soup_can`] is one of its viewpoints.
 const SOUP_CAN_EXPERIMENT: &str = r#"
 name = "soup_can_bench"
 objects = ["../objects/tomato_soup_can.toml"]
@@ -118,16 +119,20 @@ fn bench_soup_can(c: &mut Criterion) {
     let raw = RawExperiment::from_toml_str(SOUP_CAN_EXPERIMENT, &file).expect("config parses");
     let exp = Experiment::try_from(raw).expect("config is valid");
     let results = run_experiment(&exp).expect("experiment runs");
+    // Deep contact: a manifold deeper than the exact depth's threshold (0.5 mm); the longest
+    // such trial, the lower viewpoint on a tie.
     let record = results
         .records
         .iter()
-        .find(|r| r.viewpoint == 8)
-        .expect("viewpoint 8");
+        .filter(|r| r.outcome.max_contact_depth_m.unwrap_or(0.0) > 5e-4)
+        .max_by_key(|r| (r.outcome.steps, std::cmp::Reverse(r.viewpoint)))
+        .expect("a deep-contact trial");
     let object = load_object(&exp.objects[0]).expect("the soup can loads");
     let gripper = Gripper::from_urdf(&exp.gripper_urdf).expect("our gripper loads");
     let out = &record.outcome;
     eprintln!(
-        "soup can, viewpoint 8: {:?}, {} steps, penetration {:.5} m, manifold depth {:.5} m",
+        "soup can, viewpoint {}: {:?}, {} steps, penetration {:.5} m, manifold depth {:.5} m",
+        record.viewpoint,
         out.status,
         out.steps,
         out.max_penetration_m.unwrap_or(f64::NAN),
