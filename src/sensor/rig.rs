@@ -165,9 +165,7 @@ impl DualRig {
         let head = scene
             .render_depth(&self.head, noise, head_seed)?
             .to_cloud(&self.head)?;
-        let hand = scene
-            .render_depth(&self.hand, noise, seed)?
-            .to_cloud(&self.hand)?;
+        let hand = SingleRig { camera: self.hand }.scan(scene, noise, seed)?;
         let mut points = head.points_in_world();
         points.extend(hand.points_in_world());
         let fused_in_world = Cloud::in_world(points, self.hand.world_from_camera);

@@ -302,19 +302,14 @@ impl Sim {
     /// finger's mass and `F_motor` the force-based position motor's law at the step's end
     /// state along the opening axis (`stiffness (target − q) + damping (target_vel − q̇)`,
     /// capped at its `max_force`; negative while it squeezes). `None` for a finger at a joint
-    /// limit, whose force the balance does not see. `velocities` holds each finger body's
-    /// velocity (world, m/s) before the step on entry and after it on return.
+    /// limit, whose force the balance does not see. `Sim::finger_velocities` holds each
+    /// finger body's velocity before the step and is left at its velocity after it.
     ///
     /// This is the grip force of the validity bound rather than the contact impulses of the
     /// finger–object pairs (`ContactPair::total_impulse`): in the shake those disagree with
     /// the object's own momentum change by 15–35 N a finger while this balance agrees with
     /// it to about 1 N (README, "Physics verdicts").
-    pub(super) fn finger_loads(
-        &self,
-        hand: &Hand,
-        closing: &[Vector3; 2],
-        velocities: &mut [Vector3; 2],
-    ) -> [Option<f64>; 2] {
+    pub(super) fn finger_loads(&mut self, hand: &Hand, closing: &[Vector3; 2]) -> [Option<f64>; 2] {
         let q = self.finger_q(hand);
         let palm = &self.world.bodies[hand.palm];
         let mut loads = [None; 2];
@@ -326,7 +321,7 @@ impl Sim {
                 .get(hand.joints[k])
                 .expect("finger joint inserted with the gripper");
             let v = to_vec(finger.linvel());
-            let before = std::mem::replace(&mut velocities[k], v);
+            let before = std::mem::replace(&mut self.finger_velocities[k], v);
             if let Some(l) = joint.data.limits(JointAxis::LinX)
                 && (q[k] <= l.min as f64 + AT_LIMIT_M || q[k] >= l.max as f64 - AT_LIMIT_M)
             {

@@ -139,16 +139,13 @@ pub fn run_trial(
     let mut carry = Carry {
         grip,
         lift_start_s: sim.time_s,
-        com_in_palm_closed: closed.com_in_palm,
-        palm_from_body_closed: closed.palm_from_body.rotation,
-        max_slip_m: setup.p.max_slip_m,
-        max_slip_angle_rad: setup.p.max_slip_angle_rad,
+        closed: &closed,
         lost_at: None,
         left_limits_at: None,
     };
     lift(&mut sim, &hand, &mut carry, &setup)?;
     if !carry.ended() {
-        let held = hold(&mut sim, &hand, &mut carry, &setup, &closed)?;
+        let held = hold(&mut sim, &hand, &mut carry, &setup)?;
         out.slip_after_hold_m = Some(held.slip_m);
         out.hold_grip_force_n = held.grip_force_n;
         out.hold_jitter_m_s = held.jitter_m_s;
@@ -158,7 +155,7 @@ pub fn run_trial(
     }
 
     // 6. Judge.
-    judge(&sim, &hand, &setup, &rest, &closed, &carry, &mut out);
+    judge(&sim, &hand, &setup, &rest, &carry, &mut out);
     Ok(finished(out, Some(&sim), start))
 }
 
@@ -324,6 +321,20 @@ struct Closed {
     grip_force_n: [f64; 2],
     /// Whether any finger touches the object.
     touched: bool,
+}
+
+impl Closed {
+    /// How far the object's centre of mass has moved relative to the palm since the end
+    /// of closing, metres (the slip of the slip limits, `TrialParams::max_slip_m`).
+    fn slip_m(&self, sim: &Sim, hand: &Hand) -> f64 {
+        (sim.com_in_palm(hand) - self.com_in_palm).norm()
+    }
+
+    /// The object's rotation relative to the palm since the end of closing, palm frame (its
+    /// angle is the turn of the slip limits, `TrialParams::max_slip_angle_rad`).
+    fn turn(&self, sim: &Sim, hand: &Hand) -> UnitQuaternion {
+        sim.palm_from_body(hand).rotation * self.palm_from_body.rotation.inverse()
+    }
 }
 
 /// Phase 4: squeeze until the fingers stall at the force limit (after at least a settle

@@ -80,7 +80,7 @@ pub(super) struct Sim {
     recent_forces: std::collections::VecDeque<[f64; 2]>,
     /// Each finger body's velocity after the last observed step, world frame, m/s (the
     /// momentum balance of [`Sim::finger_loads`]).
-    finger_velocities: [Vector3; 2],
+    pub(super) finger_velocities: [Vector3; 2],
     /// Bodies besides the object and the table, with the name a NaN error gives them.
     pub(super) extra_bodies: Vec<(RigidBodyHandle, &'static str)>,
     /// Farthest any body's origin got from the world origin so far, metres.
@@ -450,9 +450,7 @@ impl Sim {
         self.max_penetration_m = deepest;
         self.max_finger_penetration_m = deepest_finger;
         self.max_contact_depth_m = deepest_contact;
-        let mut velocities = self.finger_velocities;
-        let loads = self.finger_loads(hand, &closing, &mut velocities);
-        self.finger_velocities = velocities;
+        let loads = self.finger_loads(hand, &closing);
         let finger_force: [f64; 2] = std::array::from_fn(|k| {
             if touching[k] {
                 loads[k].unwrap_or(contact_force[k]).max(0.0)

@@ -299,9 +299,10 @@ impl ViewColumns {
         band_m: f64,
     ) -> ContactSums {
         let mut s = ContactSums::empty(zone.scanlines.len());
-        // A point's scanline is the one whose n is `((y − y_min) / Δy).round()`, a
-        // non-decreasing function of y: each scanline's points are a run of the columns.
-        let n_of = |y: f64| ((y - zone.y_min) / zone.step).round();
+        // A point's scanline is the one whose n is `GraspableZone::nearest_n` (eq. 4's
+        // rounding), a non-decreasing function of y: each scanline's points are a run of the
+        // columns.
+        let n_of = |y: f64| zone.nearest_n(y);
         // The contact points of one side of one scanline as bits by input index, so that they
         // are summed in input order; the range of words set.
         let mut left = InputBits::new(xs.len());

@@ -6,18 +6,12 @@ use super::*;
 
 /// The object in the hand from the lift on: the grip squeezing it, when it lost its last
 /// finger contact, and whether its verdict is decided.
-pub(super) struct Carry {
+pub(super) struct Carry<'a> {
     pub(super) grip: Grip,
     /// Simulated time at the start of the lift, seconds.
     pub(super) lift_start_s: f64,
-    /// Object centre of mass in the palm frame at the end of closing, metres.
-    pub(super) com_in_palm_closed: Vector3,
-    /// Object orientation relative to the palm at the end of closing.
-    pub(super) palm_from_body_closed: UnitQuaternion,
-    /// `TrialParams::max_slip_m`, metres.
-    pub(super) max_slip_m: f64,
-    /// `TrialParams::max_slip_angle_rad`, radians.
-    pub(super) max_slip_angle_rad: f64,
+    /// The hand at the end of closing, the reference of the slip limits.
+    pub(super) closed: &'a Closed,
     /// Seconds after `lift_start_s`, and phase, of the first step without finger contact
     /// since the last step with one.
     pub(super) lost_at: Option<(f64, Phase)>,
@@ -26,7 +20,7 @@ pub(super) struct Carry {
     pub(super) left_limits_at: Option<(f64, Phase)>,
 }
 
-impl Carry {
+impl Carry<'_> {
     /// One step of lift, hold or shake: the mocap toward `world_from_palm`, the grip
     /// squeezing, the contact watched. The verdict is decided at the first step after which
     /// the object's centre of mass is at least `max_slip_m` from where it was at the end of
@@ -44,6 +38,7 @@ impl Carry {
         &mut self,
         sim: &mut Sim,
         hand: &Hand,
+        p: &TrialParams,
         phase: Phase,
         world_from_palm: &Isometry3,
     ) -> Result<(), SimError> {
@@ -55,10 +50,9 @@ impl Carry {
         } else if self.lost_at.is_none() {
             self.lost_at = Some((since_lift, phase));
         }
-        let away = (sim.com_in_palm(hand) - self.com_in_palm_closed).norm();
-        let turned =
-            (sim.palm_from_body(hand).rotation * self.palm_from_body_closed.inverse()).angle();
-        if away >= self.max_slip_m || turned >= self.max_slip_angle_rad {
+        if self.closed.slip_m(sim, hand) >= p.max_slip_m
+            || self.closed.turn(sim, hand).angle() >= p.max_slip_angle_rad
+        {
             self.left_limits_at = Some((since_lift, phase));
         }
         Ok(())
@@ -74,13 +68,13 @@ impl Carry {
 pub(super) fn lift(
     sim: &mut Sim,
     hand: &Hand,
-    carry: &mut Carry,
+    carry: &mut Carry<'_>,
     s: &Setup,
 ) -> Result<(), SimError> {
     let n = steps_for(s.p.lift_height_m / s.p.lift_speed_m_s, s.p.dt_s).max(1);
     for i in 1..=n {
         let target = s.world_from_palm_lifted(smoothstep(i as f64 / n as f64));
-        carry.step(sim, hand, Phase::Lift, &target)?;
+        carry.step(sim, hand, s.p, Phase::Lift, &target)?;
         if carry.ended() {
             break;
         }
@@ -102,16 +96,15 @@ pub(super) struct Held {
 pub(super) fn hold(
     sim: &mut Sim,
     hand: &Hand,
-    carry: &mut Carry,
+    carry: &mut Carry<'_>,
     s: &Setup,
-    closed: &Closed,
 ) -> Result<Held, SimError> {
     let lifted = s.world_from_palm_lifted(1.0);
     let n = steps_for(s.p.hold_time_s, s.p.dt_s);
     let mut jitter_sq = 0.0;
     let mut forces = Vec::with_capacity(n as usize);
     for _ in 0..n {
-        carry.step(sim, hand, Phase::Hold, &lifted)?;
+        carry.step(sim, hand, s.p, Phase::Hold, &lifted)?;
         jitter_sq += sim.relative_speed(hand).powi(2);
         forces.push(sim.finger_forces());
         if carry.ended() {
@@ -120,7 +113,7 @@ pub(super) fn hold(
     }
     let some_steps = !forces.is_empty();
     Ok(Held {
-        slip_m: (sim.com_in_palm(hand) - closed.com_in_palm).norm(),
+        slip_m: carry.closed.slip_m(sim, hand),
         grip_force_n: some_steps.then(|| mean_forces(forces.iter())),
         jitter_m_s: some_steps.then(|| (jitter_sq / forces.len() as f64).sqrt()),
     })
@@ -132,7 +125,7 @@ pub(super) fn hold(
 pub(super) fn shake(
     sim: &mut Sim,
     hand: &Hand,
-    carry: &mut Carry,
+    carry: &mut Carry<'_>,
     s: &Setup,
 ) -> Result<(), SimError> {
     let p = s.p;
@@ -140,7 +133,7 @@ pub(super) fn shake(
     let tcp_lifted = lifted * Point3::from(Vector3::from(s.gripper.tcp_in_palm));
     for i in 1..=steps_for(p.shake_time_s, p.dt_s) {
         let target = shake_target(p, &s.approach, &lifted, &tcp_lifted, i);
-        carry.step(sim, hand, Phase::Shake, &target)?;
+        carry.step(sim, hand, s.p, Phase::Shake, &target)?;
         if carry.ended() {
             break;
         }
@@ -180,22 +173,20 @@ pub(in crate::sim) fn shake_target(
 }
 
 /// Phase 6: the figures at the end of the shake (or at the step that left the slip
-/// limits), relative to the hand at the end of
-/// closing, and the verdict ([`TrialOutcome::judge`]).
+/// limits), relative to the hand at the end of closing, and the verdict ([`TrialOutcome::judge`]).
 pub(super) fn judge(
     sim: &Sim,
     hand: &Hand,
     s: &Setup,
     rest: &Rest,
-    closed: &Closed,
-    carry: &Carry,
+    carry: &Carry<'_>,
     out: &mut TrialOutcome,
 ) {
     let gripper = s.gripper;
+    let closed = carry.closed;
     let touching = sim.touching(hand);
-    let end_palm_from_body = sim.palm_from_body(hand);
     // Rotation of the body relative to the palm, expressed in the palm frame.
-    let delta = end_palm_from_body.rotation * closed.palm_from_body.rotation.inverse();
+    let delta = closed.turn(sim, hand);
     let closing_in_palm = Vector3::from(gripper.closing_in_palm);
     let a_p = Vector3::from(gripper.approach_in_palm);
     let axis = delta.scaled_axis();
@@ -215,7 +206,7 @@ pub(super) fn judge(
         touching,
         gap_m: sim.gap(hand),
         rise_m: sim.world.bodies[sim.object].center_of_mass().z as f64 - rest.com_z_m,
-        slip_m: (sim.com_in_palm(hand) - closed.com_in_palm).norm(),
+        slip_m: closed.slip_m(sim, hand),
         slip_angle_rad: delta.angle(),
         fall_off: if closed.touched && !(touching[0] || touching[1]) {
             carry.lost_at
