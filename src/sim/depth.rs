@@ -21,9 +21,9 @@
 //! and the same query with the two shapes swapped says they are 1.5 mm apart;
 //! `sim::tests::the_depth_of_a_finger_beside_a_wall_piece_is_zero`).
 //!
-//! Cost: a trial asks for the depth of every pair whose manifold is deeper than 0.5 mm, each
-//! step, and a YCB scan's hull has hundreds of vertices and faces. [`DepthCache`] converts
-//! each hull once and places its polytope once per pose; [`Overlap::try_axis`] leaves an
+//! Cost: a trial asks for the depth of every pair the narrow phase holds, each step (not only
+//! those whose manifold is deep: `Sim::observe`), and a YCB scan's hull has hundreds of
+//! vertices and faces. [`DepthCache`] converts each hull once and places its polytope once per pose; [`Overlap::try_axis`] leaves an
 //! axis as soon as a few vertices prove it cannot lower the least. Both give the bits of
 //! projecting everything (`tests::the_cached_depth_is_the_reference_depth_bit_for_bit`); on
 //! the ten soup-can trials of `physics_validation.toml` (single rig, paper selection) they

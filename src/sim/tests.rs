@@ -428,3 +428,65 @@ fn the_grip_forces_account_for_the_objects_motion() {
         "grip forces off the momentum balance by {worst} N"
     );
 }
+
+/// The penetration measure reads the shapes, not rapier's contact manifold. A pair whose
+/// two colliders moved less than rapier's contact-recycle distance since the narrow phase
+/// last updated it (5 mm at `length_unit` 0.1) keeps its old manifold: here a fixed probe
+/// box that overlaps a box object by 0.3 mm and is then moved 2.5 mm deeper still has a
+/// manifold 0.3 mm deep, while the shapes overlap by 2.8 mm. Gated on the manifold, the
+/// measure read 0.3 mm and judged such trials valid (README, "Physics verdicts").
+#[test]
+fn the_penetration_of_a_pair_with_a_recycled_manifold_is_measured() {
+    use crate::sim::hand::Grip;
+    use rapier3d::prelude::{ColliderBuilder, RigidBodyBuilder};
+    let p = TrialParams::default();
+    let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+    let mut sim = Sim::new(&object, &Isometry3::identity(), &p).expect("valid object");
+    let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
+    // The gripper half a metre above the box, touching nothing.
+    let far = Isometry3::translation(0.0, 0.0, 0.6);
+    let hand = sim.insert_gripper(&gripper, &far, &Grip::open(0.04, 40.0), &p);
+    // A 2 cm probe cube whose -x face is 0.3 mm inside the box's +x face (x = 0.03).
+    let probe_at = |overlap: f64| Isometry3::translation(0.03 + 0.01 - overlap, 0.0, 0.06);
+    let (probe_body, probe) = sim.world.insert(
+        RigidBodyBuilder::fixed().pose(to_pose(&probe_at(0.0003))),
+        ColliderBuilder::cuboid(0.01, 0.01, 0.01),
+    );
+    // Zero steps run the collision detection and move nothing.
+    sim.world.integration_parameters.dt = 0.0;
+    let manifold_depth = |sim: &Sim| {
+        sim.world
+            .narrow_phase
+            .contact_pair(sim.object_colliders[0], probe)
+            .expect("the probe overlaps the box")
+            .manifolds()
+            .iter()
+            .flat_map(|m| m.points.iter())
+            .map(|pt| -(pt.dist as f64))
+            .fold(0.0, f64::max)
+    };
+    sim.step(Phase::Hold).expect("finite");
+    sim.observe(&hand, Phase::Hold);
+    assert!((manifold_depth(&sim) - 0.0003).abs() < 5e-5);
+    assert!(
+        (sim.max_penetration_m - 0.0003).abs() < 5e-5,
+        "{}",
+        sim.max_penetration_m
+    );
+
+    sim.world.bodies[probe_body].set_position(to_pose(&probe_at(0.0028)), true);
+    sim.step(Phase::Hold).expect("finite");
+    sim.observe(&hand, Phase::Hold);
+    // The premise: rapier kept the old manifold (if it stops recycling, this test no longer
+    // exercises the stale case and says so).
+    assert!(
+        manifold_depth(&sim) < 0.001,
+        "the manifold was updated: {} m",
+        manifold_depth(&sim)
+    );
+    assert!(
+        (sim.max_penetration_m - 0.0028).abs() < 5e-5,
+        "measured {} m",
+        sim.max_penetration_m
+    );
+}

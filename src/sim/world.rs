@@ -42,10 +42,6 @@ pub(super) fn to_vec(v: Vector) -> Vector3 {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
-/// Manifold depth above which [`Sim::observe`] measures a pair's penetration exactly,
-/// metres (a quarter of the validity limit's default).
-const EXACT_DEPTH_FROM_M: f64 = 0.0005;
-
 /// The world of one trial and what the trial has measured in it so far.
 pub(super) struct Sim {
     pub(super) world: PhysicsWorld,
@@ -391,10 +387,14 @@ impl Sim {
     /// angle (the 2 mm wall wedges of a hollow revolution, the slivers of a V-HACD mesh) the
     /// clipped manifold points lie up to a pad's height beyond the face, 10–30 mm, while
     /// the shapes overlap by about a millimetre (README, "Physics verdicts"). That manifold
-    /// figure is kept as `max_contact_depth_m`. The exact query runs only for pairs whose
-    /// manifold reports more than [`EXACT_DEPTH_FROM_M`]; below it the manifold's depth is
-    /// taken as it is.
-    fn observe(&mut self, hand: &Hand, phase: Phase) {
+    /// figure is kept as `max_contact_depth_m`. The exact query runs for every pair the
+    /// narrow phase holds, whatever its manifold says: rapier keeps a pair's manifold
+    /// unchanged while the two colliders move less than its contact-recycle distance
+    /// (`normalized_contact_recycle_distance` × `length_unit`, 5 mm here), so a manifold can
+    /// show a millimetre less than the shapes overlap, or nothing at all. Gated on the
+    /// manifold (deeper than 0.5 mm) the measure missed 12 of 560 trials over the 2 mm limit
+    /// on `physics_validation` (README, "Physics verdicts").
+    pub(super) fn observe(&mut self, hand: &Hand, phase: Phase) {
         let mut deepest = self.max_penetration_m;
         let mut deepest_finger = self.max_finger_penetration_m;
         let mut deepest_contact = self.max_contact_depth_m;
@@ -426,18 +426,14 @@ impl Sim {
                 .map(|pt| -(pt.dist as f64))
                 .fold(0.0, f64::max);
             deepest_contact = deepest_contact.max(manifold_depth);
-            let depth = if manifold_depth > EXACT_DEPTH_FROM_M {
-                // Only a depth above the running maximum it would raise changes anything
-                // (`deepest_finger` ≤ `deepest`: every finger depth raises both).
-                let enough = if finger.is_some() {
-                    deepest_finger
-                } else {
-                    deepest
-                };
-                self.exact_depth(&mut cache, pair.collider1, pair.collider2, enough)
+            // Only a depth above the running maximum it would raise changes anything
+            // (`deepest_finger` ≤ `deepest`: every finger depth raises both).
+            let enough = if finger.is_some() {
+                deepest_finger
             } else {
-                manifold_depth
+                deepest
             };
+            let depth = self.exact_depth(&mut cache, pair.collider1, pair.collider2, enough);
             deepest = deepest.max(depth);
             if finger.is_some() {
                 deepest_finger = deepest_finger.max(depth);
