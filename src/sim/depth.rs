@@ -24,8 +24,8 @@
 //! Cost: a trial asks for the depth of every pair the narrow phase holds, each step (not only
 //! those whose manifold is deep: `Sim::observe`), and a YCB scan's hull has hundreds of
 //! vertices and faces. [`DepthCache`] converts each hull once and places its polytope once
-//! per pose; [`Overlap::try_axis`] leaves an axis as soon as a few vertices prove it cannot lower the least. Both give the bits of
-//! projecting everything (`tests::the_cached_depth_is_the_reference_depth_bit_for_bit`); on
+//! per pose; [`Overlap::try_axis`] leaves an axis as soon as a few vertices prove it cannot
+//! lower the least. Both give the bits of projecting everything (`tests::the_cached_depth_is_the_reference_depth_bit_for_bit`); on
 //! the ten soup-can trials of `physics_validation.toml` (single rig, paper selection) they
 //! cut the trials' instructions from 33.7 to 7.9 billion (callgrind, README "Speed"). The
 //! trial keeps only the deepest penetration, so [`DepthCache::depth`] is told the running
