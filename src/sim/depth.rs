@@ -249,6 +249,9 @@ struct Overlap {
     /// other's vertices are projected with the early exit.
     a_small: bool,
     least: f64,
+    /// The unit axis of `least`, pointing from `a` toward `b` (the way `b` leaves `a` by
+    /// the least translation); zero before any axis lowered it.
+    axis: Vector3,
     /// Below this the least is not needed ([`least_overlap`]).
     enough: f64,
 }
@@ -258,6 +261,7 @@ impl Overlap {
         Overlap {
             a_small: a.vertices.len() < b.vertices.len(),
             least: f64::INFINITY,
+            axis: Vector3::zeros(),
             enough,
         }
     }
@@ -299,7 +303,17 @@ impl Overlap {
                 return;
             }
         }
-        self.least = self.least.min(overlap(lo, hi));
+        let o = overlap(lo, hi);
+        if o < self.least {
+            self.least = o;
+            // `a_hi − b_lo` is the smaller overlap when `a` lies on the `−d` side of `b`.
+            let ((a_lo, a_hi), (b_lo, b_hi)) = if self.a_small {
+                ((s_lo, s_hi), (lo, hi))
+            } else {
+                ((lo, hi), (s_lo, s_hi))
+            };
+            self.axis = if a_hi - b_lo <= b_hi - a_lo { d } else { -d };
+        }
     }
 
     /// What [`least_overlap`] returns once the axes tried so far decide it: 0 when one
@@ -448,6 +462,45 @@ impl DepthCache {
         self.placed[ib].place_edges();
         let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
         Some(o.edges(pa, pb, minkowski_pair))
+    }
+
+    /// The least separating translation of colliders `a` and `b` when they overlap: its
+    /// length (the [`depth`](DepthCache::depth), every axis tried) and its unit direction,
+    /// pointing from `a` toward `b`. `None` when they do not overlap, or when either is
+    /// neither a convex polyhedron nor a cuboid.
+    pub(super) fn least_translation(
+        &mut self,
+        colliders: &ColliderSet,
+        a: ColliderHandle,
+        b: ColliderHandle,
+    ) -> Option<(f64, Vector3)> {
+        let ia = self.place(colliders, a)?;
+        let ib = self.place(colliders, b)?;
+        self.placed[ia].place_edges();
+        self.placed[ib].place_edges();
+        let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
+        let mut o = Overlap::new(pa, pb, 0.0);
+        if o.faces(pa, pb).is_none() {
+            o.edges(pa, pb, minkowski_pair);
+        }
+        (o.least > 0.0).then_some((o.least, o.axis))
+    }
+
+    /// The overlap of the projections of colliders `a` and `b` on the unit axis `d`,
+    /// metres (negative when `d` separates them); `None` as for
+    /// [`least_translation`](DepthCache::least_translation).
+    pub(super) fn overlap_along(
+        &mut self,
+        colliders: &ColliderSet,
+        a: ColliderHandle,
+        b: ColliderHandle,
+        d: Vector3,
+    ) -> Option<f64> {
+        let ia = self.place(colliders, a)?;
+        let ib = self.place(colliders, b)?;
+        let (a_lo, a_hi) = self.placed[ia].world.extent(&d);
+        let (b_lo, b_hi) = self.placed[ib].world.extent(&d);
+        Some((a_hi - b_lo).min(b_hi - a_lo))
     }
 
     /// The index in `placed` of collider `h` placed at its current pose, `None` when it is

@@ -204,10 +204,13 @@ impl Sim {
         for (li, link) in handles.links.iter().enumerate() {
             for c in &link.colliders {
                 colliders.push(c.handle);
+                let col = &mut self.world.colliders[c.handle];
                 if let Some(k) = finger_ids.iter().position(|&f| f == li) {
                     finger_colliders[k].push(c.handle);
+                    if p.finger_normal_check {
+                        col.set_active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
+                    }
                 }
-                let col = &mut self.world.colliders[c.handle];
                 col.set_friction(finger_friction);
                 col.set_friction_combine_rule(CoefficientCombineRule::Min);
             }

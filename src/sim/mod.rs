@@ -13,6 +13,7 @@
 //! rapier's glam `f32` types stay inside this module; the interface is nalgebra `f64`
 //! ([`crate::geom`]) and the contract's [`Grasp`](crate::planner::Grasp).
 
+mod contacts;
 mod depth;
 pub mod error;
 #[cfg(any(test, feature = "fixtures"))]

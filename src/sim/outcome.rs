@@ -138,6 +138,10 @@ pub struct TrialOutcome {
     pub simulated_time_s: f64,
     /// Physics steps simulated.
     pub steps: u64,
+    /// Finger contact manifolds the normal check gave another normal
+    /// (`TrialParams::finger_normal_check`, `sim::contacts`), over the trial.
+    #[serde(default)]
+    pub corrected_finger_normals: u64,
     /// Farthest any body (object, gripper links, mocap) got from the world origin over the
     /// trial, metres (0 when nothing was simulated).
     #[serde(default)]
@@ -187,6 +191,7 @@ impl TrialOutcome {
             settle_speed_m_s: None,
             simulated_time_s: 0.0,
             steps: 0,
+            corrected_finger_normals: 0,
             max_body_distance_m: 0.0,
             min_body_z_m: None,
             wall_ms: 0.0,

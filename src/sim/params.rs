@@ -121,6 +121,12 @@ pub struct TrialParams {
     /// Validity: how far one finger's normal force on the object may exceed the URDF
     /// effort, as a fraction (default 0.10); beyond it the trial is `invalid`.
     pub max_force_overshoot: f64,
+    /// Check every finger contact's normal before the solver uses it: refuse a normal that
+    /// flips from the step before, and correct one whose depth the shapes contradict, with
+    /// the exact separating-axis overlap (`sim::contacts`; default true). Off, rapier's own
+    /// manifolds go to the solver as they are: on `physics_validation` 68 / 63 `invalid`
+    /// trials (seeds 2017 / 2018) instead of 34 / 32 (README, "Physics verdicts").
+    pub finger_normal_check: bool,
 }
 
 impl Default for TrialParams {
@@ -161,6 +167,7 @@ impl Default for TrialParams {
             finger_mass_kg: Some(0.1),
             max_valid_penetration_m: 0.002,
             max_force_overshoot: 0.10,
+            finger_normal_check: true,
         }
     }
 }

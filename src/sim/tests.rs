@@ -308,7 +308,9 @@ fn a_light_object_squeezed_at_the_effort_stays_within_a_millimetre() {
     // 0.1 kg fingers squeezed at the 40 N effort sinks F / k deep. At the defaults (240 Hz,
     // 8 substeps) that is 0.6 mm through close, lift and a 0.5 s hold; at the old 120 Hz with
     // 4 substeps the same grasp sinks 2.3 mm, over the validity limit (README, "Physics
-    // verdicts": contact stiffness with the substep rate).
+    // verdicts": contact stiffness with the substep rate). Both without the finger normal
+    // check, which also lowers the old setting's depth (to 1.6 mm: some of it was flipped
+    // normals), so that the test measures the spring alone.
     let gripper = Gripper::from_urdf(Gripper::default_urdf_path()).expect("loads");
     let object = box_object([0.06, 0.06, 0.12], 0.05, 0.8);
     let g = grasp_at([0.0, 0.0, 0.06], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], 0.06);
@@ -316,6 +318,7 @@ fn a_light_object_squeezed_at_the_effort_stays_within_a_millimetre() {
         grip_force_n: 40.0,
         hold_time_s: 0.5,
         shake_time_s: 0.0,
+        finger_normal_check: false,
         ..Default::default()
     };
     let depth = |p: &TrialParams| {
@@ -326,6 +329,14 @@ fn a_light_object_squeezed_at_the_effort_stays_within_a_millimetre() {
     };
     let now = depth(&short);
     assert!(now < 0.001, "defaults: {now} m");
+    let checked = depth(&TrialParams {
+        finger_normal_check: true,
+        ..short.clone()
+    });
+    assert!(
+        checked < 0.001,
+        "defaults with the normal check: {checked} m"
+    );
     let old = depth(&TrialParams {
         contact_natural_frequency_hz: 120.0,
         substeps: 4,

@@ -389,6 +389,7 @@ fn close(sim: &mut Sim, hand: &Hand, s: &Setup) -> Result<(Grip, Closed), SimErr
 fn finished(mut out: TrialOutcome, sim: Option<&Sim>, start: Instant) -> TrialOutcome {
     if let Some(sim) = sim {
         out.steps = sim.steps;
+        out.corrected_finger_normals = sim.hooks.rebuilt();
         out.simulated_time_s = sim.time_s;
         out.max_body_distance_m = sim.max_body_distance_m;
         out.min_body_z_m = sim.min_body_z_m.is_finite().then_some(sim.min_body_z_m);

@@ -9,6 +9,7 @@ use rapier3d::prelude::*;
 
 use crate::geom::{Isometry3, UnitQuaternion, Vector3};
 use crate::objects::ObjectModel;
+use crate::sim::contacts::ExactNormals;
 use crate::sim::depth::DepthCache;
 use crate::sim::error::SimError;
 use crate::sim::hand::{Grip, Hand};
@@ -85,6 +86,8 @@ pub(super) struct Sim {
     pub(super) min_body_z_m: f64,
     /// The colliders' polytopes for [`Sim::exact_depth`].
     depth_cache: DepthCache,
+    /// The finger contacts' normal check ([`ExactNormals`]).
+    pub(super) hooks: ExactNormals,
 }
 
 // Per-finger loops index parallel arrays at once.
@@ -220,13 +223,15 @@ impl Sim {
             max_body_distance_m: 0.0,
             min_body_z_m: f64::INFINITY,
             depth_cache: DepthCache::default(),
+            hooks: ExactNormals::default(),
         })
     }
 
     /// One physics step, then the NaN check of every body state (ours, and rapier's
     /// quarantine report).
     pub(super) fn step(&mut self, phase: Phase) -> Result<(), SimError> {
-        self.world.step();
+        self.hooks.next_step();
+        self.world.step_with_events(&self.hooks, &());
         let non_finite = |body: &'static str| SimError::NonFinite {
             step: self.steps,
             phase,
