@@ -6,8 +6,8 @@
 //! config, seed and code give the same trials.
 //!
 //! With the robust default the two rigs are level, not ordered: since the finger normal
-//! check (`TrialParams::finger_normal_check`) the dual rig holds 87 against 93 on this seed
-//! and 99 / 95 against 94 / 90 on seeds 2018 / 2019 (README), so no order is asserted for it.
+//! check (`TrialParams::finger_normal_check`) the dual rig holds 91 against 94 on this seed
+//! and 99 / 93 against 91 / 91 on seeds 2018 / 2019 (README), so no order is asserted for it.
 
 mod common;
 

@@ -10,7 +10,7 @@
 //! On a 2 mm wall piece a pad deeper than half the wall gets the normal of the wall's far
 //! face and is pushed through. Such steps made most `invalid` trials of `physics_validation`:
 //! at the step a trial first passed the 2 mm limit, the deepest pair's manifold showed no
-//! penetration at all in 45 of 68.
+//! penetration at all in 42 of the 66 traced.
 //!
 //! Two checks, each step, before the solver sees the manifold:
 //! - **No flip.** A pair that touched in the step before keeps that step's normal when the
@@ -36,8 +36,7 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use rapier3d::geometry::{ContactId, NEW_CONTACT_BIT};
-use rapier3d::parry::query::ContactManifold;
+use rapier3d::parry::query::{ContactManifold, TrackedContact};
 use rapier3d::parry::shape::PolygonalFeature;
 use rapier3d::pipeline::{ContactModificationContext, ModifiableManifold};
 use rapier3d::prelude::*;
@@ -56,9 +55,10 @@ const MAX_TURN_COS: f64 = 0.5;
 
 /// The deepest overlap along the step-before normal at which a flip is still refused,
 /// metres: the validity limit's default (`TrialParams::max_valid_penetration_m`). Measured
-/// on `physics_validation` (seeds 2017 / 2018, `invalid` trials): 0.5 mm 40 / 39, 1 mm
-/// 32 / 41, 2 mm 34 / 32, unbounded 41 / 57 (a pad squeezed between two wall pieces of the
-/// vase was held to one normal 7 mm deep).
+/// on `physics_validation` (seeds 2017 / 2018, `invalid` trials, with the rebuilt points
+/// capped at the manifold's count, [`rebuild`]): 0.5 mm 40 / 39, 1 mm 32 / 41, 2 mm
+/// 34 / 32, unbounded 41 / 57 (a pad squeezed between two wall pieces of the vase was held
+/// to one normal 7–10 mm deep).
 const KEEP_NORMAL_WITHIN_M: f64 = 0.002;
 
 /// The hook. It checks the pairs of the colliders that carry
@@ -149,10 +149,12 @@ impl PhysicsHooks for ExactNormals {
 
 /// Replaces the manifold's normal and solver contacts by those of the world-frame unit
 /// `axis` (from `c1` toward `c2`): parry's contacts of the two shapes' support features
-/// toward it. The solver contacts keep the manifold's contact ids (the solver writes each
-/// contact's impulse back to that manifold point), so at most as many contacts as the
-/// manifold has points. `false` (nothing changed) when the shapes have no polygonal
-/// features or the clipping gives no point.
+/// toward it, at most [`MAX_POINTS`] of them spread over the patch ([`spread`]). Capped
+/// at the manifold's own point count instead, a one-point manifold rebuilt to one point
+/// left the pad no twist friction: on `physics_validation` that cap gave 34 / 32 / 32
+/// `invalid` trials (seeds 2017 / 2018 / 2019) and 304 / 320 / 314 successes, the spread
+/// points 23 / 22 / 25 and 313 / 316 / 315. `false` (nothing changed) when the shapes
+/// have no polygonal features or the clipping gives no point.
 fn rebuild(
     colliders: &ColliderSet,
     c1: ColliderHandle,
@@ -190,26 +192,66 @@ fn rebuild(
         &mut fresh,
         false,
     );
-    let ids = m.manifold.points.len();
-    if fresh.points.is_empty() || ids == 0 {
+    if fresh.points.is_empty() || m.manifold.points.is_empty() {
         return false;
     }
     let template = m.solver_contacts[0];
     let keep_ids: Vec<_> = m.solver_contacts.iter().map(|c| c.contact_id).collect();
     m.solver_contacts.clear();
-    for (i, pt) in fresh.points.iter().take(ids).enumerate() {
+    for (i, k) in spread(&fresh.points).into_iter().enumerate() {
+        let pt = &fresh.points[k];
         let mut c = template;
         c.anchor1 = pos1 * pt.local_p1;
         c.anchor2 = pos2 * pt.local_p2;
         c.dist = pt.dist - co1.contact_skin() - co2.contact_skin();
-        c.contact_id = keep_ids
-            .get(i)
-            .copied()
-            .unwrap_or([i as ContactId | NEW_CONTACT_BIT]);
+        // The solver writes each contact's impulse back to the manifold point of its id
+        // (its warm start): ids beyond the manifold's own contacts reuse them in turn.
+        c.contact_id = keep_ids[i % keep_ids.len()];
         m.solver_contacts.push(c);
     }
     *m.normal = n_world;
     true
+}
+
+/// The most contact points the solver takes from one manifold (rapier's own cap in 3D).
+const MAX_POINTS: usize = 4;
+
+/// The indices of at most [`MAX_POINTS`] of `points`, spread over the contact patch as
+/// rapier's own reduction does, so that the pads keep their twist friction: the deepest
+/// point, the one farthest from it, the one farthest from the line of those two, and the
+/// one farthest from the nearest of the three (positions on the first shape).
+fn spread<D>(points: &[TrackedContact<D>]) -> Vec<usize> {
+    if points.len() <= MAX_POINTS {
+        return (0..points.len()).collect();
+    }
+    let p = |i: usize| to_vec(points[i].local_p1);
+    let argmax = |score: &dyn Fn(usize) -> f64| {
+        (0..points.len())
+            .max_by(|&a, &b| score(a).total_cmp(&score(b)))
+            .expect("more than MAX_POINTS points")
+    };
+    let a = argmax(&|i| -(points[i].dist as f64));
+    let b = argmax(&|i| (p(i) - p(a)).norm());
+    let ab = (p(b) - p(a))
+        .try_normalize(1e-12)
+        .unwrap_or_else(Vector3::zeros);
+    let c = argmax(&|i| {
+        let d = p(i) - p(a);
+        (d - ab * d.dot(&ab)).norm()
+    });
+    let d = argmax(&|i| {
+        [a, b, c]
+            .iter()
+            .map(|&k| (p(i) - p(k)).norm())
+            .fold(f64::INFINITY, f64::min)
+    });
+    let mut chosen = Vec::with_capacity(MAX_POINTS);
+    for k in [a, b, c, d] {
+        if !chosen.contains(&k) {
+            chosen.push(k);
+        }
+    }
+    chosen
 }
 
 #[cfg(test)]

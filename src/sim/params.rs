@@ -124,8 +124,9 @@ pub struct TrialParams {
     /// Check every finger contact's normal before the solver uses it: refuse a normal that
     /// flips from the step before, and correct one whose depth the shapes contradict, with
     /// the exact separating-axis overlap (`sim::contacts`; default true). Off, rapier's own
-    /// manifolds go to the solver as they are: on `physics_validation` 68 / 63 `invalid`
-    /// trials (seeds 2017 / 2018) instead of 34 / 32 (README, "Physics verdicts").
+    /// manifolds go to the solver as they are: on `physics_validation` 68 / 63 / 81
+    /// `invalid` trials (seeds 2017 / 2018 / 2019) instead of 23 / 22 / 25 (README,
+    /// "Physics verdicts").
     pub finger_normal_check: bool,
 }
 
