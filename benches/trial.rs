@@ -68,6 +68,18 @@ fn bench_trial(c: &mut Criterion) {
                 .expect("trial runs")
         })
     });
+    // The same trial without the finger normal check (`sim::contacts`): its cost is the
+    // ratio of the two, measured in one run.
+    let unchecked = TrialParams {
+        finger_normal_check: false,
+        ..TrialParams::default()
+    };
+    c.bench_function("trial_box_centred_unchecked", |b| {
+        b.iter(|| {
+            run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &unchecked)
+                .expect("trial runs")
+        })
+    });
     // The coarser alternative: dt 1/120 s with twice the substeps (half the steps and
     // collision passes, the same solver substep length).
     let coarse = TrialParams {
