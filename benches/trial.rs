@@ -76,8 +76,14 @@ fn bench_trial(c: &mut Criterion) {
     };
     c.bench_function("trial_box_centred_unchecked", |b| {
         b.iter(|| {
-            run_trial(&object, &Isometry3::identity(), &grasp, &gripper, &unchecked)
-                .expect("trial runs")
+            run_trial(
+                &object,
+                &Isometry3::identity(),
+                &grasp,
+                &gripper,
+                &unchecked,
+            )
+            .expect("trial runs")
         })
     });
     // The coarser alternative: dt 1/120 s with twice the substeps (half the steps and

@@ -84,6 +84,11 @@ impl ExactNormals {
         self.step.fetch_add(1, Ordering::Relaxed);
     }
 
+    /// The polytope cache, shared with the penetration measure (`Sim::observe`).
+    pub(super) fn cache_mut(&mut self) -> &mut DepthCache {
+        self.cache.get_mut().unwrap_or_else(|e| e.into_inner())
+    }
+
     /// Manifolds given another normal so far.
     pub(super) fn rebuilt(&self) -> u64 {
         self.rebuilt.load(Ordering::Relaxed)

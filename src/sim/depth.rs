@@ -442,16 +442,31 @@ pub(super) struct DepthCache {
 
 impl DepthCache {
     /// [`penetration_depth`] of colliders `a` and `b` of `colliders` when it exceeds
-    /// `enough`; at most `enough` (or 0) otherwise ([`least_overlap`]).
+    /// `enough`; at most `enough` (or 0) otherwise ([`least_overlap`]). A unit `hint` (the
+    /// contact normal) is tried first: when the overlap along it is at most `enough` (or
+    /// separates the two), that overlap (or 0) is the answer, with no other axis; else it is
+    /// left out, so a depth above `enough` is the same number, bit for bit, with or without.
     pub(super) fn depth(
         &mut self,
         colliders: &ColliderSet,
         a: ColliderHandle,
         b: ColliderHandle,
         enough: f64,
+        hint: Option<Vector3>,
     ) -> Option<f64> {
         let ia = self.place(colliders, a)?;
         let ib = self.place(colliders, b)?;
+        if let Some(h) = hint {
+            let (a_lo, a_hi) = self.placed[ia].world.extent(&h);
+            let (b_lo, b_hi) = self.placed[ib].world.extent(&h);
+            let along = (a_hi - b_lo).min(b_hi - a_lo);
+            if along < 0.0 {
+                return Some(0.0);
+            }
+            if along <= enough {
+                return Some(along);
+            }
+        }
         // `least_overlap`, placing the edges only if the face normals do not settle it.
         let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
         let mut o = Overlap::new(pa, pb, enough);

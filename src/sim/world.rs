@@ -43,6 +43,11 @@ pub(super) fn to_vec(v: Vector) -> Vector3 {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
 }
 
+/// Penetration from which [`Sim::observe`] measures a pair exactly, metres (a quarter of the
+/// validity limit's default). Below it a pair's depth is read from its manifold, capped by
+/// the overlap along one axis of the two shapes.
+const EXACT_FROM_M: f64 = 0.0005;
+
 /// The world of one trial and what the trial has measured in it so far.
 pub(super) struct Sim {
     pub(super) world: PhysicsWorld,
@@ -85,7 +90,6 @@ pub(super) struct Sim {
     /// Lowest any body's origin got so far, world z, metres.
     pub(super) min_body_z_m: f64,
     /// The colliders' polytopes for [`Sim::exact_depth`].
-    depth_cache: DepthCache,
     /// The finger contacts' normal check ([`ExactNormals`]).
     pub(super) hooks: ExactNormals,
 }
@@ -222,7 +226,6 @@ impl Sim {
             extra_bodies: Vec::new(),
             max_body_distance_m: 0.0,
             min_body_z_m: f64::INFINITY,
-            depth_cache: DepthCache::default(),
             hooks: ExactNormals::default(),
         })
     }
@@ -398,7 +401,8 @@ impl Sim {
     /// (`normalized_contact_recycle_distance` × `length_unit`, 5 mm here), so a manifold can
     /// show a millimetre less than the shapes overlap, or nothing at all. Gated on the
     /// manifold (deeper than 0.5 mm) the measure missed 12 of 560 trials over the 2 mm limit
-    /// on `physics_validation` (README, "Physics verdicts").
+    /// on `physics_validation` (README, "Physics verdicts"). It is exact from
+    /// [`EXACT_FROM_M`] up; below, the smaller of the manifold's depth and an axis overlap.
     pub(super) fn observe(&mut self, hand: &Hand, phase: Phase) {
         let mut deepest = self.max_penetration_m;
         let mut deepest_finger = self.max_finger_penetration_m;
@@ -406,7 +410,9 @@ impl Sim {
         let closing = self.closing_directions(hand);
         let mut contact_force = [0.0f64; 2];
         let mut touching = [false; 2];
-        let mut cache = std::mem::take(&mut self.depth_cache);
+        // The hook's cache: its polytopes are placed at the poses this step ended with, which
+        // the next step's narrow phase starts from.
+        let mut cache = std::mem::take(self.hooks.cache_mut());
         for (pair, other) in self.object_contacts() {
             let finger = hand
                 .finger_colliders
@@ -432,19 +438,29 @@ impl Sim {
                 .fold(0.0, f64::max);
             deepest_contact = deepest_contact.max(manifold_depth);
             // Only a depth above the running maximum it would raise changes anything
-            // (`deepest_finger` ≤ `deepest`: every finger depth raises both).
-            let enough = if finger.is_some() {
+            // (`deepest_finger` ≤ `deepest`: every finger depth raises both), and only one
+            // above `EXACT_FROM_M` is worth its exact computation: below both, the query
+            // stops at the first axis whose overlap is at most that (a bound on the depth),
+            // and the depth is the smaller of that bound and the manifold's.
+            let bound = if finger.is_some() {
                 deepest_finger
             } else {
                 deepest
-            };
-            let depth = self.exact_depth(&mut cache, pair.collider1, pair.collider2, enough);
+            }
+            .max(EXACT_FROM_M);
+            let normal = pair
+                .manifolds()
+                .first()
+                .map(|m| to_vec(m.data.normal))
+                .filter(|n| (n.norm() - 1.0).abs() < 1e-3);
+            let d = self.exact_depth(&mut cache, pair.collider1, pair.collider2, bound, normal);
+            let depth = if d > bound { d } else { d.min(manifold_depth) };
             deepest = deepest.max(depth);
             if finger.is_some() {
                 deepest_finger = deepest_finger.max(depth);
             }
         }
-        self.depth_cache = cache;
+        *self.hooks.cache_mut() = cache;
         if deepest > self.max_penetration_m {
             self.max_penetration_phase = Some(phase);
         }
@@ -489,8 +505,9 @@ impl Sim {
         a: ColliderHandle,
         b: ColliderHandle,
         enough: f64,
+        hint: Option<Vector3>,
     ) -> f64 {
-        if let Some(d) = cache.depth(&self.world.colliders, a, b, enough) {
+        if let Some(d) = cache.depth(&self.world.colliders, a, b, enough, hint) {
             return d;
         }
         let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);

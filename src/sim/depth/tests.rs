@@ -241,7 +241,13 @@ fn the_cached_depth_is_the_reference_depth_bit_for_bit() {
                 } else {
                     f64::NEG_INFINITY
                 };
-                let cached = cache.depth(&set, a, b, enough).expect("two polytopes");
+                // Every other query with a hint axis (the contact normal in a trial): it
+                // may settle a depth at most `enough`, and must not change one above it.
+                let hint = (rnd() > 0.5)
+                    .then(|| Vector3::new(rnd().into(), rnd().into(), 1.0).normalize());
+                let cached = cache
+                    .depth(&set, a, b, enough, hint)
+                    .expect("two polytopes");
                 if reference > enough {
                     assert_eq!(
                         cached.to_bits(),
