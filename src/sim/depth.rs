@@ -443,9 +443,12 @@ pub(super) struct DepthCache {
 impl DepthCache {
     /// [`penetration_depth`] of colliders `a` and `b` of `colliders` when it exceeds
     /// `enough`; at most `enough` (or 0) otherwise ([`least_overlap`]). A unit `hint` (the
-    /// contact normal) is tried first: when the overlap along it is at most `enough` (or
-    /// separates the two), that overlap (or 0) is the answer, with no other axis; else it is
-    /// left out, so a depth above `enough` is the same number, bit for bit, with or without.
+    /// contact normal) is one more candidate axis, tried first: the overlap along any axis
+    /// bounds the depth from above, and on a scanned hull the face normals and the pruned
+    /// edge pairs can miss the least (parry merges nearly coplanar triangles, so the Gauss
+    /// map is approximate): on the cracker box of `physics_validation` they read 2.05 mm
+    /// where the contact normal showed at most 1.00 mm. With a hint the depth is the least
+    /// over the candidates and the hint.
     pub(super) fn depth(
         &mut self,
         colliders: &ColliderSet,
@@ -456,20 +459,17 @@ impl DepthCache {
     ) -> Option<f64> {
         let ia = self.place(colliders, a)?;
         let ib = self.place(colliders, b)?;
+        let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
+        let mut o = Overlap::new(pa, pb, enough);
         if let Some(h) = hint {
-            let (a_lo, a_hi) = self.placed[ia].world.extent(&h);
-            let (b_lo, b_hi) = self.placed[ib].world.extent(&h);
-            let along = (a_hi - b_lo).min(b_hi - a_lo);
-            if along < 0.0 {
-                return Some(0.0);
-            }
-            if along <= enough {
-                return Some(along);
+            let (a_lo, a_hi) = pa.extent(&h);
+            let (b_lo, b_hi) = pb.extent(&h);
+            o.least = (a_hi - b_lo).min(b_hi - a_lo);
+            if let Some(d) = o.settled() {
+                return Some(d);
             }
         }
         // `least_overlap`, placing the edges only if the face normals do not settle it.
-        let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
-        let mut o = Overlap::new(pa, pb, enough);
         if let Some(d) = o.faces(pa, pb) {
             return Some(d);
         }

@@ -241,10 +241,18 @@ fn the_cached_depth_is_the_reference_depth_bit_for_bit() {
                 } else {
                     f64::NEG_INFINITY
                 };
-                // Every other query with a hint axis (the contact normal in a trial): it
-                // may settle a depth at most `enough`, and must not change one above it.
+                // Every other query with a hint axis (the contact normal in a trial): one
+                // more candidate, so the reference is the least of the two.
                 let hint = (rnd() > 0.5)
                     .then(|| Vector3::new(rnd().into(), rnd().into(), 1.0).normalize());
+                let reference = match hint {
+                    Some(h) => {
+                        let (pa, pb) = (polytope(a), polytope(b));
+                        let ((a_lo, a_hi), (b_lo, b_hi)) = (pa.extent(&h), pb.extent(&h));
+                        reference.min((a_hi - b_lo).min(b_hi - a_lo).max(0.0))
+                    }
+                    None => reference,
+                };
                 let cached = cache
                     .depth(&set, a, b, enough, hint)
                     .expect("two polytopes");
