@@ -270,68 +270,83 @@ mod tests {
     use crate::sim::fixtures::box_object;
     use crate::sim::world::{Sim, to_pose, to_vec};
 
-    /// A box object on the table and a fixed 8 mm pad pressed 1.5 mm into its +x face; one
-    /// zero step runs the narrow phase. Returns the world, the pair's colliders and its
+    /// A box object on the table and a fixed 8 mm pad pressed 1.5 mm into its +x face, after
+    /// one zero step has run the narrow phase: the world, the pair's colliders and its
     /// manifold as rapier built it.
-    fn pressed_pad() -> (Sim, ColliderHandle, ColliderHandle, ContactManifold) {
-        let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
-        let mut sim =
-            Sim::new(&object, &Isometry3::identity(), &TrialParams::default()).expect("valid");
-        let pad_at = Isometry3::translation(0.03 + 0.004 - 0.0015, 0.0, 0.06);
-        sim.world.insert(
-            RigidBodyBuilder::fixed().pose(to_pose(&pad_at)),
-            ColliderBuilder::cuboid(0.004, 0.01, 0.01),
-        );
-        sim.world.integration_parameters.dt = 0.0;
-        sim.world.step();
-        let pair = sim
-            .world
-            .narrow_phase
-            .contact_pairs_with(sim.object_colliders[0])
-            .find(|p| p.has_any_active_contact() && p.manifolds()[0].data.normal.z.abs() < 0.5)
-            .expect("the pad presses the box's side");
-        let (c1, c2) = (pair.collider1, pair.collider2);
-        let manifold = pair.manifolds()[0].clone();
-        (sim, c1, c2, manifold)
+    struct Pressed {
+        sim: Sim,
+        pair: (ColliderHandle, ColliderHandle),
+        manifold: ContactManifold,
     }
 
-    /// Runs the hook on `manifold` with its normal replaced by `normal` and its contacts at
-    /// `dist`; returns the normal and the deepest contact the solver would get.
-    fn hook(
-        hooks: &ExactNormals,
-        sim: &Sim,
-        (c1, c2): (ColliderHandle, ColliderHandle),
-        manifold: &ContactManifold,
-        normal: Vector,
-        dist: f32,
-    ) -> (Vector3, f64) {
-        let mut contacts = manifold.data.solver_contacts.clone();
-        for c in &mut contacts {
-            c.dist = dist;
-        }
-        let (mut n, mut friction, mut restitution, mut user) = (normal, 1.0, 0.0, 0);
-        let mut ctx = ContactModificationContext {
-            bodies: &sim.world.bodies,
-            colliders: &sim.world.colliders,
-            collider1: c1,
-            collider2: c2,
-            rigid_body1: sim.world.colliders[c1].parent(),
-            rigid_body2: sim.world.colliders[c2].parent(),
-            contacts: ModifiableContacts::Rigid(ModifiableManifold {
+    impl Pressed {
+        fn new() -> Pressed {
+            let object = box_object([0.06, 0.06, 0.12], 0.3, 0.8);
+            let mut sim =
+                Sim::new(&object, &Isometry3::identity(), &TrialParams::default()).expect("valid");
+            let pad_at = Isometry3::translation(0.03 + 0.004 - 0.0015, 0.0, 0.06);
+            sim.world.insert(
+                RigidBodyBuilder::fixed().pose(to_pose(&pad_at)),
+                ColliderBuilder::cuboid(0.004, 0.01, 0.01),
+            );
+            sim.world.integration_parameters.dt = 0.0;
+            sim.world.step();
+            let pair = sim
+                .world
+                .narrow_phase
+                .contact_pairs_with(sim.object_colliders[0])
+                .find(|p| p.has_any_active_contact() && p.manifolds()[0].data.normal.z.abs() < 0.5)
+                .expect("the pad presses the box's side");
+            let (pair, manifold) = (
+                (pair.collider1, pair.collider2),
+                pair.manifolds()[0].clone(),
+            );
+            Pressed {
+                sim,
+                pair,
                 manifold,
-                solver_contacts: &mut contacts,
-                normal: &mut n,
-                friction: &mut friction,
-                restitution: &mut restitution,
-                user_data: &mut user,
-            }),
-        };
-        hooks.modify_solver_contacts(&mut ctx);
-        let deepest = contacts
-            .iter()
-            .map(|c| -(c.dist as f64))
-            .fold(0.0, f64::max);
-        (to_vec(n), deepest)
+            }
+        }
+
+        /// rapier's own normal, world frame.
+        fn face(&self) -> Vector3 {
+            to_vec(self.manifold.data.normal)
+        }
+
+        /// Runs the hook on the manifold with its normal replaced by `normal` and its
+        /// contacts at `dist`; returns the normal and the deepest contact the solver would
+        /// get.
+        fn hook(&self, hooks: &ExactNormals, normal: Vector, dist: f32) -> (Vector3, f64) {
+            let mut contacts = self.manifold.data.solver_contacts.clone();
+            for c in &mut contacts {
+                c.dist = dist;
+            }
+            let (mut n, mut friction, mut restitution, mut user) = (normal, 1.0, 0.0, 0);
+            let (c1, c2) = self.pair;
+            let world = &self.sim.world;
+            let mut ctx = ContactModificationContext {
+                bodies: &world.bodies,
+                colliders: &world.colliders,
+                collider1: c1,
+                collider2: c2,
+                rigid_body1: world.colliders[c1].parent(),
+                rigid_body2: world.colliders[c2].parent(),
+                contacts: ModifiableContacts::Rigid(ModifiableManifold {
+                    manifold: &self.manifold,
+                    solver_contacts: &mut contacts,
+                    normal: &mut n,
+                    friction: &mut friction,
+                    restitution: &mut restitution,
+                    user_data: &mut user,
+                }),
+            };
+            hooks.modify_solver_contacts(&mut ctx);
+            let deepest = contacts
+                .iter()
+                .map(|c| -(c.dist as f64))
+                .fold(0.0, f64::max);
+            (to_vec(n), deepest)
+        }
     }
 
     /// The soup-can failure in miniature: a manifold whose normal turned 80° away with its
@@ -339,8 +354,8 @@ mod tests {
     /// gets the face normal and the 1.5 mm depth back.
     #[test]
     fn a_manifold_whose_normal_contradicts_the_overlap_is_rebuilt() {
-        let (sim, c1, c2, manifold) = pressed_pad();
-        let face = to_vec(manifold.data.normal);
+        let p = Pressed::new();
+        let face = p.face();
         assert!(
             face.x.abs() > 0.999,
             "rapier's own normal is the face's: {face:?}"
@@ -348,20 +363,13 @@ mod tests {
         let wrong = Vector3::new(face.x * 0.17, 0.985, 0.0).normalize();
         let hooks = ExactNormals::default();
         let w = Vector::new(wrong.x as f32, wrong.y as f32, wrong.z as f32);
-        let (n, deepest) = hook(&hooks, &sim, (c1, c2), &manifold, w, 0.0);
+        let (n, deepest) = p.hook(&hooks, w, 0.0);
         assert!(n.dot(&face) > 0.9998, "normal {n:?}, face {face:?}");
         assert!((deepest - 0.0015).abs() < 1e-4, "deepest {deepest} m");
         assert_eq!(hooks.rebuilt(), 1);
         // rapier's own manifold is consistent and passes unchanged.
         hooks.next_step();
-        let (n, deepest) = hook(
-            &hooks,
-            &sim,
-            (c1, c2),
-            &manifold,
-            manifold.data.normal,
-            -0.0015,
-        );
+        let (n, deepest) = p.hook(&hooks, p.manifold.data.normal, -0.0015);
         assert!(n.dot(&face) > 0.99999 && (deepest - 0.0015).abs() < 1e-6);
         assert_eq!(hooks.rebuilt(), 1);
     }
@@ -371,41 +379,20 @@ mod tests {
     /// overlap by no more than 2 mm along the old one, and the old one is kept.
     #[test]
     fn a_flipped_normal_is_refused_for_the_one_of_the_step_before() {
-        let (sim, c1, c2, manifold) = pressed_pad();
-        let face = to_vec(manifold.data.normal);
+        let p = Pressed::new();
+        let (face, normal) = (p.face(), p.manifold.data.normal);
         let hooks = ExactNormals::default();
         hooks.next_step();
-        hook(
-            &hooks,
-            &sim,
-            (c1, c2),
-            &manifold,
-            manifold.data.normal,
-            -0.0015,
-        );
+        p.hook(&hooks, normal, -0.0015);
         hooks.next_step();
-        let (n, deepest) = hook(
-            &hooks,
-            &sim,
-            (c1, c2),
-            &manifold,
-            -manifold.data.normal,
-            -0.0015,
-        );
+        let (n, deepest) = p.hook(&hooks, -normal, -0.0015);
         assert!(n.dot(&face) > 0.9998, "normal {n:?}, face {face:?}");
         assert!((deepest - 0.0015).abs() < 1e-4, "deepest {deepest} m");
         assert_eq!(hooks.rebuilt(), 1);
         // Two steps later the old normal no longer counts: the new one stands.
         hooks.next_step();
         hooks.next_step();
-        let (n, _) = hook(
-            &hooks,
-            &sim,
-            (c1, c2),
-            &manifold,
-            -manifold.data.normal,
-            -0.0015,
-        );
+        let (n, _) = p.hook(&hooks, -normal, -0.0015);
         assert!(n.dot(&face) < -0.9998);
     }
 }
