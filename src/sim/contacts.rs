@@ -43,7 +43,7 @@ use rapier3d::prelude::*;
 
 use crate::geom::Vector3;
 use crate::sim::depth::DepthCache;
-use crate::sim::world::to_vec;
+use crate::sim::world::{from_vec, to_vec};
 
 /// How much deeper than a manifold's deepest point the shapes may overlap along its normal
 /// before the manifold counts as wrong, metres (the poses are `f32`).
@@ -118,27 +118,25 @@ impl PhysicsHooks for ExactNormals {
             .map(|c| -(c.dist as f64))
             .fold(0.0, f64::max);
         let mut cache = self.cache.lock().unwrap_or_else(|e| e.into_inner());
-        let before = before.filter(|b| {
-            cache
-                .overlap_along(colliders, c1, c2, *b)
-                .is_some_and(|o| o <= KEEP_NORMAL_WITHIN_M)
-        });
-        let flipped = |n: &Vector3| before.is_some_and(|b| b.dot(n) < MAX_TURN_COS);
-        let axis = if flipped(&normal) {
-            before
-        } else {
-            match cache.overlap_along(colliders, c1, c2, normal) {
-                Some(along) if along > deepest + SLACK_M => {
-                    cache.least_translation(colliders, c1, c2).map(|(_, axis)| {
-                        if flipped(&axis) {
-                            before.unwrap_or(axis)
-                        } else {
-                            axis
-                        }
-                    })
-                }
+        // A turn from the step-before normal is a flip only while the shapes overlap along
+        // that normal by at most `KEEP_NORMAL_WITHIN_M` (asked only for a turn: most steps
+        // of a steady grip have none).
+        let flipped = |cache: &mut DepthCache, n: &Vector3| {
+            before.filter(|b| {
+                b.dot(n) < MAX_TURN_COS
+                    && cache
+                        .overlap_along(colliders, c1, c2, *b)
+                        .is_some_and(|o| o <= KEEP_NORMAL_WITHIN_M)
+            })
+        };
+        let axis = match flipped(&mut cache, &normal) {
+            Some(b) => Some(b),
+            None => match cache.overlap_along(colliders, c1, c2, normal) {
+                Some(along) if along > deepest + SLACK_M => cache
+                    .least_translation(colliders, c1, c2)
+                    .map(|(_, axis)| flipped(&mut cache, &axis).unwrap_or(axis)),
                 _ => None,
-            }
+            },
         };
         drop(cache);
         let solved = match axis {
@@ -179,7 +177,7 @@ fn rebuild(
     }
     let (pos1, pos2) = (*co1.position(), *co2.position());
     let pos12 = pos1.inverse() * pos2;
-    let n_world = Vector::new(axis.x as f32, axis.y as f32, axis.z as f32);
+    let n_world = from_vec(&axis);
     let n1 = pos1.rotation.inverse() * n_world;
     let n2 = pos2.rotation.inverse() * -n_world;
     let mut f1 = PolygonalFeature::default();
@@ -268,7 +266,7 @@ mod tests {
     use crate::geom::{Isometry3, Vector3};
     use crate::sim::TrialParams;
     use crate::sim::fixtures::box_object;
-    use crate::sim::world::{Sim, to_pose, to_vec};
+    use crate::sim::world::{Sim, from_vec, to_pose, to_vec};
 
     /// A box object on the table and a fixed 8 mm pad pressed 1.5 mm into its +x face, after
     /// one zero step has run the narrow phase: the world, the pair's colliders and its
@@ -362,8 +360,7 @@ mod tests {
         );
         let wrong = Vector3::new(face.x * 0.17, 0.985, 0.0).normalize();
         let hooks = ExactNormals::default();
-        let w = Vector::new(wrong.x as f32, wrong.y as f32, wrong.z as f32);
-        let (n, deepest) = p.hook(&hooks, w, 0.0);
+        let (n, deepest) = p.hook(&hooks, from_vec(&wrong), 0.0);
         assert!(n.dot(&face) > 0.9998, "normal {n:?}, face {face:?}");
         assert!((deepest - 0.0015).abs() < 1e-4, "deepest {deepest} m");
         assert_eq!(hooks.rebuilt(), 1);

@@ -202,6 +202,15 @@ impl Polytope {
         self.normals.extend(axes);
     }
 
+    /// The overlap of the projections of `self` and `other` on `d`,
+    /// `(self_hi − other_lo).min(other_hi − self_lo)`: negative when `d` separates them, and
+    /// on a unit `d` an upper bound of their least separating translation.
+    fn overlap(&self, other: &Polytope, d: &Vector3) -> f64 {
+        let (a_lo, a_hi) = self.extent(d);
+        let (b_lo, b_hi) = other.extent(d);
+        (a_hi - b_lo).min(b_hi - a_lo)
+    }
+
     /// The interval of the vertices' projections on `d`.
     fn extent(&self, d: &Vector3) -> (f64, f64) {
         self.vertices
@@ -457,26 +466,38 @@ impl DepthCache {
         enough: f64,
         hint: Option<Vector3>,
     ) -> Option<f64> {
+        self.least(colliders, a, b, enough, hint).map(|(d, _)| d)
+    }
+
+    /// [`depth`](DepthCache::depth) with the unit axis of the least overlap found (zero when
+    /// the hint settled it), pointing from `a` toward `b`.
+    fn least(
+        &mut self,
+        colliders: &ColliderSet,
+        a: ColliderHandle,
+        b: ColliderHandle,
+        enough: f64,
+        hint: Option<Vector3>,
+    ) -> Option<(f64, Vector3)> {
         let ia = self.place(colliders, a)?;
         let ib = self.place(colliders, b)?;
         let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
         let mut o = Overlap::new(pa, pb, enough);
         if let Some(h) = hint {
-            let (a_lo, a_hi) = pa.extent(&h);
-            let (b_lo, b_hi) = pb.extent(&h);
-            o.least = (a_hi - b_lo).min(b_hi - a_lo);
+            o.least = pa.overlap(pb, &h);
             if let Some(d) = o.settled() {
-                return Some(d);
+                return Some((d, o.axis));
             }
         }
         // `least_overlap`, placing the edges only if the face normals do not settle it.
         if let Some(d) = o.faces(pa, pb) {
-            return Some(d);
+            return Some((d, o.axis));
         }
         self.placed[ia].place_edges();
         self.placed[ib].place_edges();
         let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
-        Some(o.edges(pa, pb, minkowski_pair))
+        let d = o.edges(pa, pb, minkowski_pair);
+        Some((d, o.axis))
     }
 
     /// The least separating translation of colliders `a` and `b` when they overlap: its
@@ -489,16 +510,9 @@ impl DepthCache {
         a: ColliderHandle,
         b: ColliderHandle,
     ) -> Option<(f64, Vector3)> {
-        let ia = self.place(colliders, a)?;
-        let ib = self.place(colliders, b)?;
-        self.placed[ia].place_edges();
-        self.placed[ib].place_edges();
-        let (pa, pb) = (&self.placed[ia].world, &self.placed[ib].world);
-        let mut o = Overlap::new(pa, pb, 0.0);
-        if o.faces(pa, pb).is_none() {
-            o.edges(pa, pb, minkowski_pair);
-        }
-        (o.least > 0.0).then_some((o.least, o.axis))
+        // At `enough` 0 every axis is tried unless one separates the two.
+        self.least(colliders, a, b, 0.0, None)
+            .filter(|&(d, _)| d > 0.0)
     }
 
     /// The overlap of the projections of colliders `a` and `b` on the unit axis `d`,
@@ -513,9 +527,7 @@ impl DepthCache {
     ) -> Option<f64> {
         let ia = self.place(colliders, a)?;
         let ib = self.place(colliders, b)?;
-        let (a_lo, a_hi) = self.placed[ia].world.extent(&d);
-        let (b_lo, b_hi) = self.placed[ib].world.extent(&d);
-        Some((a_hi - b_lo).min(b_hi - a_lo))
+        Some(self.placed[ia].world.overlap(&self.placed[ib].world, &d))
     }
 
     /// The index in `placed` of collider `h` placed at its current pose, `None` when it is

@@ -24,7 +24,7 @@ use crate::sim::hand::{
 };
 use crate::sim::params::TrialParams;
 use crate::sim::trial::{motor_cap_n, shake_target, smoothstep, steps_for};
-use crate::sim::world::to_vec;
+use crate::sim::world::{from_vec, to_vec};
 
 /// A pose as `[x, y, z, qx, qy, qz, qw]` (metres; unit quaternion, PyBullet's order).
 pub type PoseXyzQuat = [f64; 7];
@@ -71,10 +71,7 @@ pub fn convex_piece_meshes(object: &ObjectModel) -> Result<Vec<ConvexPieceMesh>,
         .iter()
         .enumerate()
         .map(|(i, part)| {
-            let pts: Vec<Vector> = part
-                .iter()
-                .map(|q| Vector::new(q.x as f32, q.y as f32, q.z as f32))
-                .collect();
+            let pts: Vec<Vector> = part.iter().map(|q| from_vec(&q.coords)).collect();
             if pts.len() < 4 || pts.iter().any(|v| !v.is_finite()) {
                 return Err(SimError::InvalidObject {
                     object: object.name.clone(),
@@ -111,10 +108,7 @@ pub fn mass_export(object: &ObjectModel) -> Result<MassExport, SimError> {
     }
     let mut shapes = Vec::new();
     for (i, part) in object.convex_parts.iter().enumerate() {
-        let pts: Vec<Vector> = part
-            .iter()
-            .map(|q| Vector::new(q.x as f32, q.y as f32, q.z as f32))
-            .collect();
+        let pts: Vec<Vector> = part.iter().map(|q| from_vec(&q.coords)).collect();
         let shape = SharedShape::convex_hull(&pts)
             .ok_or_else(|| bad(format!("convex part {i} is degenerate")))?;
         shapes.push(shape);

@@ -3,7 +3,8 @@
 //! touches. The gripper is added by [`hand`](super::hand).
 //!
 //! rapier 0.36 works in glam `f32` ([`Pose`], [`Vector`]); the trial works in nalgebra `f64`
-//! ([`crate::geom`]). [`to_pose`], [`from_pose`] and [`to_vec`] are the only crossings.
+//! ([`crate::geom`]). [`to_pose`], [`from_pose`], [`to_vec`] and [`from_vec`] are the only
+//! crossings.
 
 use rapier3d::prelude::*;
 
@@ -41,6 +42,11 @@ pub(super) fn from_pose(p: &Pose) -> Isometry3 {
 /// A rapier [`Vector`] as `f64`.
 pub(super) fn to_vec(v: Vector) -> Vector3 {
     Vector3::new(v.x as f64, v.y as f64, v.z as f64)
+}
+
+/// An `f64` vector as a rapier [`Vector`].
+pub(super) fn from_vec(v: &Vector3) -> Vector {
+    Vector::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
 /// Penetration from which [`Sim::observe`] measures a pair exactly, metres (a quarter of the
@@ -89,8 +95,8 @@ pub(super) struct Sim {
     pub(super) max_body_distance_m: f64,
     /// Lowest any body's origin got so far, world z, metres.
     pub(super) min_body_z_m: f64,
-    /// The colliders' polytopes for [`Sim::exact_depth`].
-    /// The finger contacts' normal check ([`ExactNormals`]).
+    /// The finger contacts' normal check ([`ExactNormals`]), which also holds the colliders'
+    /// polytopes for [`Sim::exact_depth`].
     pub(super) hooks: ExactNormals,
 }
 
@@ -166,10 +172,7 @@ impl Sim {
                 part.iter().fold(Vector3::zeros(), |s, q| s + q.coords) / part.len().max(1) as f64;
             let pts: Vec<Vector> = part
                 .iter()
-                .map(|q| {
-                    let v = q.coords - centre;
-                    Vector::new(v.x as f32, v.y as f32, v.z as f32)
-                })
+                .map(|q| from_vec(&(q.coords - centre)))
                 .collect();
             if pts.iter().any(|v| !v.is_finite()) {
                 return Err(bad(format!("convex part {i} has a non-finite point")));

@@ -26,10 +26,7 @@ fn whole_depth(a: &Polytope, b: &Polytope) -> f64 {
         if n < 1e-9 {
             return;
         }
-        let d = d / n;
-        let (a_lo, a_hi) = a.extent(&d);
-        let (b_lo, b_hi) = b.extent(&d);
-        least = least.min((a_hi - b_lo).min(b_hi - a_lo));
+        least = least.min(a.overlap(b, &(d / n)));
     };
     for &d in a.normals.iter().chain(&b.normals) {
         try_axis(d);
@@ -246,11 +243,7 @@ fn the_cached_depth_is_the_reference_depth_bit_for_bit() {
                 let hint = (rnd() > 0.5)
                     .then(|| Vector3::new(rnd().into(), rnd().into(), 1.0).normalize());
                 let reference = match hint {
-                    Some(h) => {
-                        let (pa, pb) = (polytope(a), polytope(b));
-                        let ((a_lo, a_hi), (b_lo, b_hi)) = (pa.extent(&h), pb.extent(&h));
-                        reference.min((a_hi - b_lo).min(b_hi - a_lo).max(0.0))
-                    }
+                    Some(h) => reference.min(polytope(a).overlap(&polytope(b), &h).max(0.0)),
                     None => reference,
                 };
                 let cached = cache
