@@ -457,21 +457,9 @@ impl DepthCache {
     /// edge pairs can miss the least (parry merges nearly coplanar triangles, so the Gauss
     /// map is approximate): on the cracker box of `physics_validation` they read 2.05 mm
     /// where the contact normal showed at most 1.00 mm. With a hint the depth is the least
-    /// over the candidates and the hint.
+    /// over the candidates and the hint. Returned with the unit axis of the least overlap
+    /// found, pointing from `a` toward `b` (zero when the hint settled it).
     pub(super) fn depth(
-        &mut self,
-        colliders: &ColliderSet,
-        a: ColliderHandle,
-        b: ColliderHandle,
-        enough: f64,
-        hint: Option<Vector3>,
-    ) -> Option<f64> {
-        self.least(colliders, a, b, enough, hint).map(|(d, _)| d)
-    }
-
-    /// [`depth`](DepthCache::depth) with the unit axis of the least overlap found (zero when
-    /// the hint settled it), pointing from `a` toward `b`.
-    fn least(
         &mut self,
         colliders: &ColliderSet,
         a: ColliderHandle,
@@ -511,7 +499,7 @@ impl DepthCache {
         b: ColliderHandle,
     ) -> Option<(f64, Vector3)> {
         // At `enough` 0 every axis is tried unless one separates the two.
-        self.least(colliders, a, b, 0.0, None)
+        self.depth(colliders, a, b, 0.0, None)
             .filter(|&(d, _)| d > 0.0)
     }
 

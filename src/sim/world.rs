@@ -510,7 +510,7 @@ impl Sim {
         enough: f64,
         hint: Option<Vector3>,
     ) -> f64 {
-        if let Some(d) = cache.depth(&self.world.colliders, a, b, enough, hint) {
+        if let Some((d, _)) = cache.depth(&self.world.colliders, a, b, enough, hint) {
             return d;
         }
         let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);

@@ -246,7 +246,7 @@ fn the_cached_depth_is_the_reference_depth_bit_for_bit() {
                     Some(h) => reference.min(polytope(a).overlap(&polytope(b), &h).max(0.0)),
                     None => reference,
                 };
-                let cached = cache
+                let (cached, _) = cache
                     .depth(&set, a, b, enough, hint)
                     .expect("two polytopes");
                 if reference > enough {
